@@ -1,0 +1,31 @@
+# Cairn's entry points. A newcomer needs two:
+#   make run    set up, build, and run Cairn's main job on the built-in stones
+#   make test   set up, build, and run the whole test suite
+BUILD ?= build
+JOBS ?= $(shell nproc)
+CMAKE_FLAGS ?=
+
+.PHONY: setup configure build run test bench clean format
+
+setup:
+	@.ci/setup
+
+$(BUILD)/build.ninja:
+	cmake -S . -B $(BUILD) -G Ninja $(CMAKE_FLAGS)
+
+configure: setup $(BUILD)/build.ninja
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+run: build
+	$(BUILD)/bin/cairn --help
+
+test: build
+	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
+
+clean:
+	rm -rf $(BUILD)
+
+format:
+	git ls-files '*.cc' '*.h' | xargs clang-format -i

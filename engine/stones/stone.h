@@ -1,0 +1,60 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "engine/geometry/mass_properties.h"
+#include "engine/geometry/triangle_mesh.h"
+
+namespace cairn::stones {
+
+/// How a stone collides in Bullet.
+enum class CollisionKind {
+  kConvexHull,     ///< one convex hull of the simulation mesh (default; fast, robust)
+  kDecomposition,  ///< several convex parts from HACD, for concave stones
+};
+
+/// What the import made of a stone's mesh.
+enum class StoneStatus {
+  kOk,        ///< the mesh was closed and valid as it came
+  kRepaired,  ///< defects were repaired (holes filled, orientation fixed); see warnings
+  kRefused,   ///< unusable; `refusal` says why. No mass properties are computed.
+};
+
+/// A convex piece of a stone's collision model, vertices in the mesh-file
+/// frame, metres.
+struct ConvexPart {
+  std::vector<Eigen::Vector3d> points;
+};
+
+/// One stone: its shape, physical properties and collision model. All geometry
+/// is in metres in the stone's mesh-file frame (the file's coordinates scaled
+/// by `unit_scale`), so a pose of that frame places mesh and body alike.
+struct Stone {
+  std::string id;
+  std::string mesh_file;    ///< as written in the manifest, relative to the library folder
+  double unit_scale = 1.0;  ///< file units to metres (0.01 for cm)
+  std::string unit = "m";   ///< declared unit: "mm", "cm" or "m"
+
+  geometry::TriangleMesh mesh;             ///< full resolution, closed (after repair)
+  geometry::TriangleMesh simulation_mesh;  ///< decimated (~500 faces), closed
+  geometry::MassProperties mass;           ///< from `mesh` (or a centre-of-mass override)
+
+  double friction = 0.6;     ///< Coulomb coefficient against stone
+  double restitution = 0.0;  ///< stones barely bounce
+  Eigen::Vector3f color{0.62f, 0.58f, 0.52f};  ///< linear RGB 0..1
+
+  CollisionKind collision_kind = CollisionKind::kConvexHull;
+  std::vector<ConvexPart> collision_parts;  ///< one part for kConvexHull
+  double hull_volume_ratio = 1.0;           ///< convex hull volume / mesh volume (>= 1)
+
+  /// Optional model point cloud for detection (path relative to the library).
+  std::string model_cloud_file;
+
+  StoneStatus status = StoneStatus::kOk;
+  std::vector<std::string> warnings;  ///< what was repaired or looks implausible
+  std::string refusal;                ///< why a refused stone is unusable
+};
+
+}  // namespace cairn::stones
