@@ -1,0 +1,105 @@
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace cairn::planning {
+
+/// Every tunable of the pose search (Section IV of Furrer et al. 2017), SI
+/// units. Two presets: `Paper()` is Table I as published; `Default()` keeps the
+/// method but with forces and energies sized for ~2 kg stones (docs/planner.md
+/// explains each choice and the cost normalisation).
+///
+/// The cost of a candidate pose is (Eq. 3, normalised):
+///   f = w_area     * (area_scale / A)
+///     + w_energy   * (E_kin / energy_scale)
+///     + w_distance * (|r_PjPi| / distance_scale)
+///     + w_normal   * (tilt(n_i, v) / angle_scale)
+/// where tilt is the angle in radians between the support normal and the
+/// thrust line.
+struct PlannerParameters {
+  std::string preset = "default";  ///< name of the preset these values started from
+
+  // ---- cost (Eq. 3) ----
+  double w_area = 0.179;         ///< w1, weight of the inverse support area
+  double w_energy = 0.472;       ///< w2, weight of the kinetic energy after 10 steps
+  double w_distance = 0.094;     ///< w3, weight of the distance between the CoMs
+  double w_normal = 0.255;       ///< w4, weight of the support normal's tilt from the thrust line
+  double area_scale = 2.0e-3;    ///< m², area that gives an area term of 1
+  double energy_scale = 1.0e-3;  ///< J, kinetic energy that gives an energy term of 1
+  double distance_scale = 0.03;  ///< m, CoM distance that gives a distance term of 1
+  double angle_scale = 0.35;     ///< rad, tilt that gives a normal term of 1
+
+  // ---- search ----
+  int restarts = 5;                ///< x, random initial orientations per stone
+  double min_support_area = 1e-5;  ///< A_min, m²: smaller support is infeasible
+  double attraction_force = 10.0;  ///< F, N, pulls the stone along the thrust line
+  double stable_kinetic_energy =
+      0.05;  ///< E_kin,stable, J: the stone's energy at contact must be below
+  double initial_angle =
+      0.7853981633974483;    ///< θ_init, rad: random tilt of the initial orientation
+  double friction = 0.6;     ///< μ stone–stone and stone–ground in the simulation
+  double restitution = 0.0;  ///< stones barely bounce
+  double clearance = 0.002;  ///< m, gap between the stack's top and the dropped stone's bottom
+  double placement_spread =
+      0.01;                    ///< m, random horizontal offset of each restart's initial position
+  int min_contacts = 3;        ///< contacts with the stack that end the valid pose search
+  int max_search_steps = 480;  ///< steps before the valid pose search gives up (no contact)
+  int cost_steps = 10;         ///< steps with the stack mobile while gathering contacts
+  double contact_merge_distance = 0.002;  ///< m, contact points closer than this are merged
+
+  // ---- local descent (Eq. 4–7) ----
+  double descent_position_step = 0.004;  ///< ε_r, m, length of a position step
+  double descent_rotation_step = 0.05;   ///< ε_q, rad, angle of a rotation step
+  double descent_z_const = 0.002;  ///< z_const, m, lift along the normal before the new search
+  double descent_min_improvement = 0.01;   ///< γ: stop when the cost improves by less
+  int descent_max_iterations = 8;          ///< hard cap on descent steps per restart
+  double gradient_position_delta = 0.002;  ///< m, finite-difference step in position
+  double gradient_rotation_delta = 0.03;   ///< rad, finite-difference step in rotation
+
+  // ---- physics ----
+  double time_step = 1.0 / 240.0;    ///< s, see physics::WorldOptions
+  double collision_margin = 0.0005;  ///< m, see physics::WorldOptions
+
+  // ---- settling and the stability verdict ----
+  int settle_steps = 240;         ///< steps to settle the stack after each accepted placement
+  double verdict_duration = 3.0;  ///< s simulated for the stability verdict
+  double verdict_max_displacement = 0.005;            ///< m
+  double verdict_max_rotation = 0.03490658503988659;  ///< rad (2°)
+
+  /// Table I of the paper (w, x, A_min, F = 100 N, E_kin,stable = 20 J,
+  /// θ_init = π/4, μ = 0.1).
+  static PlannerParameters Paper();
+  /// Physically sensible for 10 cm, ~2 kg stones.
+  static PlannerParameters Default();
+  /// `name` is "paper" or "default". @throws InputError otherwise.
+  static PlannerParameters Preset(const std::string& name);
+
+  /// Sets one parameter by its JSON name (or the paper's aliases w1..w4, x,
+  /// A_min, F, E_kin_stable, theta_init, mu) from text.
+  /// @throws InputError naming the key for an unknown key or a bad value.
+  void Set(const std::string& key, const std::string& value);
+
+  /// Checks ranges (weights ≥ 0, counts ≥ 1, scales > 0 …).
+  /// @throws InputError naming the first offending parameter.
+  void Validate() const;
+};
+
+/// Every parameter as a JSON object (all fields, fixed key order).
+nlohmann::json ParametersToJson(const PlannerParameters& parameters);
+
+/// Applies the keys of `object` over `base`; a "preset" key first selects the
+/// preset. `source` names the input in error messages.
+/// @throws InputError for a non-object, an unknown key or a wrongly typed value.
+PlannerParameters ParametersFromJson(const nlohmann::json& object, const PlannerParameters& base,
+                                     const std::string& source);
+
+/// Reads a parameter file (a JSON object of parameter names) over `base`.
+/// @throws InputError naming the file when it cannot be read or is malformed.
+PlannerParameters ReadParametersFile(const std::string& path, const PlannerParameters& base);
+
+/// Names of all parameters, in JSON order.
+std::vector<std::string> ParameterNames();
+
+}  // namespace cairn::planning

@@ -1,0 +1,332 @@
+#include "engine/planning/plan.h"
+
+#include <fstream>
+#include <sstream>
+
+#include "engine/core/atomic_file.h"
+#include "engine/core/error.h"
+
+namespace cairn::planning {
+
+using nlohmann::json;
+
+namespace {
+
+json Vec(const Eigen::Vector3d& v) {
+  return json::array({v.x(), v.y(), v.z()});
+}
+
+// Readers that name the field and the file in their errors.
+const json& Member(const json& object, const char* key, const std::string& where) {
+  if (!object.is_object()) throw InputError(where + ": expected a JSON object");
+  auto it = object.find(key);
+  if (it == object.end()) throw InputError(where + ": missing '" + key + "'");
+  return *it;
+}
+
+double Number(const json& object, const char* key, const std::string& where) {
+  const json& value = Member(object, key, where);
+  if (!value.is_number()) throw InputError(where + ": '" + key + "' must be a number");
+  return value.get<double>();
+}
+
+long long Integer(const json& object, const char* key, const std::string& where) {
+  const json& value = Member(object, key, where);
+  if (!value.is_number_integer()) throw InputError(where + ": '" + key + "' must be an integer");
+  return value.get<long long>();
+}
+
+std::string Text(const json& object, const char* key, const std::string& where) {
+  const json& value = Member(object, key, where);
+  if (!value.is_string()) throw InputError(where + ": '" + key + "' must be a string");
+  return value.get<std::string>();
+}
+
+bool Boolean(const json& object, const char* key, const std::string& where) {
+  const json& value = Member(object, key, where);
+  if (!value.is_boolean()) throw InputError(where + ": '" + key + "' must be true or false");
+  return value.get<bool>();
+}
+
+Eigen::Vector3d VecFrom(const json& value, const std::string& where) {
+  if (!value.is_array() || value.size() != 3 || !value[0].is_number() || !value[1].is_number() ||
+      !value[2].is_number()) {
+    throw InputError(where + ": expected [x, y, z]");
+  }
+  return {value[0].get<double>(), value[1].get<double>(), value[2].get<double>()};
+}
+
+const json& ArrayMember(const json& object, const char* key, const std::string& where) {
+  const json& value = Member(object, key, where);
+  if (!value.is_array()) throw InputError(where + ": '" + key + "' must be an array");
+  return value;
+}
+
+json CostToJson(const CostBreakdown& c) {
+  return json{{"total", c.total},
+              {"terms",
+               {{"area", c.area_term},
+                {"energy", c.energy_term},
+                {"distance", c.distance_term},
+                {"normal", c.normal_term}}},
+              {"raw",
+               {{"support_area_m2", c.support_area},
+                {"kinetic_energy_j", c.kinetic_energy},
+                {"com_distance_m", c.com_distance},
+                {"normal_tilt_rad", c.normal_tilt}}}};
+}
+
+CostBreakdown CostFromJson(const json& j, const std::string& where) {
+  CostBreakdown c;
+  c.total = Number(j, "total", where);
+  const json& terms = Member(j, "terms", where);
+  const std::string tw = where + ".terms";
+  c.area_term = Number(terms, "area", tw);
+  c.energy_term = Number(terms, "energy", tw);
+  c.distance_term = Number(terms, "distance", tw);
+  c.normal_term = Number(terms, "normal", tw);
+  const json& raw = Member(j, "raw", where);
+  const std::string rw = where + ".raw";
+  c.support_area = Number(raw, "support_area_m2", rw);
+  c.kinetic_energy = Number(raw, "kinetic_energy_j", rw);
+  c.com_distance = Number(raw, "com_distance_m", rw);
+  c.normal_tilt = Number(raw, "normal_tilt_rad", rw);
+  return c;
+}
+
+json SupportToJson(const geometry::SupportPolygon& s) {
+  json points = json::array();
+  for (const auto& p : s.points) points.push_back(Vec(p));
+  return json{{"points", points},
+              {"area_m2", s.area},
+              {"normal", Vec(s.normal)},
+              {"centroid", Vec(s.centroid)},
+              {"contact_count", s.contact_count}};
+}
+
+geometry::SupportPolygon SupportFromJson(const json& j, const std::string& where) {
+  geometry::SupportPolygon s;
+  const json& points = ArrayMember(j, "points", where);
+  for (size_t i = 0; i < points.size(); ++i) {
+    s.points.push_back(VecFrom(points[i], where + ".points[" + std::to_string(i) + "]"));
+  }
+  s.area = Number(j, "area_m2", where);
+  s.normal = VecFrom(Member(j, "normal", where), where + ".normal");
+  s.centroid = VecFrom(Member(j, "centroid", where), where + ".centroid");
+  s.contact_count = static_cast<int>(Integer(j, "contact_count", where));
+  return s;
+}
+
+}  // namespace
+
+const char* ToString(PlacementStatus status) {
+  switch (status) {
+    case PlacementStatus::kProposed:
+      return "proposed";
+    case PlacementStatus::kAccepted:
+      return "accepted";
+    case PlacementStatus::kLocked:
+      return "locked";
+    case PlacementStatus::kExecuted:
+      return "executed";
+    case PlacementStatus::kFailed:
+      return "failed";
+  }
+  return "proposed";
+}
+
+PlacementStatus PlacementStatusFromString(const std::string& text) {
+  for (PlacementStatus s :
+       {PlacementStatus::kProposed, PlacementStatus::kAccepted, PlacementStatus::kLocked,
+        PlacementStatus::kExecuted, PlacementStatus::kFailed}) {
+    if (text == ToString(s)) return s;
+  }
+  throw InputError("placement status '" + text +
+                   "': unknown (proposed, accepted, locked, executed, failed)");
+}
+
+json PoseToJson(const Eigen::Isometry3d& pose) {
+  Eigen::Quaterniond q(pose.rotation());
+  q.normalize();
+  if (q.w() < 0) q.coeffs() = -q.coeffs();
+  return json{{"position", Vec(pose.translation())},
+              {"quaternion", json::array({q.w(), q.x(), q.y(), q.z()})}};
+}
+
+Eigen::Isometry3d PoseFromJson(const json& j, const std::string& where) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = VecFrom(Member(j, "position", where), where + ".position");
+  const json& q = Member(j, "quaternion", where);
+  if (!q.is_array() || q.size() != 4)
+    throw InputError(where + ".quaternion: expected [w, x, y, z]");
+  for (const auto& c : q) {
+    if (!c.is_number()) throw InputError(where + ".quaternion: expected [w, x, y, z]");
+  }
+  Eigen::Quaterniond quat(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(),
+                          q[3].get<double>());
+  if (!(quat.norm() > 1e-9)) throw InputError(where + ".quaternion: zero quaternion");
+  pose.linear() = quat.normalized().toRotationMatrix();
+  return pose;
+}
+
+json PlanToJson(const Plan& plan) {
+  json stones = json::array();
+  for (const PlanStone& s : plan.stones) {
+    stones.push_back({{"id", s.id},
+                      {"mesh_file", s.mesh_file},
+                      {"unit_scale", s.unit_scale},
+                      {"mass_kg", s.mass},
+                      {"friction", s.friction}});
+  }
+  json placements = json::array();
+  for (const Placement& p : plan.placements) {
+    json candidates{{"tried", p.candidates.tried},
+                    {"valid", p.candidates.valid},
+                    {"rejections", json::object()}};
+    for (const auto& [reason, count] : p.candidates.rejections) {
+      candidates["rejections"][reason] = count;
+    }
+    json placement{{"step", p.step},
+                   {"stone_id", p.stone_id},
+                   {"status", ToString(p.status)},
+                   {"pose", PoseToJson(p.pose)},
+                   {"supported_by", p.supported_by},
+                   {"restart", p.restart},
+                   {"cost", CostToJson(p.cost)},
+                   {"support_polygon", SupportToJson(p.support)},
+                   {"center_of_mass", Vec(p.center_of_mass)},
+                   {"contact_count", p.contact_count},
+                   {"candidates", candidates},
+                   {"simulation_steps", p.simulation_steps}};
+    if (plan.record_timing) placement["time_s"] = p.time_s;
+    placements.push_back(placement);
+  }
+  json verdict_stones = json::array();
+  for (const StoneStability& s : plan.stability.stones) {
+    verdict_stones.push_back({{"stone_id", s.stone_id},
+                              {"max_displacement_m", s.max_displacement},
+                              {"max_rotation_rad", s.max_rotation},
+                              {"stands", s.stands}});
+  }
+  json stability{{"evaluated", plan.stability.evaluated},
+                 {"stands", plan.stability.stands},
+                 {"duration_s", plan.stability.duration},
+                 {"max_displacement_m", plan.stability.max_displacement},
+                 {"max_rotation_rad", plan.stability.max_rotation},
+                 {"stones", verdict_stones}};
+  return json{{"schema", kPlanSchema},   {"library", plan.library},
+              {"seed", plan.seed},       {"requested_count", plan.requested_count},
+              {"outcome", plan.outcome}, {"parameters", ParametersToJson(plan.parameters)},
+              {"stones", stones},        {"placements", placements},
+              {"stability", stability}};
+}
+
+Plan PlanFromJson(const json& j, const std::string& source) {
+  if (!j.is_object()) throw InputError(source + ": a plan must be a JSON object");
+  const std::string schema = Text(j, "schema", source);
+  if (schema != kPlanSchema) {
+    throw InputError(source + ": schema '" + schema + "' is not " + kPlanSchema);
+  }
+  Plan plan;
+  plan.library = Text(j, "library", source);
+  const json& seed = Member(j, "seed", source);
+  if (!seed.is_number_unsigned() && !(seed.is_number_integer() && seed.get<long long>() >= 0)) {
+    throw InputError(source + ": 'seed' must be a non-negative integer");
+  }
+  plan.seed = seed.get<unsigned long long>();
+  plan.requested_count = static_cast<int>(Integer(j, "requested_count", source));
+  plan.outcome = Text(j, "outcome", source);
+  plan.parameters = ParametersFromJson(Member(j, "parameters", source),
+                                       PlannerParameters::Default(), source + ": parameters");
+  const json& stones = ArrayMember(j, "stones", source);
+  for (size_t i = 0; i < stones.size(); ++i) {
+    const std::string where = source + ": stones[" + std::to_string(i) + "]";
+    PlanStone s;
+    s.id = Text(stones[i], "id", where);
+    s.mesh_file = Text(stones[i], "mesh_file", where);
+    s.unit_scale = Number(stones[i], "unit_scale", where);
+    s.mass = Number(stones[i], "mass_kg", where);
+    s.friction = Number(stones[i], "friction", where);
+    plan.stones.push_back(s);
+  }
+  const json& placements = ArrayMember(j, "placements", source);
+  bool any_timing = false;
+  for (size_t i = 0; i < placements.size(); ++i) {
+    const std::string where = source + ": placements[" + std::to_string(i) + "]";
+    const json& pj = placements[i];
+    Placement p;
+    p.step = static_cast<int>(Integer(pj, "step", where));
+    p.stone_id = Text(pj, "stone_id", where);
+    try {
+      p.status = PlacementStatusFromString(Text(pj, "status", where));
+    } catch (const InputError& error) {
+      throw InputError(where + ": " + error.what());
+    }
+    p.pose = PoseFromJson(Member(pj, "pose", where), where + ".pose");
+    p.supported_by = Text(pj, "supported_by", where);
+    p.restart = static_cast<int>(Integer(pj, "restart", where));
+    p.cost = CostFromJson(Member(pj, "cost", where), where + ".cost");
+    p.support = SupportFromJson(Member(pj, "support_polygon", where), where + ".support_polygon");
+    p.center_of_mass = VecFrom(Member(pj, "center_of_mass", where), where + ".center_of_mass");
+    p.contact_count = static_cast<int>(Integer(pj, "contact_count", where));
+    const json& cj = Member(pj, "candidates", where);
+    const std::string cw = where + ".candidates";
+    p.candidates.tried = static_cast<int>(Integer(cj, "tried", cw));
+    p.candidates.valid = static_cast<int>(Integer(cj, "valid", cw));
+    const json& rejections = Member(cj, "rejections", cw);
+    if (!rejections.is_object()) throw InputError(cw + ": 'rejections' must be an object");
+    for (auto it = rejections.begin(); it != rejections.end(); ++it) {
+      if (!it->is_number_integer()) throw InputError(cw + ".rejections: counts must be integers");
+      p.candidates.rejections[it.key()] = it->get<int>();
+    }
+    p.simulation_steps = Integer(pj, "simulation_steps", where);
+    if (pj.contains("time_s")) {
+      p.time_s = Number(pj, "time_s", where);
+      any_timing = true;
+    }
+    plan.placements.push_back(p);
+  }
+  plan.record_timing = any_timing || placements.empty();
+  const json& sj = Member(j, "stability", source);
+  const std::string sw = source + ": stability";
+  plan.stability.evaluated = Boolean(sj, "evaluated", sw);
+  plan.stability.stands = Boolean(sj, "stands", sw);
+  plan.stability.duration = Number(sj, "duration_s", sw);
+  plan.stability.max_displacement = Number(sj, "max_displacement_m", sw);
+  plan.stability.max_rotation = Number(sj, "max_rotation_rad", sw);
+  const json& vs = ArrayMember(sj, "stones", sw);
+  for (size_t i = 0; i < vs.size(); ++i) {
+    const std::string where = sw + ".stones[" + std::to_string(i) + "]";
+    StoneStability s;
+    s.stone_id = Text(vs[i], "stone_id", where);
+    s.max_displacement = Number(vs[i], "max_displacement_m", where);
+    s.max_rotation = Number(vs[i], "max_rotation_rad", where);
+    s.stands = Boolean(vs[i], "stands", where);
+    plan.stability.stones.push_back(s);
+  }
+  return plan;
+}
+
+Plan ReadPlan(const std::filesystem::path& path) {
+  const std::string source = path.string();
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(source + ": cannot read plan file");
+  std::stringstream text;
+  text << in.rdbuf();
+  json j;
+  try {
+    j = json::parse(text.str());
+  } catch (const json::parse_error& error) {
+    const std::string what = error.what();
+    const auto at = what.find("parse error");
+    throw InputError(source + ": not valid JSON (" +
+                     (at == std::string::npos ? what : what.substr(at)) + ")");
+  }
+  return PlanFromJson(j, source);
+}
+
+void WritePlan(const Plan& plan, const std::filesystem::path& path) {
+  WriteFileAtomically(path, PlanToJson(plan).dump(2) + "\n");
+}
+
+}  // namespace cairn::planning

@@ -1,0 +1,130 @@
+#pragma once
+
+#include <Eigen/Geometry>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "engine/geometry/support_polygon.h"
+#include "engine/planning/parameters.h"
+
+namespace cairn::planning {
+
+/// The schema tag every plan document carries.
+inline constexpr const char* kPlanSchema = "cairn.plan/1";
+
+/// A stone the plan uses, as the library described it when the plan was made.
+struct PlanStone {
+  std::string id;
+  std::string mesh_file;    ///< relative to the plan's library folder
+  double unit_scale = 1.0;  ///< mesh-file units to metres
+  double mass = 0.0;        ///< kg
+  double friction = 0.0;    ///< the Coulomb coefficient the planner simulated with
+};
+
+/// Where a placement is in its life: the planner proposes; the studio or the
+/// operator accepts or locks it; the executor marks it executed (or failed).
+enum class PlacementStatus { kProposed, kAccepted, kLocked, kExecuted, kFailed };
+
+/// "proposed", "accepted", "locked", "executed", "failed".
+const char* ToString(PlacementStatus status);
+/// @throws InputError for any other text.
+PlacementStatus PlacementStatusFromString(const std::string& text);
+
+/// The cost of a pose, Eq. 3: `total` = Σ w_k · term_k. Terms are the
+/// normalised, unweighted values; the raw values are in SI.
+struct CostBreakdown {
+  double total = 0.0;
+  double area_term = 0.0;       ///< area_scale / A
+  double energy_term = 0.0;     ///< E_kin / energy_scale
+  double distance_term = 0.0;   ///< |r_PjPi| / distance_scale
+  double normal_term = 0.0;     ///< tilt / angle_scale
+  double support_area = 0.0;    ///< A, m²
+  double kinetic_energy = 0.0;  ///< J, whole stack after the cost steps
+  double com_distance = 0.0;    ///< m, between this stone's CoM and the CoM below
+  double normal_tilt = 0.0;     ///< rad, between the support normal and the thrust line
+};
+
+/// How many candidate poses a placement step tried and why the rejected ones
+/// failed (reason → count; reasons listed in docs/plan-format.md).
+struct CandidateSummary {
+  int tried = 0;  ///< candidates (stones × restarts) searched
+  int valid = 0;  ///< of them, ending in a feasible pose
+  std::map<std::string, int> rejections;
+};
+
+/// One stone placed on the stack.
+struct Placement {
+  int step = 0;  ///< 0 for the first stone (on the ground)
+  std::string stone_id;
+  /// Pose of the stone's mesh-file frame in the world, metres: load the mesh
+  /// file, scale it by unit_scale, apply this pose.
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  PlacementStatus status = PlacementStatus::kProposed;
+  std::string supported_by;  ///< stone id below, or "ground"
+  int restart = 0;           ///< which random restart won
+  CostBreakdown cost;
+  geometry::SupportPolygon support;
+  Eigen::Vector3d center_of_mass = Eigen::Vector3d::Zero();  ///< world, m
+  int contact_count = 0;  ///< contact points with the stone below (before simplification)
+  CandidateSummary candidates;
+  double time_s = 0.0;  ///< wall time of the step's search (not written when timing is off)
+  long long simulation_steps = 0;  ///< physics steps the search took, all candidates
+};
+
+/// One stone's motion in the stability verdict.
+struct StoneStability {
+  std::string stone_id;
+  double max_displacement = 0.0;  ///< m, of the CoM
+  double max_rotation = 0.0;      ///< rad
+  bool stands = false;
+};
+
+/// Whether the tower stands on its own: the whole stack mobile, simulated for
+/// `duration` s; it stands when every stone stays under both thresholds.
+struct StabilityVerdict {
+  bool evaluated = false;
+  bool stands = false;
+  double duration = 0.0;          ///< s
+  double max_displacement = 0.0;  ///< m, threshold
+  double max_rotation = 0.0;      ///< rad, threshold
+  std::vector<StoneStability> stones;
+};
+
+/// A plan document (schema "cairn.plan/1"; docs/plan-format.md).
+struct Plan {
+  std::string library;  ///< library folder the stones came from, as given
+  unsigned long long seed = 0;
+  PlannerParameters parameters;
+  std::vector<PlanStone> stones;  ///< the pool the planner could choose from
+  std::vector<Placement> placements;
+  StabilityVerdict stability;
+  /// "complete" when every requested stone was placed, otherwise why the
+  /// planner stopped (e.g. "no feasible pose at step 3").
+  std::string outcome = "complete";
+  int requested_count = 0;
+  /// Write time_s fields. Off, the document depends only on inputs and seed.
+  bool record_timing = true;
+};
+
+nlohmann::json PlanToJson(const Plan& plan);
+/// @throws InputError (message starts with `source`) on a wrong schema or field.
+Plan PlanFromJson(const nlohmann::json& json, const std::string& source);
+
+/// Reads a plan file. @throws InputError naming the file when it cannot be
+/// read, is not JSON, or does not follow cairn.plan/1.
+Plan ReadPlan(const std::filesystem::path& path);
+
+/// Writes `plan` atomically (a temporary file beside `path`, then rename), the
+/// same plan always to the same bytes (2-space indent, sorted keys, newline).
+/// @throws InputError naming the file when it cannot be written.
+void WritePlan(const Plan& plan, const std::filesystem::path& path);
+
+/// Pose ↔ {"position":[x,y,z],"quaternion":[w,x,y,z]} (quaternion with w >= 0).
+nlohmann::json PoseToJson(const Eigen::Isometry3d& pose);
+/// @throws InputError (prefixed by `source`) when malformed.
+Eigen::Isometry3d PoseFromJson(const nlohmann::json& json, const std::string& source);
+
+}  // namespace cairn::planning
