@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,10 +40,16 @@ struct Stone {
 
   geometry::TriangleMesh mesh;             ///< full resolution, closed (after repair)
   geometry::TriangleMesh simulation_mesh;  ///< decimated (~500 faces), closed
+  int simulation_faces = 500;              ///< face budget `simulation_mesh` was made to
   geometry::MassProperties mass;           ///< from `mesh` (or a centre-of-mass override)
+  double density = 2600.0;                 ///< kg/m³ the mass derives from, unless measured_mass
+  std::optional<double> measured_mass;     ///< kg, when the stone was weighed (density derived)
+  /// Centre of mass, m, mesh-file frame, when measured instead of homogeneous;
+  /// `mass` then has it, with the inertia moved to it by the parallel-axis rule.
+  std::optional<Eigen::Vector3d> center_of_mass_override;
 
-  double friction = 0.6;     ///< Coulomb coefficient against stone
-  double restitution = 0.0;  ///< stones barely bounce
+  double friction = 0.6;                       ///< Coulomb coefficient against stone
+  double restitution = 0.0;                    ///< stones barely bounce
   Eigen::Vector3f color{0.62f, 0.58f, 0.52f};  ///< linear RGB 0..1
 
   CollisionKind collision_kind = CollisionKind::kConvexHull;
