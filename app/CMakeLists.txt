@@ -9,3 +9,5 @@ add_executable(cairn-studio studio/main.cc)
 target_link_libraries(cairn-studio PRIVATE cairn_studio CLI11::CLI11 cairn_warnings)
 
 set_target_properties(cairn cairn-studio PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# Perception (issue 6): `cairn detect`, `cairn scene synth`, `cairn bench detect`.
+target_link_libraries(cairn PRIVATE cairn_perception $<TARGET_NAME_IF_EXISTS:cairn_perception_open3d>)

@@ -13,3 +13,28 @@ target_compile_definitions(cairn_engine PUBLIC
 target_link_libraries(cairn_engine
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::BULLET TBB::tbb Threads::Threads
   PRIVATE cairn_warnings assimp::assimp CGAL::CGAL ${HACD_FLOAT64_LIBRARY})
+
+# ---- perception (issue 6): point clouds, virtual RGB-D camera, detection ----
+# Its own library so that only it pays for PCL: PCL's headers cost ~30 s per
+# translation unit, so PCL lives in a few .cc files behind Eigen-only headers,
+# and its include dirs and definitions stay PRIVATE here.
+find_package(PCL 1.13 REQUIRED COMPONENTS common io kdtree search features keypoints
+             registration recognition sample_consensus segmentation filters surface)
+file(GLOB CAIRN_PERCEPTION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/perception/*.cc)
+add_library(cairn_perception STATIC ${CAIRN_PERCEPTION_SOURCES})
+target_link_libraries(cairn_perception PUBLIC cairn_engine PRIVATE cairn_warnings ${PCL_LIBRARIES})
+target_include_directories(cairn_perception SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(cairn_perception PRIVATE ${PCL_DEFINITIONS})
+find_package(OpenMP COMPONENTS CXX)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(cairn_perception PRIVATE OpenMP::OpenMP_CXX)
+endif()
+
+# The Open3D baseline (FPFH + RANSAC + ICP) for `cairn bench detect` only:
+# a separate target so nothing else links Open3D.
+find_package(Open3D)
+if(Open3D_FOUND AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/perception/open3d/open3d_baseline.cc)
+  add_library(cairn_perception_open3d STATIC ${CMAKE_CURRENT_SOURCE_DIR}/perception/open3d/open3d_baseline.cc)
+  target_link_libraries(cairn_perception_open3d PUBLIC cairn_perception PRIVATE cairn_warnings Open3D::Open3D)
+  target_compile_definitions(cairn_perception_open3d PUBLIC CAIRN_HAVE_OPEN3D=1)
+endif()

@@ -1,0 +1,713 @@
+// The detection pipeline of Section III on PCL. The only translation unit
+// with PCL's feature, keypoint, recognition and surface headers.
+#include "engine/perception/detector.h"
+
+#include <flann/flann.hpp>
+#include <pcl/correspondence.h>
+#include <pcl/features/fpfh_omp.h>
+#include <pcl/features/normal_3d_omp.h>
+#include <pcl/features/rops_estimation.h>
+#include <pcl/features/shot_omp.h>
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/keypoints/iss_3d.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/recognition/cg/geometric_consistency.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/surface/gp3.h>
+#include <pcl/console/print.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <set>
+#include <stdexcept>
+
+#include "engine/core/error.h"
+#include "engine/perception/model_cloud.h"
+
+namespace cairn::perception {
+
+KeypointMethod ParseKeypointMethod(const std::string& name) {
+  if (name == "voxel") return KeypointMethod::kVoxel;
+  if (name == "iss") return KeypointMethod::kIss;
+  throw InputError("keypoint method '" + name + "' is not one of voxel, iss");
+}
+
+DescriptorMethod ParseDescriptorMethod(const std::string& name) {
+  if (name == "fpfh") return DescriptorMethod::kFpfh;
+  if (name == "shot") return DescriptorMethod::kShot;
+  if (name == "rops") return DescriptorMethod::kRops;
+  throw InputError("descriptor '" + name + "' is not one of fpfh, shot, rops");
+}
+
+const char* ToString(KeypointMethod method) { return method == KeypointMethod::kIss ? "iss" : "voxel"; }
+
+const char* ToString(DescriptorMethod method) {
+  switch (method) {
+    case DescriptorMethod::kShot: return "shot";
+    case DescriptorMethod::kRops: return "rops";
+    default: return "fpfh";
+  }
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
+
+using XyzCloud = pcl::PointCloud<pcl::PointXYZ>;
+using NormalCloud = pcl::PointCloud<pcl::Normal>;
+
+XyzCloud::Ptr ToXyz(const std::vector<Eigen::Vector3f>& points) {
+  XyzCloud::Ptr out(new XyzCloud);
+  out->resize(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) (*out)[i].getVector3fMap() = points[i];
+  out->width = static_cast<std::uint32_t>(points.size());
+  out->height = 1;
+  out->is_dense = true;
+  return out;
+}
+
+/// Row-major descriptor matrix.
+struct Descriptors {
+  int dim = 0;
+  std::vector<float> data;
+  std::size_t rows() const { return dim ? data.size() / dim : 0; }
+  const float* row(std::size_t i) const { return data.data() + i * dim; }
+};
+
+/// PCA normals at `radius`, turned towards `viewpoint`, or to agree with
+/// `reference` normals where those are given.
+NormalCloud::Ptr EstimateNormals(const XyzCloud::Ptr& cloud, double radius, int threads,
+                                 const Eigen::Vector3f& viewpoint, const std::vector<Eigen::Vector3f>* reference) {
+  pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> estimation(threads);
+  estimation.setInputCloud(cloud);
+  estimation.setRadiusSearch(radius);
+  estimation.setViewPoint(viewpoint.x(), viewpoint.y(), viewpoint.z());
+  NormalCloud::Ptr normals(new NormalCloud);
+  estimation.compute(*normals);
+  for (std::size_t i = 0; i < normals->size(); ++i) {
+    auto n = (*normals)[i].getNormalVector3fMap();
+    if (!std::isfinite(n.x()) || !std::isfinite(n.y()) || !std::isfinite(n.z())) {
+      // Too few neighbours: fall back to the reference or to the view ray.
+      Eigen::Vector3f fallback = reference ? (*reference)[i] : Eigen::Vector3f(viewpoint - (*cloud)[i].getVector3fMap());
+      if (fallback.norm() < 1e-9f) fallback = Eigen::Vector3f::UnitZ();
+      n = fallback.normalized();
+      (*normals)[i].curvature = 0.0f;
+      continue;
+    }
+    if (reference && n.dot((*reference)[i]) < 0) n = -n;
+  }
+  return normals;
+}
+
+/// Keypoints as indices into `cloud`.
+std::vector<int> ComputeKeypoints(const XyzCloud::Ptr& cloud, const pcl::KdTreeFLANN<pcl::PointXYZ>& tree,
+                                  const DetectorOptions& options) {
+  std::vector<int> indices;
+  if (cloud->empty()) return indices;
+  std::vector<Eigen::Vector3f> seeds;
+  if (options.keypoints == KeypointMethod::kVoxel) {
+    PointCloud points;
+    points.points.reserve(cloud->size());
+    for (const auto& p : *cloud) points.points.push_back(p.getVector3fMap());
+    points.MarkUnorganized();
+    seeds = VoxelDownsample(points, options.keypoint_voxel).points;
+  } else {
+    pcl::ISSKeypoint3D<pcl::PointXYZ, pcl::PointXYZ> iss;
+    pcl::search::KdTree<pcl::PointXYZ>::Ptr search(new pcl::search::KdTree<pcl::PointXYZ>);
+    iss.setSearchMethod(search);
+    iss.setSalientRadius(options.iss_salient_radius);
+    iss.setNonMaxRadius(options.iss_non_max_radius);
+    iss.setThreshold21(0.975);
+    iss.setThreshold32(0.975);
+    iss.setMinNeighbors(5);
+    iss.setNumberOfThreads(options.threads);
+    iss.setInputCloud(cloud);
+    XyzCloud keypoints;
+    iss.compute(keypoints);
+    for (const auto& p : keypoints) seeds.push_back(p.getVector3fMap());
+  }
+  // Snap each seed to the nearest surface point: descriptors are computed at
+  // points of the cloud, with their normals.
+  std::vector<int> nn(1);
+  std::vector<float> d2(1);
+  std::set<int> unique;
+  for (const auto& s : seeds) {
+    pcl::PointXYZ q;
+    q.getVector3fMap() = s;
+    if (tree.nearestKSearch(q, 1, nn, d2) == 1) unique.insert(nn[0]);
+  }
+  indices.assign(unique.begin(), unique.end());
+  return indices;
+}
+
+std::vector<pcl::Vertices> Triangulate(const XyzCloud::Ptr& cloud, const NormalCloud::Ptr& normals, double voxel) {
+  pcl::PointCloud<pcl::PointNormal>::Ptr with_normals(new pcl::PointCloud<pcl::PointNormal>);
+  with_normals->resize(cloud->size());
+  for (std::size_t i = 0; i < cloud->size(); ++i) {
+    (*with_normals)[i].getVector3fMap() = (*cloud)[i].getVector3fMap();
+    (*with_normals)[i].getNormalVector3fMap() = (*normals)[i].getNormalVector3fMap();
+  }
+  pcl::search::KdTree<pcl::PointNormal>::Ptr tree(new pcl::search::KdTree<pcl::PointNormal>);
+  tree->setInputCloud(with_normals);
+  pcl::GreedyProjectionTriangulation<pcl::PointNormal> gp3;
+  gp3.setSearchRadius(3.0 * voxel);
+  gp3.setMu(2.5);
+  gp3.setMaximumNearestNeighbors(60);
+  gp3.setMaximumSurfaceAngle(M_PI / 4);
+  gp3.setMinimumAngle(M_PI / 18);
+  gp3.setMaximumAngle(2 * M_PI / 3);
+  gp3.setNormalConsistency(true);
+  gp3.setInputCloud(with_normals);
+  gp3.setSearchMethod(tree);
+  std::vector<pcl::Vertices> triangles;
+  gp3.reconstruct(triangles);
+  return triangles;
+}
+
+/// Descriptors at `keypoints` (indices into `surface`); `valid` marks rows
+/// PCL could compute (SHOT and RoPS fail where the local frame is undefined).
+Descriptors ComputeDescriptors(const XyzCloud::Ptr& surface, const NormalCloud::Ptr& normals,
+                               const std::vector<int>& keypoints, const DetectorOptions& options,
+                               std::vector<bool>* valid) {
+  Descriptors out;
+  valid->assign(keypoints.size(), false);
+  if (keypoints.empty()) return out;
+  pcl::IndicesPtr indices(new pcl::Indices(keypoints.begin(), keypoints.end()));
+  pcl::search::KdTree<pcl::PointXYZ>::Ptr search(new pcl::search::KdTree<pcl::PointXYZ>);
+  auto store = [&](const auto& features, int dim, auto&& histogram_of) {
+    out.dim = dim;
+    out.data.assign(keypoints.size() * dim, 0.0f);
+    for (std::size_t i = 0; i < features.size() && i < keypoints.size(); ++i) {
+      const float* h = histogram_of(features[i]);
+      bool finite = true;
+      double sum = 0.0;
+      for (int k = 0; k < dim; ++k) {
+        finite = finite && std::isfinite(h[k]);
+        sum += std::abs(h[k]);
+      }
+      if (!finite || sum <= 0.0) continue;
+      std::copy(h, h + dim, out.data.begin() + i * dim);
+      (*valid)[i] = true;
+    }
+  };
+  switch (options.descriptor) {
+    case DescriptorMethod::kFpfh: {
+      pcl::FPFHEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::FPFHSignature33> estimation(options.threads);
+      estimation.setInputCloud(surface);
+      estimation.setIndices(indices);
+      estimation.setInputNormals(normals);
+      estimation.setSearchMethod(search);
+      estimation.setRadiusSearch(options.descriptor_radius);
+      pcl::PointCloud<pcl::FPFHSignature33> features;
+      estimation.compute(features);
+      store(features, 33, [](const pcl::FPFHSignature33& f) { return f.histogram; });
+      break;
+    }
+    case DescriptorMethod::kShot: {
+      pcl::SHOTEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::SHOT352> estimation(options.threads);
+      estimation.setInputCloud(surface);
+      estimation.setIndices(indices);
+      estimation.setInputNormals(normals);
+      estimation.setSearchMethod(search);
+      estimation.setRadiusSearch(options.descriptor_radius);
+      estimation.setLRFRadius(options.descriptor_radius);
+      pcl::PointCloud<pcl::SHOT352> features;
+      estimation.compute(features);
+      store(features, 352, [](const pcl::SHOT352& f) { return f.descriptor; });
+      break;
+    }
+    case DescriptorMethod::kRops: {
+      const std::vector<pcl::Vertices> triangles = Triangulate(surface, normals, options.segmentation.voxel_size);
+      if (triangles.empty()) return out;
+      pcl::ROPSEstimation<pcl::PointXYZ, pcl::Histogram<135>> estimation;
+      estimation.setInputCloud(surface);
+      estimation.setIndices(indices);
+      estimation.setSearchMethod(search);
+      estimation.setRadiusSearch(options.descriptor_radius);
+      estimation.setSupportRadius(static_cast<float>(options.descriptor_radius));
+      estimation.setNumberOfPartitionBins(5);
+      estimation.setNumberOfRotations(3);
+      estimation.setTriangles(triangles);
+      pcl::PointCloud<pcl::Histogram<135>> features;
+      estimation.compute(features);
+      store(features, 135, [](const pcl::Histogram<135>& f) { return f.histogram; });
+      break;
+    }
+  }
+  return out;
+}
+
+struct Model {
+  std::string id;
+  PointCloud surface;  // as given
+  bool prepared = false;
+  // Dense surface (ICP target, explained-point test), with outward normals.
+  XyzCloud::Ptr dense;
+  std::vector<Eigen::Vector3f> dense_normals;
+  pcl::KdTreeFLANN<pcl::PointXYZ> dense_tree;
+  // Working-resolution surface (features, model inlier ratio).
+  XyzCloud::Ptr cloud;
+  NormalCloud::Ptr normals;
+  // Keypoints (with a valid descriptor) and their descriptors.
+  XyzCloud::Ptr keypoints;
+  Descriptors descriptors;
+  Eigen::AlignedBox3f box;  // of the dense surface, model frame
+};
+
+struct Hypothesis {
+  int model = -1;
+  Eigen::Isometry3d object_in_scene = Eigen::Isometry3d::Identity();  // T_CO
+  double quick_score = 0.0;
+};
+
+struct Verified {
+  int model = -1;
+  Detection detection;
+  int inliers = 0;  // explained segment points: the ranking score
+};
+
+struct Segment {
+  std::vector<int> points;     // indices into objects
+  std::vector<int> keypoints;  // indices into the scene keypoint list
+  bool evaluated = false;
+  std::vector<Verified> candidates;  // verified, best first
+};
+
+}  // namespace
+
+struct Detector::Impl {
+  DetectorOptions options;
+  std::vector<Model> models;
+  bool prepared = false;
+  // The descriptor database of all models: row r belongs to model owner[r].first, keypoint owner[r].second.
+  std::vector<std::pair<int, int>> owner;
+  std::vector<float> database;
+  std::unique_ptr<flann::Index<flann::L2<float>>> index;
+  int dim = 0;
+
+  void PrepareModel(Model& model) {
+    const double voxel = options.segmentation.voxel_size;
+    const PointCloud dense = VoxelDownsample(model.surface, voxel * 0.5);
+    model.dense = ToXyz(dense.points);
+    model.dense_tree.setInputCloud(model.dense);
+    const PointCloud coarse = VoxelDownsample(model.surface, voxel);
+    model.cloud = ToXyz(coarse.points);
+    Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
+    for (const auto& p : coarse.points) centroid += p;
+    centroid /= static_cast<float>(std::max<std::size_t>(1, coarse.size()));
+    // Outward normals: from the given ones where the surface came with
+    // normals, else pointing away from the centroid (fine for stones).
+    std::vector<Eigen::Vector3f> reference = coarse.normals;
+    if (!coarse.has_normals()) {
+      reference.clear();
+      for (const auto& p : coarse.points) reference.push_back((p - centroid).normalized());
+    }
+    // A viewpoint far away is never used where a reference exists.
+    model.normals = EstimateNormals(model.cloud, options.normal_radius, options.threads, centroid, &reference);
+    if (dense.has_normals()) {
+      model.dense_normals = dense.normals;
+    } else {
+      std::vector<Eigen::Vector3f> dense_reference;
+      for (const auto& p : dense.points) dense_reference.push_back((p - centroid).normalized());
+      NormalCloud::Ptr n = EstimateNormals(model.dense, options.normal_radius, options.threads, centroid, &dense_reference);
+      model.dense_normals.clear();
+      for (const auto& q : *n) model.dense_normals.push_back(q.getNormalVector3fMap());
+    }
+    model.box = Eigen::AlignedBox3f();
+    for (const auto& p : dense.points) model.box.extend(p);
+
+    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+    tree.setInputCloud(model.cloud);
+    const std::vector<int> keypoints = ComputeKeypoints(model.cloud, tree, options);
+    std::vector<bool> valid;
+    const Descriptors all = ComputeDescriptors(model.cloud, model.normals, keypoints, options, &valid);
+    model.keypoints.reset(new XyzCloud);
+    model.descriptors.dim = all.dim;
+    for (std::size_t i = 0; i < keypoints.size(); ++i) {
+      if (!valid[i]) continue;
+      model.keypoints->push_back((*model.cloud)[keypoints[i]]);
+      model.descriptors.data.insert(model.descriptors.data.end(), all.row(i), all.row(i) + all.dim);
+    }
+    model.prepared = true;
+  }
+
+  void Prepare() {
+    if (prepared) return;
+    for (Model& model : models) {
+      if (!model.prepared) PrepareModel(model);
+    }
+    owner.clear();
+    database.clear();
+    dim = 0;
+    for (std::size_t m = 0; m < models.size(); ++m) {
+      const Descriptors& d = models[m].descriptors;
+      if (d.rows() == 0) continue;
+      dim = d.dim;
+      for (std::size_t r = 0; r < d.rows(); ++r) owner.emplace_back(static_cast<int>(m), static_cast<int>(r));
+      database.insert(database.end(), d.data.begin(), d.data.end());
+    }
+    index.reset();
+    if (!owner.empty()) {
+      flann::Matrix<float> matrix(database.data(), owner.size(), dim);
+      flann::seed_random(static_cast<unsigned>(options.seed));
+      index = std::make_unique<flann::Index<flann::L2<float>>>(matrix, flann::KDTreeIndexParams(4));
+      index->buildIndex();
+    }
+    prepared = true;
+  }
+
+  // ---- per scene ----
+  PointCloud objects;
+  XyzCloud::Ptr objects_xyz;
+  NormalCloud::Ptr objects_normals;
+  pcl::KdTreeFLANN<pcl::PointXYZ> objects_tree;
+  std::vector<int> scene_keypoints;  // indices into objects
+  Descriptors scene_descriptors;
+  std::vector<bool> scene_valid;
+
+  /// ICP (point-to-plane) of the segment's points onto the model; returns T_CO.
+  Eigen::Isometry3d Refine(const std::vector<int>& points, const Model& model, Eigen::Isometry3d object_in_scene) const {
+    // Use at most ~800 points, spread evenly over the segment, for speed.
+    const std::size_t stride = std::max<std::size_t>(1, points.size() / 800);
+    Eigen::Isometry3d scene_to_model = object_in_scene.inverse();
+    std::vector<int> nn(1);
+    std::vector<float> d2(1);
+    const double stages[3] = {options.icp_max_distance, options.icp_max_distance * 0.5, options.icp_max_distance * 0.3};
+    const int per_stage = std::max(1, options.icp_iterations / 3);
+    for (double max_distance : stages) {
+      const float max_d2 = static_cast<float>(max_distance * max_distance);
+      for (int iteration = 0; iteration < per_stage; ++iteration) {
+        Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+        Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+        int used = 0;
+        for (std::size_t k = 0; k < points.size(); k += stride) {
+          const Eigen::Vector3d q = scene_to_model * objects.points[points[k]].cast<double>();
+          pcl::PointXYZ query;
+          query.getVector3fMap() = q.cast<float>();
+          if (model.dense_tree.nearestKSearch(query, 1, nn, d2) != 1 || d2[0] > max_d2) continue;
+          const Eigen::Vector3d n = model.dense_normals[nn[0]].cast<double>();
+          const Eigen::Vector3d m = (*model.dense)[nn[0]].getVector3fMap().cast<double>();
+          const double r = n.dot(q - m);
+          Eigen::Matrix<double, 6, 1> j;
+          j.head<3>() = q.cross(n);
+          j.tail<3>() = n;
+          a.noalias() += j * j.transpose();
+          b.noalias() += j * r;
+          ++used;
+        }
+        if (used < 12) return scene_to_model.inverse();
+        const Eigen::Matrix<double, 6, 1> x = a.ldlt().solve(-b);
+        if (!x.allFinite()) return scene_to_model.inverse();
+        Eigen::Isometry3d delta = Eigen::Isometry3d::Identity();
+        const double angle = x.head<3>().norm();
+        if (angle > 1e-12) delta.linear() = Eigen::AngleAxisd(angle, x.head<3>() / angle).toRotationMatrix();
+        delta.translation() = x.tail<3>();
+        scene_to_model = delta * scene_to_model;
+        if (angle < 1e-5 && x.tail<3>().norm() < 1e-6) break;
+      }
+    }
+    Eigen::Isometry3d result = scene_to_model.inverse();
+    result.linear() = Eigen::Quaterniond(result.linear()).normalized().toRotationMatrix();
+    return result;
+  }
+
+  /// Fitness, RMSE and inlier ratio of the model at `object_in_scene` for the segment.
+  Verified Evaluate(const std::vector<int>& points, int model_index, const Eigen::Isometry3d& object_in_scene) const {
+    const Model& model = models[model_index];
+    Verified v;
+    v.model = model_index;
+    v.detection.stone_id = model.id;
+    v.detection.pose = object_in_scene;
+    const double inlier = options.inlier_distance;
+    const Eigen::Isometry3d scene_to_model = object_in_scene.inverse();
+    Eigen::AlignedBox3f region = model.box;
+    const float margin = static_cast<float>(options.segmentation.voxel_size);
+    region.min().array() -= margin;
+    region.max().array() += margin;
+    std::vector<int> nn(1);
+    std::vector<float> d2(1);
+    int in_region = 0, inliers = 0;
+    double sum2 = 0.0;
+    for (int index : points) {
+      const Eigen::Vector3f q = (scene_to_model * objects.points[index].cast<double>()).cast<float>();
+      if (!region.contains(q)) continue;
+      ++in_region;
+      pcl::PointXYZ query;
+      query.getVector3fMap() = q;
+      if (model.dense_tree.nearestKSearch(query, 1, nn, d2) != 1) continue;
+      if (d2[0] <= inlier * inlier) {
+        ++inliers;
+        sum2 += d2[0];
+      }
+    }
+    v.inliers = inliers;
+    v.detection.fitness = in_region > 0 ? static_cast<double>(inliers) / in_region : 0.0;
+    v.detection.inlier_rmse = inliers > 0 ? std::sqrt(sum2 / inliers) : 0.0;
+    // The paper's verification: the share of the model that the scene shows.
+    // A model point counts when the scene has a point within the working
+    // resolution of it and its distance along the scene normal is an inlier.
+    const Eigen::Isometry3f to_scene = object_in_scene.cast<float>();
+    const float near2 = static_cast<float>(std::pow(1.5 * options.segmentation.voxel_size, 2));
+    int explained = 0;
+    for (const auto& p : *model.cloud) {
+      pcl::PointXYZ query;
+      query.getVector3fMap() = to_scene * p.getVector3fMap();
+      if (objects_tree.nearestKSearch(query, 1, nn, d2) != 1 || d2[0] > near2) continue;
+      const Eigen::Vector3f n = (*objects_normals)[nn[0]].getNormalVector3fMap();
+      if (std::abs(n.dot(query.getVector3fMap() - objects.points[nn[0]])) <= inlier) ++explained;
+    }
+    v.detection.inlier_ratio = model.cloud->empty() ? 0.0 : static_cast<double>(explained) / model.cloud->size();
+    return v;
+  }
+
+  bool Accept(const Verified& v) const {
+    return v.detection.inlier_ratio >= options.min_inlier_ratio && v.detection.fitness >= options.min_fitness &&
+           v.detection.inlier_rmse <= options.max_rmse && v.inliers >= options.segmentation.min_cluster_points;
+  }
+
+  /// Matching, grouping, ICP and verification of one segment against the
+  /// models not yet found.
+  void EvaluateSegment(Segment& segment, const std::vector<bool>& used, DetectionTimings& timings) const {
+    segment.evaluated = true;
+    segment.candidates.clear();
+    if (!index || segment.keypoints.empty()) return;
+    auto start = Clock::now();
+    // Descriptor-space nearest neighbours of each keypoint over all models.
+    const int k = std::max(1, options.neighbours);
+    std::vector<float> queries;
+    std::vector<int> query_keypoint;
+    for (int kp : segment.keypoints) {
+      if (!scene_valid[kp]) continue;
+      queries.insert(queries.end(), scene_descriptors.row(kp), scene_descriptors.row(kp) + dim);
+      query_keypoint.push_back(kp);
+    }
+    if (query_keypoint.empty()) return;
+    std::vector<int> nn_index(query_keypoint.size() * k);
+    std::vector<float> nn_dist(query_keypoint.size() * k);
+    flann::Matrix<float> query_matrix(queries.data(), query_keypoint.size(), dim);
+    flann::Matrix<int> index_matrix(nn_index.data(), query_keypoint.size(), k);
+    flann::Matrix<float> dist_matrix(nn_dist.data(), query_keypoint.size(), k);
+    flann::SearchParams params(128);
+    params.cores = 1;
+    index->knnSearch(query_matrix, index_matrix, dist_matrix, k, params);
+
+    // Scene keypoints of this segment as a cloud; correspondences per model.
+    XyzCloud::Ptr scene_kp(new XyzCloud);
+    for (int kp : query_keypoint) scene_kp->push_back((*objects_xyz)[scene_keypoints[kp]]);
+    std::map<int, pcl::CorrespondencesPtr> per_model;
+    for (std::size_t q = 0; q < query_keypoint.size(); ++q) {
+      for (int j = 0; j < k; ++j) {
+        const int row = nn_index[q * k + j];
+        if (row < 0 || row >= static_cast<int>(owner.size())) continue;
+        const int m = owner[row].first;
+        if (used[m]) continue;
+        auto& list = per_model[m];
+        if (!list) list.reset(new pcl::Correspondences);
+        list->emplace_back(owner[row].second, static_cast<int>(q), nn_dist[q * k + j]);
+      }
+    }
+    std::vector<std::pair<int, int>> votes;  // (count, model)
+    for (const auto& entry : per_model) votes.emplace_back(static_cast<int>(entry.second->size()), entry.first);
+    std::sort(votes.begin(), votes.end(), [](const auto& a, const auto& b) {
+      return a.first != b.first ? a.first > b.first : a.second < b.second;
+    });
+    if (static_cast<int>(votes.size()) > options.candidate_models) votes.resize(options.candidate_models);
+
+    // Geometric consistency grouping → transforms; rank them by how many of
+    // the segment's keypoints land near the model.
+    std::vector<Hypothesis> hypotheses;
+    std::vector<int> nn(1);
+    std::vector<float> d2(1);
+    const float quick2 = static_cast<float>(std::pow(options.icp_max_distance * 0.5, 2));
+    for (const auto& vote : votes) {
+      const Model& model = models[vote.second];
+      pcl::GeometricConsistencyGrouping<pcl::PointXYZ, pcl::PointXYZ> grouping;
+      grouping.setGCSize(options.gc_size);
+      grouping.setGCThreshold(options.gc_threshold);
+      grouping.setInputCloud(model.keypoints);
+      grouping.setSceneCloud(scene_kp);
+      grouping.setModelSceneCorrespondences(per_model[vote.second]);
+      std::vector<Eigen::Matrix4f, Eigen::aligned_allocator<Eigen::Matrix4f>> transforms;
+      std::vector<pcl::Correspondences> groups;
+      grouping.recognize(transforms, groups);
+      for (std::size_t g = 0; g < transforms.size(); ++g) {
+        if (groups[g].size() < 3 || !transforms[g].allFinite()) continue;
+        Hypothesis h;
+        h.model = vote.second;
+        h.object_in_scene.matrix() = transforms[g].cast<double>();
+        const Eigen::Isometry3d scene_to_model = h.object_in_scene.inverse();
+        int close = 0;
+        for (const auto& p : *scene_kp) {
+          pcl::PointXYZ query;
+          query.getVector3fMap() = (scene_to_model * p.getVector3fMap().cast<double>()).cast<float>();
+          if (model.dense_tree.nearestKSearch(query, 1, nn, d2) == 1 && d2[0] <= quick2) ++close;
+        }
+        h.quick_score = close;
+        hypotheses.push_back(h);
+      }
+    }
+    std::stable_sort(hypotheses.begin(), hypotheses.end(),
+                     [](const Hypothesis& a, const Hypothesis& b) { return a.quick_score > b.quick_score; });
+    if (static_cast<int>(hypotheses.size()) > options.hypotheses) hypotheses.resize(options.hypotheses);
+    timings.matching += Seconds(start);
+
+    // The b best: ICP, then verification.
+    start = Clock::now();
+    std::vector<Verified> verified(hypotheses.size());
+#pragma omp parallel for num_threads(std::max(1, options.threads)) schedule(dynamic)
+    for (int h = 0; h < static_cast<int>(hypotheses.size()); ++h) {
+      const Model& model = models[hypotheses[h].model];
+      const Eigen::Isometry3d refined = Refine(segment.points, model, hypotheses[h].object_in_scene);
+      verified[h] = Evaluate(segment.points, hypotheses[h].model, refined);
+    }
+    for (const Verified& v : verified) {
+      if (Accept(v)) segment.candidates.push_back(v);
+    }
+    std::stable_sort(segment.candidates.begin(), segment.candidates.end(),
+                     [](const Verified& a, const Verified& b) { return a.inliers > b.inliers; });
+    timings.refinement += Seconds(start);
+  }
+
+  DetectionResult Detect(const PointCloud& scene) {
+    const auto start = Clock::now();
+    Prepare();
+    DetectionResult result;
+    auto stage = Clock::now();
+    // Work in the sensor frame's coordinates as given; the sensor origin is the viewpoint.
+    SceneSegments segmented = SegmentScene(scene, options.segmentation, options.seed);
+    objects = std::move(segmented.objects);
+    result.timings.segmentation = Seconds(stage);
+    result.segments = static_cast<int>(segmented.clusters.size());
+    if (objects.empty() || models.empty()) {
+      result.timings.total = Seconds(start);
+      return result;
+    }
+
+    stage = Clock::now();
+    objects_xyz = ToXyz(objects.points);
+    objects_tree.setInputCloud(objects_xyz);
+    objects_normals = EstimateNormals(objects_xyz, options.normal_radius, options.threads,
+                                      scene.sensor_pose.translation().cast<float>(), nullptr);
+    scene_keypoints = ComputeKeypoints(objects_xyz, objects_tree, options);
+    scene_descriptors = ComputeDescriptors(objects_xyz, objects_normals, scene_keypoints, options, &scene_valid);
+    if (scene_descriptors.rows() > 0 && scene_descriptors.dim != dim) scene_valid.assign(scene_keypoints.size(), false);
+    result.timings.features = Seconds(stage);
+
+    // Segments and their keypoints.
+    std::vector<int> cluster_of(objects.size(), -1);
+    std::vector<Segment> segments(segmented.clusters.size());
+    for (std::size_t c = 0; c < segmented.clusters.size(); ++c) {
+      segments[c].points = segmented.clusters[c];
+      for (int i : segmented.clusters[c]) cluster_of[i] = static_cast<int>(c);
+    }
+    for (std::size_t kp = 0; kp < scene_keypoints.size(); ++kp) {
+      const int c = cluster_of[scene_keypoints[kp]];
+      if (c >= 0) segments[c].keypoints.push_back(static_cast<int>(kp));
+    }
+    std::vector<int> keypoint_at(objects.size(), -1);
+    for (std::size_t kp = 0; kp < scene_keypoints.size(); ++kp) keypoint_at[scene_keypoints[kp]] = static_cast<int>(kp);
+
+    std::vector<bool> used(models.size(), false);
+    std::vector<std::pair<int, int>> nn_found;
+    for (int round = 0; round < static_cast<int>(models.size()) + 16; ++round) {
+      for (Segment& segment : segments) {
+        if (!segment.evaluated) EvaluateSegment(segment, used, result.timings);
+      }
+      // The best verified hypothesis over all segments.
+      int best_segment = -1;
+      for (std::size_t s = 0; s < segments.size(); ++s) {
+        if (segments[s].candidates.empty()) continue;
+        if (best_segment < 0 || segments[s].candidates[0].inliers > segments[best_segment].candidates[0].inliers) {
+          best_segment = static_cast<int>(s);
+        }
+      }
+      if (best_segment < 0) break;
+      Verified accepted = segments[best_segment].candidates[0];
+      accepted.detection.segment = best_segment;
+      used[accepted.model] = true;
+      result.detections.push_back(accepted.detection);
+
+      // Remove the points the stone explains; what is left of the segment is
+      // split again and searched for further stones.
+      auto refine_start = Clock::now();
+      const Model& model = models[accepted.model];
+      const Eigen::Isometry3d scene_to_model = accepted.detection.pose.inverse();
+      const float remove2 = static_cast<float>(std::pow(2.0 * options.inlier_distance, 2));
+      std::vector<int> nn(1);
+      std::vector<float> d2(1);
+      PointCloud rest;
+      std::vector<int> rest_index;
+      for (int index : segments[best_segment].points) {
+        pcl::PointXYZ query;
+        query.getVector3fMap() = (scene_to_model * objects.points[index].cast<double>()).cast<float>();
+        if (model.dense_tree.nearestKSearch(query, 1, nn, d2) == 1 && d2[0] <= remove2) continue;
+        rest.points.push_back(objects.points[index]);
+        rest_index.push_back(index);
+      }
+      rest.MarkUnorganized();
+      segments[best_segment].points.clear();
+      segments[best_segment].keypoints.clear();
+      segments[best_segment].candidates.clear();
+      for (const auto& cluster : EuclideanClusters(rest, options.segmentation.cluster_tolerance,
+                                                   options.segmentation.min_cluster_points)) {
+        Segment part;
+        for (int i : cluster) {
+          part.points.push_back(rest_index[i]);
+          if (keypoint_at[rest_index[i]] >= 0) part.keypoints.push_back(keypoint_at[rest_index[i]]);
+        }
+        segments.push_back(std::move(part));
+      }
+      // Other segments drop hypotheses of the stone just found; one left
+      // without any is searched again among the remaining stones.
+      for (Segment& segment : segments) {
+        if (!segment.evaluated || segment.candidates.empty()) continue;
+        const std::size_t before = segment.candidates.size();
+        segment.candidates.erase(std::remove_if(segment.candidates.begin(), segment.candidates.end(),
+                                                [&](const Verified& v) { return used[v.model]; }),
+                                 segment.candidates.end());
+        if (segment.candidates.empty() && before > 0) segment.evaluated = false;
+      }
+      result.timings.refinement += Seconds(refine_start);
+    }
+    result.timings.total = Seconds(start);
+    return result;
+  }
+};
+
+Detector::Detector(const DetectorOptions& options) : impl_(std::make_unique<Impl>()) {
+  impl_->options = options;
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+}
+Detector::~Detector() = default;
+Detector::Detector(Detector&&) noexcept = default;
+Detector& Detector::operator=(Detector&&) noexcept = default;
+
+void Detector::AddModel(const std::string& id, const PointCloud& surface_points) {
+  const PointCloud finite = RemoveNonFinite(surface_points);
+  if (finite.empty()) throw std::invalid_argument("Detector::AddModel: model '" + id + "' has no points");
+  for (const Model& m : impl_->models) {
+    if (m.id == id) throw std::invalid_argument("Detector::AddModel: model '" + id + "' added twice");
+  }
+  Model model;
+  model.id = id;
+  model.surface = finite;
+  impl_->models.push_back(std::move(model));
+  impl_->prepared = false;
+}
+
+void Detector::AddModel(const std::string& id, const geometry::TriangleMesh& mesh) {
+  // Dense enough that the working-resolution voxels are all filled.
+  AddModel(id, SampleSurfaceWithSpacing(mesh, impl_->options.segmentation.voxel_size * 0.3, impl_->options.seed));
+}
+
+void Detector::Prepare() { impl_->Prepare(); }
+std::size_t Detector::model_count() const { return impl_->models.size(); }
+const DetectorOptions& Detector::options() const { return impl_->options; }
+DetectionResult Detector::Detect(const PointCloud& scene) { return impl_->Detect(scene); }
+
+}  // namespace cairn::perception

@@ -1,0 +1,124 @@
+#pragma once
+
+// The object detection of the paper's Section III (Furrer et al. 2017), on
+// PCL: keypoints → local descriptors → kd-tree matching in descriptor space →
+// geometric-consistency grouping → the b best hypotheses refined with ICP →
+// verification by the model's inlier ratio → the best ICP score wins.
+// For speed the scene is segmented first (table plane, Euclidean clusters)
+// and each segment is matched against every model, whose keypoints and
+// descriptors are computed once (Prepare) and reused for every scene.
+// Plain Eigen interface; PCL lives in detector.cc.
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/geometry/triangle_mesh.h"
+#include "engine/perception/point_cloud.h"
+#include "engine/perception/segmentation.h"
+
+namespace cairn::perception {
+
+enum class KeypointMethod {
+  kVoxel,  ///< uniform subsampling of the surface on a voxel grid
+  kIss,    ///< Intrinsic Shape Signatures (Zhong 2009; PCL's ISSKeypoint3D)
+};
+
+enum class DescriptorMethod {
+  kFpfh,  ///< Fast Point Feature Histograms, 33 bins (Rusu 2009)
+  kShot,  ///< Signature of Histograms of OrienTations, 352 bins (Tombari 2010)
+  kRops,  ///< Rotational Projection Statistics, 135 bins (Guo 2013); needs a triangulation
+};
+
+/// "voxel" / "iss", "fpfh" / "shot" / "rops". @throws cairn::InputError for other names.
+KeypointMethod ParseKeypointMethod(const std::string& name);
+DescriptorMethod ParseDescriptorMethod(const std::string& name);
+const char* ToString(KeypointMethod method);
+const char* ToString(DescriptorMethod method);
+
+struct DetectorOptions {
+  KeypointMethod keypoints = KeypointMethod::kVoxel;
+  DescriptorMethod descriptor = DescriptorMethod::kFpfh;
+  SegmentationOptions segmentation;  ///< its voxel_size is the working resolution of scene and models
+
+  double normal_radius = 0.010;      ///< normal estimation, m
+  double keypoint_voxel = 0.008;     ///< kVoxel: keypoint spacing, m
+  double iss_salient_radius = 0.020; ///< kIss, m (≈ 5 voxels)
+  double iss_non_max_radius = 0.012; ///< kIss, m
+  double descriptor_radius = 0.030;  ///< support of FPFH / SHOT / RoPS, m
+  int neighbours = 3;                ///< descriptor-space nearest neighbours per scene keypoint
+  int candidate_models = 6;          ///< models per segment that go on to grouping, by descriptor votes
+
+  double gc_size = 0.008;            ///< geometric-consistency tolerance, m
+  int gc_threshold = 5;              ///< minimum correspondences of a consistent group
+  int hypotheses = 3;                ///< b: best hypotheses per segment refined with ICP
+
+  int icp_iterations = 30;
+  double icp_max_distance = 0.010;   ///< first ICP stage; the second halves it, m
+  double inlier_distance = 0.004;    ///< a point is explained within this distance, m
+  double min_inlier_ratio = 0.20;    ///< verification: share of model points explained (paper: 20 %)
+  double min_fitness = 0.50;         ///< share of the segment's points explained by the model
+  double max_rmse = 0.0025;          ///< inlier RMSE above this rejects a hypothesis, m
+
+  int threads = 2;                   ///< OpenMP threads for normals and descriptors
+  std::uint64_t seed = 1;
+};
+
+/// One detected stone, Open3D's registration-result style.
+struct Detection {
+  std::string stone_id;
+  /// T_CO: the stone's mesh-file frame in the scene cloud's frame (metres).
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  double fitness = 0.0;       ///< share of the segment's points within inlier_distance of the model
+  double inlier_rmse = 0.0;   ///< RMS distance of those inliers, m
+  double inlier_ratio = 0.0;  ///< share of the model's points within inlier_distance of the scene
+  int segment = -1;           ///< index of the scene segment it was found in
+};
+
+/// Time spent per stage of one Detect call, seconds.
+struct DetectionTimings {
+  double segmentation = 0.0;
+  double features = 0.0;
+  double matching = 0.0;   ///< descriptor matching + geometric consistency
+  double refinement = 0.0; ///< ICP + verification
+  double total = 0.0;
+};
+
+struct DetectionResult {
+  std::vector<Detection> detections;  ///< best first; each stone at most once
+  DetectionTimings timings;
+  int segments = 0;
+};
+
+class Detector {
+ public:
+  explicit Detector(const DetectorOptions& options = {});
+  ~Detector();
+  Detector(Detector&&) noexcept;
+  Detector& operator=(Detector&&) noexcept;
+
+  /// Adds a model by its surface points in the model's (mesh-file) frame,
+  /// with outward normals when known; `mesh`, when given, gives the normals'
+  /// orientation. Models are processed lazily (or by Prepare).
+  /// @throws std::invalid_argument for an empty cloud or a repeated id.
+  void AddModel(const std::string& id, const PointCloud& surface_points);
+  /// Adds a model sampled from the full mesh (uniform area-weighted sampling).
+  void AddModel(const std::string& id, const geometry::TriangleMesh& mesh);
+
+  /// Computes every model's keypoints and descriptors now (else on the first Detect).
+  void Prepare();
+  std::size_t model_count() const;
+  const DetectorOptions& options() const;
+
+  /// Finds the models in `scene` (a cloud in the camera frame, organized or
+  /// not, NaN allowed). Thread-compatible: one Detect at a time per Detector.
+  DetectionResult Detect(const PointCloud& scene);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cairn::perception
