@@ -190,6 +190,7 @@ json PlanToJson(const Plan& plan) {
                    {"stone_id", p.stone_id},
                    {"status", ToString(p.status)},
                    {"pose", PoseToJson(p.pose)},
+                   {"settled_pose", PoseToJson(p.settled_pose)},
                    {"supported_by", p.supported_by},
                    {"restart", p.restart},
                    {"cost", CostToJson(p.cost)},
@@ -263,6 +264,7 @@ Plan PlanFromJson(const json& j, const std::string& source) {
       throw InputError(where + ": " + error.what());
     }
     p.pose = PoseFromJson(Member(pj, "pose", where), where + ".pose");
+    p.settled_pose = PoseFromJson(Member(pj, "settled_pose", where), where + ".settled_pose");
     p.supported_by = Text(pj, "supported_by", where);
     p.restart = static_cast<int>(Integer(pj, "restart", where));
     p.cost = CostFromJson(Member(pj, "cost", where), where + ".cost");

@@ -62,6 +62,9 @@ struct Placement {
   /// Pose of the stone's mesh-file frame in the world, metres: load the mesh
   /// file, scale it by unit_scale, apply this pose.
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  /// Pose of the mesh-file frame once the stack settled under gravity (what
+  /// the next step was planned on and the tower's final state).
+  Eigen::Isometry3d settled_pose = Eigen::Isometry3d::Identity();
   PlacementStatus status = PlacementStatus::kProposed;
   std::string supported_by;  ///< stone id below, or "ground"
   int restart = 0;           ///< which random restart won

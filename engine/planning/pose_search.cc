@@ -1,0 +1,532 @@
+#include "engine/planning/pose_search.h"
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <stdexcept>
+
+#include "engine/core/error.h"
+#include "engine/planning/random.h"
+#include "engine/stones/stone.h"
+
+namespace cairn::planning {
+
+using physics::BodyId;
+using physics::World;
+
+namespace {
+
+// The thrust line: gravity's direction. `kUp` is against it.
+const Eigen::Vector3d kThrust(0.0, 0.0, -1.0);
+const Eigen::Vector3d kUp(0.0, 0.0, 1.0);
+
+physics::BodyState StateAt(const physics::BodyState& base, const Eigen::Isometry3d& body_pose) {
+  physics::BodyState s = base;
+  const Eigen::Matrix3d r = body_pose.rotation();
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) s.transform[3 * i + j] = r(i, j);
+    s.transform[9 + i] = body_pose.translation()[i];
+    s.linear_velocity[i] = 0.0;
+    s.angular_velocity[i] = 0.0;
+  }
+  return s;
+}
+
+double Tilt(const Eigen::Vector3d& normal) {
+  return std::acos(std::clamp(std::abs(normal.dot(kUp)), 0.0, 1.0));
+}
+
+Eigen::Vector3d Horizontal(const Eigen::Vector3d& v) {
+  return v - v.dot(kUp) * kUp;
+}
+
+Eigen::Isometry3d RotateAboutPoint(const Eigen::Isometry3d& pose, const Eigen::Vector3d& axis,
+                                   double angle, const Eigen::Vector3d& point) {
+  if (angle == 0.0 || axis.squaredNorm() == 0.0) return pose;
+  Eigen::Isometry3d rotation = Eigen::Isometry3d::Identity();
+  rotation.linear() = Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
+  Eigen::Isometry3d about = Eigen::Isometry3d::Identity();
+  about.translation() = point;
+  Eigen::Isometry3d result = about * rotation * about.inverse() * pose;
+  // Keep the rotation orthonormal after many compositions.
+  result.linear() = Eigen::Quaterniond(result.rotation()).normalized().toRotationMatrix();
+  return result;
+}
+
+}  // namespace
+
+const char* ToString(Rejection rejection) {
+  switch (rejection) {
+    case Rejection::kNone:
+      return "none";
+    case Rejection::kComOutsideSupportBelow:
+      return "com_outside_support_below";
+    case Rejection::kComOutsideOwnSupport:
+      return "com_outside_own_support";
+    case Rejection::kNoContact:
+      return "no_contact";
+    case Rejection::kKineticEnergy:
+      return "kinetic_energy";
+    case Rejection::kSmallSupport:
+      return "small_support";
+    case Rejection::kTouchesOther:
+      return "touches_other";
+  }
+  return "none";
+}
+
+// -------------------------------------------------------------- context ----
+
+PlanningContext::PlanningContext(std::vector<const stones::Stone*> pool,
+                                 const PlannerParameters& parameters)
+    : pool_(std::move(pool)), parameters_(parameters) {
+  parameters_.Validate();
+  for (const stones::Stone* stone : pool_) {
+    if (stone == nullptr) throw InputError("planning: null stone in the pool");
+    if (stone->status == stones::StoneStatus::kRefused) {
+      throw InputError("stone '" + stone->id + "': refused by the library (" + stone->refusal +
+                       ")");
+    }
+    try {
+      models_.push_back(physics::StoneBodyModel::FromStone(*stone, parameters_.collision_margin));
+    } catch (const std::invalid_argument& error) {
+      throw InputError(std::string(error.what()));
+    }
+  }
+}
+
+physics::WorldOptions PlanningContext::world_options() const {
+  physics::WorldOptions options;
+  options.time_step = parameters_.time_step;
+  options.collision_margin = parameters_.collision_margin;
+  options.ground.friction = parameters_.friction;
+  options.ground.restitution = parameters_.restitution;
+  return options;
+}
+
+physics::Material PlanningContext::material() const {
+  return physics::Material{parameters_.friction, parameters_.restitution};
+}
+
+namespace {
+
+// Adds the stack's stones to `world` (ids 0..n-1, in stack order).
+void AddStack(World& world, const PlanningContext& context, const StackState& stack) {
+  for (const StackStone& s : stack.stones) {
+    world.AddStone(context.model(s.pool_index), s.mesh_pose, context.material());
+  }
+}
+
+}  // namespace
+
+// ------------------------------------------------------------ evaluator ----
+
+struct PoseEvaluator::Impl {
+  const PlanningContext& context;
+  const PlannerParameters& p;
+  const StackState& stack;
+  int stone_index;
+  World world;
+  BodyId candidate = 0;
+  BodyId below = physics::kGround;
+  physics::WorldState base;  // stack immobile, candidate mobile (pose overwritten per search)
+  geometry::SupportPolygon support_below;  // S_j (area 0 for the ground: no check)
+  bool check_support_below = false;
+  Eigen::Vector3d base_point = Eigen::Vector3d::Zero();  // C_j
+  Eigen::Vector3d base_normal = kUp;                     // n_j
+  Eigen::Vector3d below_com = Eigen::Vector3d::Zero();
+  double stack_top = 0.0;  // highest stack point above C_j along n_j
+  double radius = 0.0;     // largest distance of a collision point from the CoM
+  int evaluations = 0;
+
+  Impl(const PlanningContext& c, const StackState& s, int index)
+      : context(c), p(c.parameters()), stack(s), stone_index(index), world(c.world_options()) {
+    if (index < 0 || index >= c.pool_size()) {
+      throw std::out_of_range("PoseEvaluator: stone index " + std::to_string(index));
+    }
+    AddStack(world, context, stack);
+    for (BodyId id = 0; id < world.body_count(); ++id) world.SetMobile(id, false);
+    candidate =
+        world.AddStone(context.model(index), Eigen::Isometry3d::Identity(), context.material());
+    base = world.SaveState();
+    for (const auto& point : context.model(index)->body_points()) {
+      radius = std::max(radius, point.norm());
+    }
+    if (!stack.stones.empty()) {
+      const StackStone& top = stack.stones.back();
+      below = static_cast<BodyId>(stack.stones.size() - 1);
+      support_below = top.support;
+      check_support_below = support_below.area > 0.0;
+      base_point = top.support.centroid;
+      base_normal = top.support.normal;
+      below_com = world.CenterOfMass(below);
+    }
+    stack_top = 0.0;
+    for (BodyId id = 0; id < candidate; ++id) {
+      for (const auto& q : world.WorldPoints(id)) {
+        stack_top = std::max(stack_top, (q - base_point).dot(base_normal));
+      }
+    }
+  }
+
+  // The CoM position that puts the candidate, in orientation `rotation`,
+  // `clearance` above the stack along n_j over `point`.
+  Eigen::Isometry3d DropPose(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& point) const {
+    double lowest = 0.0;
+    for (const auto& b : context.model(stone_index)->body_points()) {
+      lowest = std::min(lowest, (rotation * b).dot(base_normal));
+    }
+    Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
+    body.linear() = rotation;
+    body.translation() = point + base_normal * (stack_top - lowest + p.clearance);
+    return body;
+  }
+
+  CandidateOutcome Evaluate(const Eigen::Isometry3d& initial_body_pose) {
+    ++evaluations;
+    CandidateOutcome out;
+    out.stone_index = stone_index;
+    const long long steps_before = world.steps_taken();
+
+    // ---- Alg. 1: valid pose search, stack immobile ----
+    physics::WorldState start = base;
+    start.bodies[static_cast<size_t>(candidate)] =
+        StateAt(base.bodies[static_cast<size_t>(candidate)], initial_body_pose);
+    world.RestoreState(start);
+    const double weight_free_force = p.attraction_force;
+    world.SetAppliedForce(candidate, weight_free_force * kThrust);
+    Rejection rejection = Rejection::kNoContact;
+    int contacts_below = 0;
+    for (int step = 0; step < p.max_search_steps; ++step) {
+      world.Step(1);
+      contacts_below = 0;
+      bool touches_other = false;
+      for (const physics::Contact& c : world.ContactsOf(candidate)) {
+        const BodyId other = c.body_a == candidate ? c.body_b : c.body_a;
+        if (other == below) {
+          ++contacts_below;
+        } else {
+          touches_other = true;
+        }
+      }
+      if (touches_other) {
+        rejection = Rejection::kTouchesOther;
+        break;
+      }
+      if (check_support_below &&
+          !support_below.ContainsProjection(world.CenterOfMass(candidate), kThrust)) {
+        rejection = Rejection::kComOutsideSupportBelow;
+        break;
+      }
+      if (contacts_below >= p.min_contacts) {
+        rejection = world.KineticEnergy(candidate) < p.stable_kinetic_energy
+                        ? Rejection::kNone
+                        : Rejection::kKineticEnergy;
+        break;
+      }
+    }
+    out.mesh_pose = world.MeshPose(candidate);
+    out.center_of_mass = world.CenterOfMass(candidate);
+    out.contact_count = contacts_below;
+    if (rejection != Rejection::kNone) {
+      out.rejection = rejection;
+      out.simulation_steps = world.steps_taken() - steps_before;
+      return out;
+    }
+
+    // ---- Alg. 2: cost, stack mobile, contacts over cost_steps ----
+    const physics::WorldState valid = world.SaveState();
+    world.SetAllMobile(true);
+    world.ClearAppliedForces();  // the real stone feels gravity only
+    std::vector<Eigen::Vector3d> points;
+    bool touches_other = false;
+    for (int step = 0; step < p.cost_steps; ++step) {
+      world.Step(1);
+      for (const physics::Contact& c : world.ContactsOf(candidate)) {
+        const BodyId other = c.body_a == candidate ? c.body_b : c.body_a;
+        if (other == below) {
+          points.push_back(c.position);
+        } else {
+          touches_other = true;
+        }
+      }
+    }
+    const double energy = world.KineticEnergy();
+    const Eigen::Vector3d com_after = world.CenterOfMass(candidate);
+    world.RestoreState(valid);  // every pose back, caches cleared
+    out.simulation_steps = world.steps_taken() - steps_before;
+
+    out.support = geometry::ComputeSupportPolygon(points, p.contact_merge_distance);
+    CostBreakdown& cost = out.cost;
+    cost.support_area = out.support.area;
+    cost.kinetic_energy = energy;
+    cost.com_distance = Horizontal(out.center_of_mass - below_com).norm();
+    cost.normal_tilt = Tilt(out.support.normal);
+    if (touches_other) {
+      out.rejection = Rejection::kTouchesOther;
+      return out;
+    }
+    if (!(out.support.area >= p.min_support_area) || out.support.area <= 0.0) {
+      out.rejection = Rejection::kSmallSupport;
+      return out;
+    }
+    if (!out.support.ContainsProjection(out.center_of_mass, kThrust) ||
+        !out.support.ContainsProjection(com_after, kThrust)) {
+      out.rejection = Rejection::kComOutsideOwnSupport;
+      return out;
+    }
+    cost.area_term = p.area_scale / cost.support_area;
+    cost.energy_term = cost.kinetic_energy / p.energy_scale;
+    cost.distance_term = cost.com_distance / p.distance_scale;
+    cost.normal_term = cost.normal_tilt / p.angle_scale;
+    cost.total = p.w_area * cost.area_term + p.w_energy * cost.energy_term +
+                 p.w_distance * cost.distance_term + p.w_normal * cost.normal_term;
+    out.valid = true;
+    return out;
+  }
+
+  // Perturbs a valid body pose in the thrust-line frame at C_j (x, y
+  // horizontal, z along the normal) and lifts it clear of its contacts.
+  Eigen::Isometry3d Perturb(const Eigen::Isometry3d& body, const Eigen::Vector2d& shift,
+                            const Eigen::Vector3d& rotation_vector) const {
+    const double angle = rotation_vector.norm();
+    Eigen::Isometry3d moved = RotateAboutPoint(body, rotation_vector, angle, body.translation());
+    const Eigen::Vector3d x = Horizontal(Eigen::Vector3d::UnitX()).normalized();
+    const Eigen::Vector3d y = kUp.cross(x);
+    const double lift = p.descent_z_const + radius * std::sin(std::min(angle, M_PI / 2));
+    moved.translation() += shift.x() * x + shift.y() * y + lift * base_normal;
+    return moved;
+  }
+
+  Eigen::Isometry3d BodyPose(const CandidateOutcome& o) const {
+    return o.mesh_pose * context.model(stone_index)->mesh_from_body();
+  }
+
+  // Eq. 4–7: finite-difference gradient of the cost over (r_x, r_y, q_x,
+  // q_y, q_z), a step of ε_r and ε_q against it, a new valid pose search from
+  // the stepped pose; repeat while the cost improves by at least γ.
+  CandidateOutcome Descend(CandidateOutcome current) {
+    const double dr = p.gradient_position_delta;
+    const double dq = p.gradient_rotation_delta;
+    long long steps = current.simulation_steps;
+    for (int iteration = 0; iteration < p.descent_max_iterations; ++iteration) {
+      const Eigen::Isometry3d body = BodyPose(current);
+      const double f = current.cost.total;
+      double gradient[5];
+      for (int k = 0; k < 5; ++k) {
+        Eigen::Vector2d shift = Eigen::Vector2d::Zero();
+        Eigen::Vector3d rotation = Eigen::Vector3d::Zero();
+        double delta = dr;
+        if (k < 2) {
+          shift[k] = dr;
+        } else {
+          rotation[k - 2] = dq;
+          delta = dq;
+        }
+        const CandidateOutcome probe = Evaluate(Perturb(body, shift, rotation));
+        steps += probe.simulation_steps;
+        // An infeasible neighbour counts as a cost one unit higher: the
+        // descent moves away from it.
+        const double fk = probe.valid ? probe.cost.total : f + 1.0;
+        gradient[k] = (fk - f) / delta;
+      }
+      Eigen::Vector2d g_r(gradient[0], gradient[1]);
+      Eigen::Vector3d g_q(gradient[2], gradient[3], gradient[4]);
+      if (g_r.norm() == 0.0 && g_q.norm() == 0.0) break;
+      const Eigen::Vector2d step_r =
+          g_r.norm() > 0.0 ? Eigen::Vector2d(-p.descent_position_step * g_r.normalized())
+                           : Eigen::Vector2d::Zero();
+      const Eigen::Vector3d step_q =
+          g_q.norm() > 0.0 ? Eigen::Vector3d(-p.descent_rotation_step * g_q.normalized())
+                           : Eigen::Vector3d::Zero();
+      CandidateOutcome next = Evaluate(Perturb(body, step_r, step_q));
+      steps += next.simulation_steps;
+      if (!next.valid || !(next.cost.total < f - p.descent_min_improvement)) break;
+      next.descent_iterations = iteration + 1;
+      current = next;
+    }
+    current.simulation_steps = steps;
+    return current;
+  }
+};
+
+PoseEvaluator::PoseEvaluator(const PlanningContext& context, const StackState& stack,
+                             int stone_index)
+    : impl_(std::make_unique<Impl>(context, stack, stone_index)) {}
+PoseEvaluator::~PoseEvaluator() = default;
+
+Eigen::Isometry3d PoseEvaluator::InitialMeshPose(unsigned long long random_seed,
+                                                 int restart) const {
+  const Impl& m = *impl_;
+  CandidateRandom random(random_seed);
+  const Eigen::Vector3d axis = random.UnitVector();
+  const double angle = random.Uniform(-m.p.initial_angle, m.p.initial_angle);
+  double yaw = random.Uniform(-M_PI / 2, M_PI / 2);
+  Eigen::Vector2d offset(random.Uniform(-1.0, 1.0), random.Uniform(-1.0, 1.0));
+  if (restart == 0) {  // restart 0: the stone's resting orientation, centred
+    yaw = 0.0;
+    offset.setZero();
+  }
+  // The "detected" orientation of a stone lying on the ground: its body
+  // frame (principal axes) level, the axis of largest inertia (its thinnest
+  // direction) vertical.
+  const Eigen::Matrix3d rotation =
+      (Eigen::AngleAxisd(angle, axis) * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()))
+          .toRotationMatrix();
+  const Eigen::Vector3d point =
+      m.base_point + m.p.placement_spread * Eigen::Vector3d(offset.x(), offset.y(), 0.0);
+  const Eigen::Isometry3d body = m.DropPose(rotation, point);
+  return body * m.context.model(m.stone_index)->mesh_from_body().inverse();
+}
+
+CandidateOutcome PoseEvaluator::Evaluate(const Eigen::Isometry3d& initial_mesh_pose) {
+  return impl_->Evaluate(initial_mesh_pose *
+                         impl_->context.model(impl_->stone_index)->mesh_from_body());
+}
+
+CandidateOutcome PoseEvaluator::Search(unsigned long long random_seed, int restart) {
+  Impl& m = *impl_;
+  m.evaluations = 0;
+  CandidateOutcome first = Evaluate(InitialMeshPose(random_seed, restart));
+  CandidateOutcome result = first.valid ? m.Descend(first) : first;
+  result.restart = restart;
+  result.stone_index = m.stone_index;
+  result.evaluations = m.evaluations;
+  return result;
+}
+
+World& PoseEvaluator::world() {
+  return impl_->world;
+}
+BodyId PoseEvaluator::candidate_body() const {
+  return impl_->candidate;
+}
+BodyId PoseEvaluator::support_body() const {
+  return impl_->below;
+}
+
+// ---------------------------------------------------------- next stone ----
+
+PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const StackState& stack,
+                                          const std::vector<int>& available, int step,
+                                          unsigned long long seed, int threads) {
+  const auto started = std::chrono::steady_clock::now();
+  const int restarts = context.parameters().restarts;
+  const int count = static_cast<int>(available.size()) * restarts;
+  PlacementSearchResult result;
+  result.candidates.resize(static_cast<size_t>(count));
+  auto task = [&](int i) {
+    const int stone_index = available[static_cast<size_t>(i / restarts)];
+    const int restart = i % restarts;
+    const uint64_t key = CandidateRandom::FromKeys({seed, static_cast<uint64_t>(step),
+                                                    static_cast<uint64_t>(stone_index),
+                                                    static_cast<uint64_t>(restart)})
+                             .NextBits();
+    PoseEvaluator evaluator(context, stack, stone_index);  // one Bullet world per task
+    result.candidates[static_cast<size_t>(i)] = evaluator.Search(key, restart);
+  };
+  const int concurrency = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
+  if (concurrency <= 1) {
+    for (int i = 0; i < count; ++i) task(i);
+  } else {
+    tbb::task_arena arena(concurrency);
+    arena.execute([&] { tbb::parallel_for(0, count, 1, [&](int i) { task(i); }); });
+  }
+  // Combine in index order: lowest cost wins, ties go to the lower index.
+  int best = -1;
+  for (int i = 0; i < count; ++i) {
+    const CandidateOutcome& c = result.candidates[static_cast<size_t>(i)];
+    result.simulation_steps += c.simulation_steps;
+    ++result.summary.tried;
+    if (c.valid) {
+      ++result.summary.valid;
+      if (best < 0 || c.cost.total < result.candidates[static_cast<size_t>(best)].cost.total) {
+        best = i;
+      }
+    } else {
+      ++result.summary.rejections[ToString(c.rejection)];
+    }
+  }
+  result.found = best >= 0;
+  if (result.found) result.best = result.candidates[static_cast<size_t>(best)];
+  result.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return result;
+}
+
+// ------------------------------------------------------- stack physics ----
+
+StackState SettleStack(const PlanningContext& context, const StackState& stack, int next,
+                       const Eigen::Isometry3d& next_mesh_pose,
+                       const geometry::SupportPolygon& next_support) {
+  StackState settled = stack;
+  if (next >= 0) settled.stones.push_back(StackStone{next, next_mesh_pose, next_support});
+  World world(context.world_options());
+  AddStack(world, context, settled);
+  world.Step(context.parameters().settle_steps);
+  for (size_t i = 0; i < settled.stones.size(); ++i) {
+    settled.stones[i].mesh_pose = world.MeshPose(static_cast<BodyId>(i));
+  }
+  return settled;
+}
+
+StabilityVerdict EvaluateStability(const PlanningContext& context, const StackState& stack) {
+  const PlannerParameters& p = context.parameters();
+  StabilityVerdict verdict;
+  verdict.evaluated = true;
+  verdict.duration = p.verdict_duration;
+  verdict.max_displacement = p.verdict_max_displacement;
+  verdict.max_rotation = p.verdict_max_rotation;
+  World world(context.world_options());
+  AddStack(world, context, stack);
+  const int n = world.body_count();
+  std::vector<Eigen::Isometry3d> start(static_cast<size_t>(n));
+  for (BodyId id = 0; id < n; ++id) start[static_cast<size_t>(id)] = world.Pose(id);
+  std::vector<double> displacement(static_cast<size_t>(n), 0.0);
+  std::vector<double> rotation(static_cast<size_t>(n), 0.0);
+  const int steps = static_cast<int>(std::ceil(p.verdict_duration / p.time_step));
+  for (int s = 0; s < steps; ++s) {
+    world.Step(1);
+    for (BodyId id = 0; id < n; ++id) {
+      const Eigen::Isometry3d now = world.Pose(id);
+      const size_t k = static_cast<size_t>(id);
+      displacement[k] =
+          std::max(displacement[k], (now.translation() - start[k].translation()).norm());
+      const Eigen::AngleAxisd turn(start[k].rotation().transpose() * now.rotation());
+      rotation[k] = std::max(rotation[k], std::abs(turn.angle()));
+    }
+  }
+  verdict.stands = true;
+  for (BodyId id = 0; id < n; ++id) {
+    const size_t k = static_cast<size_t>(id);
+    StoneStability s;
+    s.stone_id = context.stone(stack.stones[k].pool_index).id;
+    s.max_displacement = displacement[k];
+    s.max_rotation = rotation[k];
+    s.stands = displacement[k] < p.verdict_max_displacement && rotation[k] < p.verdict_max_rotation;
+    verdict.stands = verdict.stands && s.stands;
+    verdict.stones.push_back(s);
+  }
+  return verdict;
+}
+
+std::vector<std::vector<int>> StackContacts(const PlanningContext& context,
+                                            const StackState& stack) {
+  World world(context.world_options());
+  AddStack(world, context, stack);
+  world.Step(2);
+  std::vector<std::set<int>> touching(stack.stones.size());
+  for (const physics::Contact& c : world.Contacts()) {
+    if (c.body_a >= 0) touching[static_cast<size_t>(c.body_a)].insert(c.body_b);
+    if (c.body_b >= 0) touching[static_cast<size_t>(c.body_b)].insert(c.body_a);
+  }
+  std::vector<std::vector<int>> out;
+  for (const auto& s : touching) out.emplace_back(s.begin(), s.end());
+  return out;
+}
+
+}  // namespace cairn::planning

@@ -1,0 +1,157 @@
+#pragma once
+
+#include <Eigen/Geometry>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/geometry/support_polygon.h"
+#include "engine/physics/world.h"
+#include "engine/planning/parameters.h"
+#include "engine/planning/plan.h"
+
+namespace cairn::stones {
+struct Stone;
+}
+
+namespace cairn::planning {
+
+/// The stones the planner may use, prepared once (collision models built,
+/// parameters validated) and shared read-only by every search task.
+class PlanningContext {
+ public:
+  /// `pool` must outlive the context; every stone needs collision parts and
+  /// a positive mass. @throws InputError naming the first unusable stone or
+  /// parameter.
+  PlanningContext(std::vector<const stones::Stone*> pool, const PlannerParameters& parameters);
+
+  const PlannerParameters& parameters() const { return parameters_; }
+  int pool_size() const { return static_cast<int>(pool_.size()); }
+  const stones::Stone& stone(int index) const { return *pool_.at(static_cast<size_t>(index)); }
+  const std::shared_ptr<const physics::StoneBodyModel>& model(int index) const {
+    return models_.at(static_cast<size_t>(index));
+  }
+  physics::WorldOptions world_options() const;
+  physics::Material material() const;
+
+ private:
+  std::vector<const stones::Stone*> pool_;
+  std::vector<std::shared_ptr<const physics::StoneBodyModel>> models_;
+  PlannerParameters parameters_;
+};
+
+/// One stone of the current stack at its (settled, measured) pose.
+struct StackStone {
+  int pool_index = 0;
+  Eigen::Isometry3d mesh_pose = Eigen::Isometry3d::Identity();
+  /// Its support polygon on the stone below (or the ground).
+  geometry::SupportPolygon support;
+};
+
+/// The stack a placement is planned on, bottom first. Empty: the next stone
+/// goes on the ground.
+struct StackState {
+  std::vector<StackStone> stones;
+};
+
+/// Why a candidate pose is not feasible.
+enum class Rejection {
+  kNone,
+  kComOutsideSupportBelow,  ///< CoM projection left the support polygon below (Alg. 1)
+  kComOutsideOwnSupport,    ///< CoM projection outside the stone's own support polygon
+  kNoContact,               ///< never reached min_contacts within max_search_steps
+  kKineticEnergy,           ///< E_kin >= stable_kinetic_energy at contact
+  kSmallSupport,            ///< support area below min_support_area
+  kTouchesOther,            ///< touched a body other than the stone below
+};
+/// "com_outside_support_below", … (the keys of Plan rejections).
+const char* ToString(Rejection rejection);
+
+/// The outcome of one candidate (a stone from one initial pose, descended).
+struct CandidateOutcome {
+  int stone_index = 0;
+  int restart = 0;
+  bool valid = false;
+  Rejection rejection = Rejection::kNone;
+  Eigen::Isometry3d mesh_pose = Eigen::Isometry3d::Identity();  ///< the valid contact pose p
+  CostBreakdown cost;
+  geometry::SupportPolygon support;
+  Eigen::Vector3d center_of_mass = Eigen::Vector3d::Zero();
+  int contact_count = 0;
+  int descent_iterations = 0;
+  int evaluations = 0;  ///< valid-pose searches run (initial, gradients, steps)
+  long long simulation_steps = 0;
+};
+
+/// The physics of one search task: the stack (immobile) and one candidate
+/// stone in a single Bullet world built once and reused by save/restore, so
+/// every evaluation starts from the same state and leaves no trace.
+/// Not thread safe; one per task.
+class PoseEvaluator {
+ public:
+  /// @throws std::out_of_range for a bad stone index.
+  PoseEvaluator(const PlanningContext& context, const StackState& stack, int stone_index);
+  ~PoseEvaluator();
+
+  /// The initial pose of Section IV for `restart`: above the centroid of the
+  /// top stone's support polygon along its normal, clear of the stack by
+  /// `clearance`, rotated by a random angle in [−θ_init, θ_init] about a
+  /// random axis (and a random yaw, and a horizontal offset up to
+  /// placement_spread, for restarts > 0). Deterministic in `random_seed`.
+  Eigen::Isometry3d InitialMeshPose(unsigned long long random_seed, int restart) const;
+
+  /// Alg. 1 then Alg. 2 from `initial_mesh_pose`: valid pose search (stack
+  /// immobile, attraction force, CoM projection check, stop at min_contacts,
+  /// E_kin check), then the cost with the stack mobile; every pose restored.
+  CandidateOutcome Evaluate(const Eigen::Isometry3d& initial_mesh_pose);
+
+  /// Evaluate from the initial pose, then the local descent of Eq. 4–7.
+  CandidateOutcome Search(unsigned long long random_seed, int restart);
+
+  /// The world (for tests): the stack is bodies 0..n-1, the candidate body n.
+  physics::World& world();
+  physics::BodyId candidate_body() const;
+  /// The body the candidate must rest on (kGround/kPlinth for the first stone).
+  physics::BodyId support_body() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The result of one placement step: the best candidate over all available
+/// stones × restarts (next best object), and what the others did.
+struct PlacementSearchResult {
+  bool found = false;
+  CandidateOutcome best;
+  CandidateSummary summary;
+  std::vector<CandidateOutcome> candidates;  ///< stone-major, restart-minor
+  double time_s = 0.0;
+  long long simulation_steps = 0;
+};
+
+/// Searches every stone in `available` (pool indices) × restarts in parallel
+/// on `threads` threads (0: all cores), one Bullet world per task. The random
+/// stream of each candidate depends only on (seed, step, stone index,
+/// restart) and results are combined in a fixed order (lowest cost, ties to
+/// the lower candidate index), so any thread count gives the same result.
+PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const StackState& stack,
+                                          const std::vector<int>& available, int step,
+                                          unsigned long long seed, int threads);
+
+/// Settles the stack with `next` added at `next_mesh_pose` (all mobile,
+/// settle_steps), returning every stone's settled pose (velocities dropped, as
+/// a measurement would). `next` < 0 settles the stack alone.
+StackState SettleStack(const PlanningContext& context, const StackState& stack, int next,
+                       const Eigen::Isometry3d& next_mesh_pose,
+                       const geometry::SupportPolygon& next_support);
+
+/// The stability verdict of `stack`: all mobile for verdict_duration.
+StabilityVerdict EvaluateStability(const PlanningContext& context, const StackState& stack);
+
+/// For each stack stone, the bodies it touches once the stack is mobile
+/// (stack indices, kGround, kPlinth), sorted ascending.
+std::vector<std::vector<int>> StackContacts(const PlanningContext& context,
+                                            const StackState& stack);
+
+}  // namespace cairn::planning

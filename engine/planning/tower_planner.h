@@ -1,0 +1,47 @@
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "engine/planning/parameters.h"
+#include "engine/planning/plan.h"
+#include "engine/planning/pose_search.h"
+
+namespace cairn::stones {
+struct Stone;
+}
+
+namespace cairn::planning {
+
+/// What PlanTower needs besides the stones.
+struct TowerRequest {
+  std::string library;  ///< recorded in the plan as given
+  int count = 4;        ///< stones to stack
+  unsigned long long seed = 1;
+  int threads = 0;  ///< 0: all cores
+  PlannerParameters parameters;
+  bool record_timing = true;
+  bool evaluate_stability = true;
+};
+
+/// Called after each placement step (for progress tables); may be empty.
+using PlacementObserver = std::function<void(const Placement&, const PlacementSearchResult&)>;
+
+/// Builds a vertical tower greedily, as the paper's loop does: each step
+/// searches every remaining stone of `pool` × restarts (SearchNextPlacement),
+/// places the best at its pose, settles the stack (the "measured" result the
+/// next step is planned on), and stops after `count` stones or when no
+/// feasible pose exists (`outcome` says which). Then the stability verdict.
+/// Deterministic in (pool, request) for any thread count.
+/// @throws InputError when count < 1, count > pool size, or a stone or the
+///   parameters are unusable.
+Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest& request,
+               const PlacementObserver& observer = {});
+
+/// The stack a plan describes (pool indices looked up by stone id in `pool`),
+/// with each placement at its settled pose.
+/// @throws InputError for a placement whose stone is not in `pool`.
+StackState StackFromPlan(const Plan& plan, const std::vector<const stones::Stone*>& pool);
+
+}  // namespace cairn::planning

@@ -1,0 +1,35 @@
+// Analytic stones for tests: boxes and ellipsoids with exact mass properties.
+#pragma once
+
+#include <string>
+
+#include "engine/geometry/mass_properties.h"
+#include "engine/geometry/triangle_mesh.h"
+#include "engine/stones/stone.h"
+
+namespace cairn::testing {
+
+inline stones::Stone MakeAnalyticStone(const std::string& id, geometry::TriangleMesh mesh,
+                                       double density = 2600.0) {
+  stones::Stone stone;
+  stone.id = id;
+  stone.mesh_file = id + ".obj";
+  stone.unit_scale = 1.0;
+  stone.mass = geometry::ComputeMassProperties(mesh, density);
+  stone.collision_parts.push_back(stones::ConvexPart{mesh.vertices});
+  stone.simulation_mesh = mesh;
+  stone.mesh = std::move(mesh);
+  return stone;
+}
+
+/// A box of `size` (m), centred on its mesh frame.
+inline stones::Stone MakeBoxStone(const std::string& id, const Eigen::Vector3d& size) {
+  return MakeAnalyticStone(id, geometry::MakeBox(size));
+}
+
+/// An ellipsoid of `radii` (m), centred on its mesh frame.
+inline stones::Stone MakeEllipsoidStone(const std::string& id, const Eigen::Vector3d& radii) {
+  return MakeAnalyticStone(id, geometry::MakeEllipsoid(radii, 12, 16));
+}
+
+}  // namespace cairn::testing
