@@ -1,5 +1,6 @@
 #include "engine/physics/world.h"
 
+#include <LinearMath/btConvexHullComputer.h>
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
@@ -75,6 +76,36 @@ std::vector<Eigen::Vector3d> SampleHullPoints(const std::vector<Eigen::Vector3d>
   }
   return chosen;
 }
+
+// Outward face planes (n, d: n·x <= d inside) of the convex hull of `points`.
+std::vector<Eigen::Vector4d> HullPlanes(const std::vector<Eigen::Vector3d>& points) {
+  std::vector<Eigen::Vector4d> planes;
+  if (points.size() < 4) return planes;
+  std::vector<double> coords;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const auto& p : points) {
+    coords.insert(coords.end(), {p.x(), p.y(), p.z()});
+    centroid += p;
+  }
+  centroid /= static_cast<double>(points.size());
+  btConvexHullComputer hull;
+  hull.compute(coords.data(), static_cast<int>(3 * sizeof(double)), static_cast<int>(points.size()),
+               0.0, 0.0);
+  auto vertex = [&](int i) { return FromBt(hull.vertices[i]); };
+  for (int f = 0; f < hull.faces.size(); ++f) {
+    const btConvexHullComputer::Edge* e = &hull.edges[hull.faces[f]];
+    const Eigen::Vector3d a = vertex(e->getSourceVertex());
+    const btConvexHullComputer::Edge* next = e->getNextEdgeOfFace();
+    const Eigen::Vector3d b = vertex(next->getSourceVertex());
+    const Eigen::Vector3d c = vertex(next->getNextEdgeOfFace()->getSourceVertex());
+    Eigen::Vector3d n = (b - a).cross(c - a);
+    if (n.norm() < 1e-14) continue;
+    n.normalize();
+    if (n.dot(centroid - a) > 0.0) n = -n;
+    planes.emplace_back(n.x(), n.y(), n.z(), n.dot(a));
+  }
+  return planes;
+}
 }  // namespace
 
 // ---------------------------------------------------------------- model ----
@@ -84,6 +115,7 @@ struct StoneBodyModel::Impl {
   Eigen::Vector3d moments = Eigen::Vector3d::Zero();
   Eigen::Isometry3d mesh_from_body = Eigen::Isometry3d::Identity();
   std::vector<Eigen::Vector3d> body_points;
+  std::vector<Eigen::Vector4d> body_planes;  // of each part's hull, body frame
   // Bullet shapes are read-only while simulating, so worlds on different
   // threads may share them.
   std::vector<std::unique_ptr<btConvexHullShape>> hulls;
@@ -118,11 +150,15 @@ std::shared_ptr<const StoneBodyModel> StoneBodyModel::FromStone(const stones::St
       m.body_points.push_back(b);
       hull->addPoint(ToBt(b), false);
     }
+    const auto part_planes = HullPlanes(std::vector<Eigen::Vector3d>(
+        m.body_points.end() - hull->getNumPoints(), m.body_points.end()));
+    if (m.hulls.empty())
+      m.body_planes = part_planes;  // the first part's planes (see ContactRegion)
     hull->recalcLocalAabb();
     hull->setMargin(collision_margin);
-    // Polyhedral features let Bullet clip face against face: a flat contact
-    // yields its corner points in one step instead of one point per step.
-    hull->initializePolyhedralFeatures();
+    // No initializePolyhedralFeatures(): Bullet 3.24 then skips its contact
+    // perturbation and, with SAT off (too slow for ~100-point hulls), adds
+    // one point per step. Perturbation (see World) finds a face's corners.
     m.hulls.push_back(std::move(hull));
   }
   if (m.hulls.size() == 1) {
@@ -148,6 +184,9 @@ const Eigen::Isometry3d& StoneBodyModel::mesh_from_body() const {
 const std::vector<Eigen::Vector3d>& StoneBodyModel::body_points() const {
   return impl_->body_points;
 }
+const std::vector<Eigen::Vector4d>& StoneBodyModel::body_planes() const {
+  return impl_->body_planes;
+}
 
 // ---------------------------------------------------------------- world ----
 
@@ -172,6 +211,7 @@ struct BodyRecord {
   btVector3 inertia{0, 0, 0};
   Eigen::Isometry3d mesh_from_body = Eigen::Isometry3d::Identity();
   std::vector<Eigen::Vector3d> body_points;
+  std::vector<Eigen::Vector4d> body_planes;
   btVector3 applied_force{0, 0, 0};
   bool mobile = true;
 };
@@ -258,6 +298,11 @@ struct World::Impl {
 World::World(const WorldOptions& options) : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.options = options;
+  // Several GJK queries with slightly rotated shapes per pair and step, until
+  // the manifold holds 4 points: a stone lying on a face gets that face's
+  // corners at once, not one point per step (the support polygon needs them).
+  m.configuration.setConvexConvexMultipointIterations(5, 4);
+  m.configuration.setPlaneConvexMultipointIterations(5, 4);
   m.world.setGravity(ToBt(options.gravity));
   btContactSolverInfo& solver_info = m.world.getSolverInfo();
   solver_info.m_numIterations = options.solver_iterations;
@@ -320,6 +365,14 @@ BodyId World::AddBox(const Eigen::Vector3d& half_extents, double mass,
                                     (i & 2 ? 1 : -1) * half_extents.y(),
                                     (i & 4 ? 1 : -1) * half_extents.z());
   }
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int sign : {-1, 1}) {
+      Eigen::Vector4d plane = Eigen::Vector4d::Zero();
+      plane[axis] = sign;
+      plane[3] = half_extents[axis];
+      record.body_planes.push_back(plane);
+    }
+  }
   btCollisionShape* raw = shape.get();
   record.owned_shape = std::move(shape);
   if (impl_->needs_rebuild) impl_->Rebuild();
@@ -340,6 +393,7 @@ BodyId World::AddStone(std::shared_ptr<const StoneBodyModel> model,
   record.inertia = ToBt(model->principal_moments());
   record.mesh_from_body = model->mesh_from_body();
   record.body_points = model->body_points();
+  record.body_planes = model->body_planes();
   btCollisionShape* shape = model->impl().shape;
   record.model = std::move(model);
   const Eigen::Isometry3d body_pose = mesh_pose * record.mesh_from_body;
@@ -494,6 +548,46 @@ std::vector<Contact> World::ContactsOf(BodyId body) const {
     if (c.body_a == body || c.body_b == body) out.push_back(c);
   }
   return out;
+}
+
+double World::SignedDistance(BodyId body, const Eigen::Vector3d& point) const {
+  if (body == kGround) return point.z();
+  if (body == kPlinth) {
+    if (!impl_->plinth) return std::numeric_limits<double>::infinity();
+    const Eigen::Vector3d& h = impl_->options.plinth_half_extents;
+    const Eigen::Vector3d local = point - Eigen::Vector3d(0, 0, h.z());
+    return (local.cwiseAbs() - h).maxCoeff();
+  }
+  const BodyRecord& r = impl_->Record(body);
+  if (r.body_planes.empty()) return std::numeric_limits<double>::infinity();
+  const Eigen::Isometry3d pose = FromBt(r.body->getWorldTransform());
+  const Eigen::Vector3d local = pose.inverse() * point;
+  double distance = -std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector4d& plane : r.body_planes) {
+    distance = std::max(distance, plane.head<3>().dot(local) - plane[3]);
+  }
+  return distance;
+}
+
+std::vector<Eigen::Vector3d> World::ContactRegion(BodyId a, BodyId b, double band) const {
+  std::vector<Eigen::Vector3d> region;
+  bool touching = false;
+  for (const Contact& c : ContactsOf(a)) {
+    if (c.body_b == b || c.body_a == b) {
+      touching = true;
+      region.push_back(c.position);
+    }
+  }
+  if (!touching) return region;
+  for (const Eigen::Vector3d& p : WorldPoints(a)) {
+    if (SignedDistance(b, p) <= band) region.push_back(p);
+  }
+  if (b >= 0) {
+    for (const Eigen::Vector3d& p : WorldPoints(b)) {
+      if (SignedDistance(a, p) <= band) region.push_back(p);
+    }
+  }
+  return region;
 }
 
 double World::KineticEnergy(BodyId body) const {

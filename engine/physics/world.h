@@ -76,6 +76,9 @@ class StoneBodyModel {
   const Eigen::Isometry3d& mesh_from_body() const;
   /// Collision points in the body frame (all parts together).
   const std::vector<Eigen::Vector3d>& body_points() const;
+  /// Outward face planes (n, d; n·x <= d inside) of the first part's hull,
+  /// body frame. For one-part stones, the whole collision shape.
+  const std::vector<Eigen::Vector4d>& body_planes() const;
 
   struct Impl;
   const Impl& impl() const { return *impl_; }
@@ -181,6 +184,19 @@ class World {
   std::vector<Contact> Contacts() const;
   /// Those involving `body` (as a or b).
   std::vector<Contact> ContactsOf(BodyId body) const;
+
+  /// Signed distance (m, negative inside) of a world point from the raw
+  /// collision hull of `body` (kGround, kPlinth allowed), without margin.
+  /// Exact inside and near faces; a lower bound farther out.
+  double SignedDistance(BodyId body, const Eigen::Vector3d& point) const;
+
+  /// The region where `a` bears on `b` after the last step, as world points:
+  /// the contact points Bullet reports between them plus every collision
+  /// vertex of either body within `band` (m) of the other's raw hull. Bullet
+  /// keeps at most 4 manifold points per pair, placed by GJK wherever it
+  /// converged, which is not enough to outline a face lying on a face; the
+  /// vertices are. Empty when the bodies do not touch.
+  std::vector<Eigen::Vector3d> ContactRegion(BodyId a, BodyId b, double band) const;
 
   /// Total kinetic energy (translational + rotational) of all mobile bodies, J.
   double KineticEnergy() const;

@@ -44,6 +44,7 @@ const std::vector<Field>& Fields() {
       {"max_search_steps", nullptr, nullptr, &P::max_search_steps},
       {"cost_steps", nullptr, nullptr, &P::cost_steps},
       {"contact_merge_distance", nullptr, &P::contact_merge_distance},
+      {"contact_band", nullptr, &P::contact_band},
       {"descent_position_step", "epsilon_r", &P::descent_position_step},
       {"descent_rotation_step", "epsilon_q", &P::descent_rotation_step},
       {"descent_z_const", "z_const", &P::descent_z_const},
@@ -145,6 +146,7 @@ void PlannerParameters::Validate() const {
   require(max_search_steps >= 1, "max_search_steps", "must be >= 1");
   require(cost_steps >= 1, "cost_steps", "must be >= 1");
   require(contact_merge_distance >= 0, "contact_merge_distance", "must be >= 0");
+  require(contact_band >= 0, "contact_band", "must be >= 0");
   require(descent_position_step >= 0, "descent_position_step", "must be >= 0");
   require(descent_rotation_step >= 0, "descent_rotation_step", "must be >= 0");
   require(descent_z_const >= 0, "descent_z_const", "must be >= 0");

@@ -48,6 +48,10 @@ struct PlannerParameters {
   int max_search_steps = 480;  ///< steps before the valid pose search gives up (no contact)
   int cost_steps = 10;         ///< steps with the stack mobile while gathering contacts
   double contact_merge_distance = 0.002;  ///< m, contact points closer than this are merged
+  /// m, a collision vertex this close to the other stone's hull is part of
+  /// the contact region: twice the collision margin (the hulls' resting
+  /// gap) plus 0.5 mm.
+  double contact_band = 0.0015;
 
   // ---- local descent (Eq. 4–7) ----
   double descent_position_step = 0.004;  ///< ε_r, m, length of a position step

@@ -249,12 +249,11 @@ struct PoseEvaluator::Impl {
       world.Step(1);
       for (const physics::Contact& c : world.ContactsOf(candidate)) {
         const BodyId other = c.body_a == candidate ? c.body_b : c.body_a;
-        if (other == below) {
-          points.push_back(c.position);
-        } else {
-          touches_other = true;
-        }
+        if (other != below) touches_other = true;
       }
+      const std::vector<Eigen::Vector3d> region =
+          world.ContactRegion(candidate, below, p.contact_band);
+      points.insert(points.end(), region.begin(), region.end());
     }
     const double energy = world.KineticEnergy();
     const Eigen::Vector3d com_after = world.CenterOfMass(candidate);

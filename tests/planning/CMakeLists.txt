@@ -1,0 +1,1 @@
+cairn_add_test(planning_pose_search_test SOURCES pose_search_test.cc LIBS cairn_engine LABELS planning)

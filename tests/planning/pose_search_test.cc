@@ -1,0 +1,134 @@
+// The pose search against analytic answers: boxes, spheres, CoM outside the
+// support, determinism across threads.
+#include "engine/planning/pose_search.h"
+
+#include <gtest/gtest.h>
+
+#include "engine/geometry/support_polygon.h"
+#include "tests/planning/test_stones.h"
+
+namespace cairn::planning {
+namespace {
+
+Eigen::Isometry3d At(double x, double y, double z) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = Eigen::Vector3d(x, y, z);
+  return pose;
+}
+
+// A 12 x 12 x 5 cm base box resting on the ground at the origin, its support
+// polygon the 12 x 12 cm bottom face.
+struct BoxStack {
+  stones::Stone base = testing::MakeBoxStone("base", {0.12, 0.12, 0.05});
+  stones::Stone top = testing::MakeBoxStone("top", {0.08, 0.08, 0.04});
+  stones::Stone ball = testing::MakeEllipsoidStone("ball", {0.04, 0.04, 0.04});
+  PlanningContext context{{&base, &top, &ball}, PlannerParameters::Default()};
+  StackState stack;
+  BoxStack() {
+    StackStone s;
+    s.pool_index = 0;
+    s.mesh_pose = At(0, 0, 0.025 + context.parameters().collision_margin);
+    s.support = geometry::ComputeSupportPolygon(
+        {{-0.06, -0.06, 0}, {0.06, -0.06, 0}, {0.06, 0.06, 0}, {-0.06, 0.06, 0}}, 0.002);
+    stack.stones.push_back(s);
+  }
+};
+
+TEST(PoseSearch, BoxOnBoxSupportIsTheContactFaceAlongZAtRest) {
+  BoxStack f;
+  PoseEvaluator evaluator(f.context, f.stack, 1);
+  const CandidateOutcome o = evaluator.Evaluate(At(0.0, 0.0, 0.075));
+  ASSERT_TRUE(o.valid) << ToString(o.rejection);
+  EXPECT_NEAR(o.support.area, 0.08 * 0.08, 0.05 * 0.08 * 0.08);
+  EXPECT_GT(o.support.normal.z(), 0.9999);
+  EXPECT_NEAR(o.support.centroid.x(), 0.0, 0.002);
+  EXPECT_NEAR(o.support.centroid.y(), 0.0, 0.002);
+  EXPECT_LT(o.cost.kinetic_energy, 1e-5);
+  EXPECT_LT(o.cost.com_distance, 0.001);
+  EXPECT_NEAR(o.center_of_mass.z(), 0.05 + 0.02, 0.003);
+  EXPECT_GE(o.contact_count, 3);
+  // The cost is Eq. 3 of its terms.
+  const PlannerParameters& p = f.context.parameters();
+  EXPECT_NEAR(o.cost.total,
+              p.w_area * o.cost.area_term + p.w_energy * o.cost.energy_term +
+                  p.w_distance * o.cost.distance_term + p.w_normal * o.cost.normal_term,
+              1e-12);
+  EXPECT_NEAR(o.cost.area_term, p.area_scale / o.support.area, 1e-12);
+}
+
+TEST(PoseSearch, SphereOnBoxIsRejectedOrFarCostlierThanABox) {
+  BoxStack f;
+  PoseEvaluator box_evaluator(f.context, f.stack, 1);
+  const CandidateOutcome box = box_evaluator.Evaluate(At(0.0, 0.0, 0.075));
+  ASSERT_TRUE(box.valid);
+  PoseEvaluator ball_evaluator(f.context, f.stack, 2);
+  const CandidateOutcome ball = ball_evaluator.Evaluate(At(0.0, 0.0, 0.095));
+  if (ball.valid) {
+    EXPECT_GT(ball.cost.total, 5.0 * box.cost.total);
+  } else {
+    EXPECT_TRUE(ball.rejection == Rejection::kSmallSupport ||
+                ball.rejection == Rejection::kNoContact ||
+                ball.rejection == Rejection::kComOutsideOwnSupport)
+        << ToString(ball.rejection);
+  }
+  // The full search (restarts, descent) finds nothing, or only poses far
+  // costlier than the box's.
+  const PlacementSearchResult result = SearchNextPlacement(f.context, f.stack, {2}, 1, 7, 1);
+  EXPECT_EQ(result.summary.tried, f.context.parameters().restarts);
+  if (result.found) {
+    EXPECT_GT(result.best.cost.total, 5.0 * box.cost.total)
+        << "ball area " << result.best.support.area << " box area " << box.support.area;
+  }
+}
+
+TEST(PoseSearch, PoseWithCentreOfMassOutsideTheSupportBelowIsRefused) {
+  BoxStack f;
+  PoseEvaluator evaluator(f.context, f.stack, 1);
+  // The base's support polygon spans ±6 cm; this box's CoM is at x = 6.5 cm.
+  const CandidateOutcome o = evaluator.Evaluate(At(0.065, 0.0, 0.075));
+  EXPECT_FALSE(o.valid);
+  EXPECT_EQ(o.rejection, Rejection::kComOutsideSupportBelow);
+  // Well inside, the same box is accepted.
+  EXPECT_TRUE(evaluator.Evaluate(At(0.01, 0.0, 0.075)).valid);
+}
+
+TEST(PoseSearch, EvaluationLeavesNoTrace) {
+  BoxStack f;
+  PoseEvaluator evaluator(f.context, f.stack, 1);
+  const CandidateOutcome a = evaluator.Evaluate(At(0.005, 0.003, 0.08));
+  evaluator.Evaluate(At(0.03, -0.01, 0.09));  // something else in between
+  const CandidateOutcome b = evaluator.Evaluate(At(0.005, 0.003, 0.08));
+  EXPECT_TRUE(a.mesh_pose.matrix() == b.mesh_pose.matrix());
+  EXPECT_EQ(a.cost.total, b.cost.total);
+  EXPECT_EQ(a.simulation_steps, b.simulation_steps);
+}
+
+TEST(PoseSearch, FirstStoneLandsOnTheGroundOnItsFlatSide) {
+  const stones::Stone slab = testing::MakeBoxStone("slab", {0.14, 0.1, 0.04});
+  const PlanningContext context({&slab}, PlannerParameters::Default());
+  const PlacementSearchResult result = SearchNextPlacement(context, StackState{}, {0}, 0, 3, 1);
+  ASSERT_TRUE(result.found);
+  EXPECT_NEAR(result.best.support.area, 0.14 * 0.1, 0.05 * 0.14 * 0.1);
+  EXPECT_NEAR(result.best.center_of_mass.z(), 0.02, 0.003);
+}
+
+TEST(PoseSearch, OneAndTwoThreadsGiveIdenticalResults) {
+  BoxStack f;
+  const stones::Stone other = testing::MakeBoxStone("other", {0.1, 0.07, 0.05});
+  const PlanningContext context({&f.base, &f.top, &f.ball, &other}, PlannerParameters::Default());
+  const PlacementSearchResult one = SearchNextPlacement(context, f.stack, {1, 2, 3}, 1, 42, 1);
+  const PlacementSearchResult two = SearchNextPlacement(context, f.stack, {1, 2, 3}, 1, 42, 2);
+  ASSERT_TRUE(one.found);
+  ASSERT_EQ(one.candidates.size(), two.candidates.size());
+  for (size_t i = 0; i < one.candidates.size(); ++i) {
+    EXPECT_TRUE(one.candidates[i].mesh_pose.matrix() == two.candidates[i].mesh_pose.matrix());
+    EXPECT_EQ(one.candidates[i].cost.total, two.candidates[i].cost.total);
+    EXPECT_EQ(one.candidates[i].rejection, two.candidates[i].rejection);
+  }
+  EXPECT_EQ(one.best.stone_index, two.best.stone_index);
+  EXPECT_EQ(one.best.restart, two.best.restart);
+  EXPECT_EQ(one.simulation_steps, two.simulation_steps);
+}
+
+}  // namespace
+}  // namespace cairn::planning
