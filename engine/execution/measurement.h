@@ -1,0 +1,109 @@
+#pragma once
+
+// Measuring the real scene, and the only door from it to the planner.
+//
+// A SceneMeasurement is a sensor: it may look at the RealityWorld (its
+// meshes and true poses, as a camera would image them) and reports a
+// MeasuredScene. The planner-facing side (BeliefStack) takes measured poses
+// only — it has no parameter through which reality could reach the planner,
+// so the twin cannot plan on the truth by accident.
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/execution/pose_noise.h"
+#include "engine/geometry/support_polygon.h"
+#include "engine/planning/pose_search.h"
+
+namespace cairn::execution {
+
+class RealityWorld;
+
+/// One stone as a measurement reports it.
+struct MeasuredStone {
+  int index = 0;  ///< the run's stone index
+  std::string id;
+  bool found = false;  ///< false: the sensor missed it; `mesh_pose` is then the prior
+  Eigen::Isometry3d mesh_pose = Eigen::Isometry3d::Identity();  ///< mesh-file frame, world
+  double score = 0.0;  ///< detector fitness (1 for truth measurements)
+};
+
+/// Everything a measurement reports, one entry per run stone in index order.
+struct MeasuredScene {
+  std::vector<MeasuredStone> stones;
+  double time_s = 0.0;  ///< wall time the measurement took
+  int missed = 0;       ///< stones not found
+};
+
+/// A sensor of the real scene. Implementations must be deterministic in
+/// (reality, priors, seed).
+class SceneMeasurement {
+ public:
+  virtual ~SceneMeasurement() = default;
+  /// "truth", "detect", …: recorded in the results.
+  virtual std::string name() const = 0;
+  /// Measures every stone of `reality`. `priors` (one per stone, index order)
+  /// are the poses believed before: a stone the sensor misses keeps its prior.
+  /// @throws std::invalid_argument when priors.size() != reality.stone_count().
+  virtual MeasuredScene Measure(const RealityWorld& reality,
+                                const std::vector<Eigen::Isometry3d>& priors,
+                                std::uint64_t seed) = 0;
+};
+
+/// The true pose with Gaussian error (the `--measure truth` sensor): what a
+/// well-calibrated tracker would report, without the detector's misses.
+class TruthMeasurement : public SceneMeasurement {
+ public:
+  explicit TruthMeasurement(const PoseNoise& noise) : noise_(noise) {}
+  std::string name() const override { return "truth"; }
+  MeasuredScene Measure(const RealityWorld& reality, const std::vector<Eigen::Isometry3d>& priors,
+                        std::uint64_t seed) override;
+
+ private:
+  PoseNoise noise_;
+};
+
+/// A fault injector: another sensor's report with a fixed world-frame
+/// translation added to chosen stones (a calibration error, or a test that
+/// the planner follows the measurement rather than reality).
+class OffsetMeasurement : public SceneMeasurement {
+ public:
+  /// `inner` non-null. `offsets` maps a stone id to the translation (m)
+  /// added to its measured position.
+  OffsetMeasurement(std::unique_ptr<SceneMeasurement> inner,
+                    std::map<std::string, Eigen::Vector3d> offsets);
+  std::string name() const override { return inner_->name() + "+offset"; }
+  MeasuredScene Measure(const RealityWorld& reality, const std::vector<Eigen::Isometry3d>& priors,
+                        std::uint64_t seed) override;
+
+ private:
+  std::unique_ptr<SceneMeasurement> inner_;
+  std::map<std::string, Eigen::Vector3d> offsets_;
+};
+
+/// A stone of the stack as the planner knows it.
+struct BelievedStackStone {
+  int pool_index = 0;  ///< index into the PlanningContext's pool
+  /// Where it was measured after it was placed (and re-measured since).
+  Eigen::Isometry3d measured_mesh_pose = Eigen::Isometry3d::Identity();
+  /// The target pose the planner chose for it and the support polygon it
+  /// predicted there (world frame).
+  Eigen::Isometry3d planned_mesh_pose = Eigen::Isometry3d::Identity();
+  geometry::SupportPolygon planned_support;
+};
+
+/// The stack the planner plans the next stone on: every stone at its
+/// measured pose, and its support polygon (which the measurement cannot see)
+/// carried rigidly from the planned pose to the measured one. Only measured
+/// and planned quantities go in.
+planning::StackState BeliefStack(const std::vector<BelievedStackStone>& stack);
+
+/// `polygon` moved by the rigid transform `motion` (points, centroid, normal).
+geometry::SupportPolygon MoveSupport(const geometry::SupportPolygon& polygon,
+                                     const Eigen::Isometry3d& motion);
+
+}  // namespace cairn::execution

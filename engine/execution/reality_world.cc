@@ -1,0 +1,277 @@
+#include "engine/execution/reality_world.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "engine/core/error.h"
+#include "engine/stones/stone.h"
+
+namespace cairn::execution {
+
+using physics::BodyId;
+using physics::World;
+
+namespace {
+
+std::string Trim(const std::string& text) {
+  const auto first = text.find_first_not_of(" \t");
+  if (first == std::string::npos) return "";
+  return text.substr(first, text.find_last_not_of(" \t") - first + 1);
+}
+
+}  // namespace
+
+ModelMismatch ParseModelMismatch(const std::string& text) {
+  ModelMismatch mismatch;
+  const std::string whole = Trim(text);
+  if (whole.empty() || whole == "none" || whole == "0") return mismatch;
+  std::stringstream stream(whole);
+  std::string item;
+  while (std::getline(stream, item, ',')) {
+    item = Trim(item);
+    const auto equals = item.find('=');
+    const std::string key = Trim(item.substr(0, equals));
+    if (equals == std::string::npos || (key != "friction" && key != "mass")) {
+      throw InputError("--mismatch '" + whole + "': '" + item +
+                       "' is not friction=SPREAD or mass=SPREAD");
+    }
+    const std::string value = Trim(item.substr(equals + 1));
+    double spread = 0.0;
+    size_t used = 0;
+    try {
+      spread = std::stod(value, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != value.size() || value.empty() || !(spread >= 0.0 && spread <= 0.9)) {
+      throw InputError("--mismatch '" + whole + "': " + key + "=" + value +
+                       " is not a relative spread in [0, 0.9]");
+    }
+    (key == "friction" ? mismatch.friction_spread : mismatch.mass_spread) = spread;
+  }
+  return mismatch;
+}
+
+struct RealityWorld::Impl {
+  std::vector<const stones::Stone*> stones;
+  std::vector<double> frictions;
+  std::vector<double> masses;
+  std::unique_ptr<World> world;
+  double time_step = 1.0 / 240.0;
+
+  int Steps(double seconds) const {
+    return std::max(0, static_cast<int>(std::ceil(seconds / time_step - 1e-9)));
+  }
+  void Check(int index) const {
+    if (index < 0 || index >= static_cast<int>(stones.size())) {
+      throw std::out_of_range("RealityWorld: stone index " + std::to_string(index));
+    }
+  }
+  double LowestPoint(BodyId body) const {
+    double lowest = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3d& p : world->WorldPoints(body)) lowest = std::min(lowest, p.z());
+    return lowest;
+  }
+  // Contact force on `body` in the last step: the normal impulses over the step.
+  double ContactForce(BodyId body) const {
+    double impulse = 0.0;
+    for (const physics::Contact& c : world->ContactsOf(body)) impulse += c.impulse;
+    return impulse / time_step;
+  }
+};
+
+RealityWorld::RealityWorld(const std::vector<const stones::Stone*>& stones,
+                           const planning::PlannerParameters& model,
+                           const RealityOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  const int columns = std::max(1, options.slot_columns);
+  if (stones.size() > static_cast<size_t>(columns) * 3) {
+    throw InputError("reality: " + std::to_string(stones.size()) + " stones do not fit on the table (" +
+                     std::to_string(columns * 3) + " slots)");
+  }
+  planning::CandidateRandom random =
+      planning::CandidateRandom::FromKeys({options.seed, 0x7AB1EULL});
+  auto factor = [&random](double spread) {
+    return spread > 0.0 ? 1.0 + random.Uniform(-spread, spread) : 1.0;
+  };
+  m.time_step = model.time_step;
+  physics::WorldOptions world_options;
+  world_options.time_step = model.time_step;
+  world_options.collision_margin = model.collision_margin;
+  world_options.ground.friction = model.friction * factor(options.mismatch.friction_spread);
+  world_options.ground.restitution = model.restitution;
+  m.world = std::make_unique<World>(world_options);
+
+  const int rows = (static_cast<int>(stones.size()) + columns - 1) / columns;
+  for (size_t i = 0; i < stones.size(); ++i) {
+    const stones::Stone* stone = stones[i];
+    if (stone == nullptr || stone->collision_parts.empty() || !(stone->mass.mass > 0.0)) {
+      throw InputError("reality: stone " + (stone ? "'" + stone->id + "'" : std::string("null")) +
+                       " has no collision model or no mass");
+    }
+    // Reality's body: the same shape, its own mass and friction. Scaling the
+    // density scales mass and inertia alike and leaves the CoM in place.
+    stones::Stone real = *stone;
+    const double mass_factor = factor(options.mismatch.mass_spread);
+    real.mass.mass *= mass_factor;
+    real.mass.density *= mass_factor;
+    real.mass.inertia *= mass_factor;
+    real.mass.principal_moments *= mass_factor;
+    const double friction = model.friction * factor(options.mismatch.friction_spread);
+    const auto body_model = physics::StoneBodyModel::FromStone(real, model.collision_margin);
+    m.stones.push_back(stone);
+    m.frictions.push_back(friction);
+    m.masses.push_back(real.mass.mass);
+
+    // Lying on its broad face: the principal axis of largest inertia (the
+    // thinnest direction) vertical, a random yaw, dropped at its slot.
+    const int column = static_cast<int>(i) % columns;
+    const int row = static_cast<int>(i) / columns;
+    const Eigen::Vector2d slot =
+        options.table_centre +
+        options.slot_spacing * Eigen::Vector2d(column - 0.5 * (columns - 1), row - 0.5 * (rows - 1));
+    const double yaw = random.Uniform(-M_PI, M_PI);
+    Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
+    // Bullet's body frame has the principal axes as columns in ascending
+    // moment order after FromStone; the largest is the body z axis.
+    body.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Isometry3d mesh_pose = body * body_model->mesh_from_body().inverse();
+    const BodyId id =
+        m.world->AddStone(body_model, mesh_pose, physics::Material{friction, model.restitution});
+    // Lift so that the lowest point is drop_height above the table.
+    Eigen::Isometry3d placed = m.world->Pose(id);
+    placed.translation() = Eigen::Vector3d(slot.x(), slot.y(), 0.0);
+    m.world->SetPose(id, placed);
+    placed.translation().z() += options.drop_height - m.LowestPoint(id);
+    m.world->SetPose(id, placed);
+  }
+  m.world->Step(m.Steps(options.settle_time));
+  for (BodyId id = 0; id < m.world->body_count(); ++id) {
+    m.world->SetVelocity(id, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  }
+}
+
+RealityWorld::~RealityWorld() = default;
+
+int RealityWorld::stone_count() const { return static_cast<int>(impl_->stones.size()); }
+
+const stones::Stone& RealityWorld::stone(int index) const {
+  impl_->Check(index);
+  return *impl_->stones[static_cast<size_t>(index)];
+}
+
+Eigen::Isometry3d RealityWorld::TrueMeshPose(int index) const {
+  impl_->Check(index);
+  return impl_->world->MeshPose(index);
+}
+
+Eigen::Vector3d RealityWorld::TrueCenterOfMass(int index) const {
+  impl_->Check(index);
+  return impl_->world->CenterOfMass(index);
+}
+
+double RealityWorld::friction(int index) const {
+  impl_->Check(index);
+  return impl_->frictions[static_cast<size_t>(index)];
+}
+
+double RealityWorld::mass(int index) const {
+  impl_->Check(index);
+  return impl_->masses[static_cast<size_t>(index)];
+}
+
+double RealityWorld::TopHeight() const {
+  double top = 0.0;
+  for (BodyId id = 0; id < impl_->world->body_count(); ++id) {
+    for (const Eigen::Vector3d& p : impl_->world->WorldPoints(id)) top = std::max(top, p.z());
+  }
+  return top;
+}
+
+PlacementExecution RealityWorld::Place(int index, const Eigen::Isometry3d& target_mesh_pose,
+                                       const PlacementSettings& settings,
+                                       planning::CandidateRandom& random) {
+  Impl& m = *impl_;
+  m.Check(index);
+  World& world = *m.world;
+  PlacementExecution result;
+  result.target = target_mesh_pose;
+  result.commanded = PerturbPose(target_mesh_pose, settings.error, random);
+  const long long steps_before = world.steps_taken();
+
+  // Pick: the gripper holds the stone rigidly (immobile: moved by poses, not forces).
+  const Eigen::Isometry3d pick = world.MeshPose(index);
+  world.SetMobile(index, false);
+  // Transfer: lift, move over the target, lower to the approach height. Held
+  // above everything else, the stone meets nothing, so only the timing is
+  // simulated; the stone is put straight at the start of the descent.
+  double others_top = 0.0;
+  for (BodyId id = 0; id < world.body_count(); ++id) {
+    if (id == index) continue;
+    for (const Eigen::Vector3d& p : world.WorldPoints(id)) others_top = std::max(others_top, p.z());
+  }
+  Eigen::Isometry3d approach = result.commanded;
+  approach.translation().z() += settings.approach_height;
+  const double transfer_z = std::max(others_top, approach.translation().z()) +
+                            settings.transfer_clearance;
+  const double lift = std::max(0.0, transfer_z - pick.translation().z());
+  const double across =
+      (approach.translation().head<2>() - pick.translation().head<2>()).norm();
+  const double lower = std::max(0.0, transfer_z - approach.translation().z());
+  result.robot_time = settings.grasp_time + (lift + across + lower) / settings.transfer_speed;
+
+  // Descent along −z with the physics running: the stack is mobile and may
+  // be pushed; the F/T sensor is the contact force on the carried stone.
+  // The table is static like the held stone, so Bullet makes no contact
+  // between them: the table is sensed geometrically instead.
+  const double descent_length = settings.approach_height - settings.release_height;
+  const int descent_steps =
+      std::max(1, static_cast<int>(std::ceil(descent_length / settings.descent_step)));
+  Eigen::Isometry3d held = approach;
+  for (int s = 1; s <= descent_steps; ++s) {
+    held = result.commanded;
+    held.translation().z() +=
+        settings.approach_height - descent_length * static_cast<double>(s) / descent_steps;
+    world.SetMeshPose(index, held);
+    world.Step(1);
+    const double force = m.ContactForce(index);
+    result.peak_contact_force = std::max(result.peak_contact_force, force);
+    if (force > settings.impact_force || m.LowestPoint(index) <= 0.0) {
+      result.impact_detected = true;
+      break;
+    }
+  }
+  result.robot_time += descent_length * m.time_step / settings.descent_step;
+  result.released = world.MeshPose(index);
+  result.stopped_above_commanded =
+      result.released.translation().z() - result.commanded.translation().z();
+
+  // Release: the gripper opens; the stone falls free from rest.
+  world.SetMobile(index, true);
+  world.SetVelocity(index, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  world.Step(m.Steps(settings.settle_time));
+  result.settled = world.MeshPose(index);
+  result.physics_steps = world.steps_taken() - steps_before;
+  return result;
+}
+
+void RealityWorld::Simulate(double seconds) { impl_->world->Step(impl_->Steps(seconds)); }
+
+std::vector<int> RealityWorld::Touching(int index) const {
+  impl_->Check(index);
+  std::set<int> touching;
+  for (const physics::Contact& c : impl_->world->ContactsOf(index)) {
+    const int other = c.body_a == index ? c.body_b : c.body_a;
+    touching.insert(other == physics::kPlinth ? physics::kGround : other);
+  }
+  return {touching.begin(), touching.end()};
+}
+
+double RealityWorld::KineticEnergy() const { return impl_->world->KineticEnergy(); }
+
+}  // namespace cairn::execution

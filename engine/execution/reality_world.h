@@ -1,0 +1,142 @@
+#pragma once
+
+// The digital twin's "reality": a Bullet world of its own, separate from
+// every world the planner builds, holding the stones as they really are (on
+// the table, in the gripper, on the stack). Only the simulated robot and the
+// simulated sensors touch it; the planner sees measurements only
+// (engine/execution/measurement.h).
+
+#include <Eigen/Geometry>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/execution/pose_noise.h"
+#include "engine/physics/world.h"
+#include "engine/planning/parameters.h"
+
+namespace cairn::stones {
+struct Stone;
+}
+
+namespace cairn::execution {
+
+/// How reality differs from the planner's model of it. Each stone draws its
+/// own factors once, uniformly in [1 − spread, 1 + spread].
+struct ModelMismatch {
+  double friction_spread = 0.0;  ///< relative, of each stone's (and the table's) friction
+  double mass_spread = 0.0;      ///< relative, of each stone's mass (inertia scaled alike)
+  bool IsZero() const { return friction_spread == 0.0 && mass_spread == 0.0; }
+};
+
+/// Parses "friction=0.2,mass=0.05" (relative spreads in [0, 0.9]; "none" for
+/// none). @throws cairn::InputError naming the text and the bad part.
+ModelMismatch ParseModelMismatch(const std::string& text);
+
+/// The scene at the start of a run.
+struct RealityOptions {
+  /// Where the tower is built: the planner's origin (it plans the first stone
+  /// at x = y = 0). The table stones lie elsewhere.
+  Eigen::Vector2d site{0.0, 0.0};
+  /// Centre of the area the stones are dropped on, m, and the spacing of the
+  /// slots (a grid of `slot_columns` columns) they are dropped at.
+  Eigen::Vector2d table_centre{0.0, 0.34};
+  double slot_spacing = 0.19;
+  int slot_columns = 3;
+  double drop_height = 0.01;  ///< lowest point above the table when dropped, m
+  double settle_time = 3.0;   ///< s of simulated time the dropped stones get to come to rest
+  ModelMismatch mismatch;
+  unsigned long long seed = 1;  ///< yaw of each dropped stone and the mismatch factors
+};
+
+/// How the simulated robot places a stone.
+struct PlacementSettings {
+  PoseNoise error;  ///< placement error: the pose the stone is really let go at vs the target
+  /// The gripper opens this far (m) above the erroneous target, along +z.
+  double release_height = 0.002;
+  /// The final straight descent starts this far (m) above the target.
+  double approach_height = 0.06;
+  /// The transfer from the table runs this high (m) above the tallest thing
+  /// on the way (the stack or the stone's own pick height).
+  double transfer_clearance = 0.10;
+  /// Descent per simulation step, m (0.0004 m at 240 Hz is 0.1 m/s: a
+  /// careful industrial placing speed).
+  double descent_step = 0.0004;
+  /// Force–torque sensor: the descent stops when the contact force on the
+  /// carried stone exceeds this, N (the paper detects the impact while placing).
+  double impact_force = 4.0;
+  /// s of simulated time the world settles after the release.
+  double settle_time = 2.0;
+  /// Speed of the robot's transfer motion, m/s (for the simulated robot time).
+  double transfer_speed = 0.25;
+  /// Time to grasp at the table and to open the gripper, s (robot time).
+  double grasp_time = 2.0;
+};
+
+/// What happened while placing one stone.
+struct PlacementExecution {
+  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();     ///< planner's target (mesh frame)
+  Eigen::Isometry3d commanded = Eigen::Isometry3d::Identity();  ///< target with the placement error
+  Eigen::Isometry3d released = Eigen::Isometry3d::Identity();   ///< where the gripper opened
+  Eigen::Isometry3d settled = Eigen::Isometry3d::Identity();    ///< after settle_time
+  bool impact_detected = false;     ///< the F/T threshold stopped the descent early
+  double peak_contact_force = 0.0;  ///< N, largest contact force felt while descending
+  double stopped_above_commanded = 0.0;  ///< m, release height over the commanded pose
+  double robot_time = 0.0;  ///< s of simulated robot motion (grasp, transfer, descent)
+  long long physics_steps = 0;
+};
+
+/// The real scene: every stone of a run lying on the table, then being moved
+/// to the stack by the simulated robot. Not thread safe.
+class RealityWorld {
+ public:
+  /// Drops `stones` (the run's stones, in this order: index i is stones[i])
+  /// onto the table at the slots of `options`, each lying on its broad face
+  /// with a random yaw, and lets them settle. The physics follows the
+  /// planner's model `model` (time step, margin, friction) perturbed by
+  /// options.mismatch.
+  /// @throws cairn::InputError when a stone has no collision model or mass,
+  ///   or there are more stones than the table has room for (9 slots).
+  RealityWorld(const std::vector<const stones::Stone*>& stones,
+               const planning::PlannerParameters& model, const RealityOptions& options);
+  ~RealityWorld();
+  RealityWorld(const RealityWorld&) = delete;
+  RealityWorld& operator=(const RealityWorld&) = delete;
+
+  int stone_count() const;
+  /// Every accessor taking a stone index @throws std::out_of_range for a bad one.
+  const stones::Stone& stone(int index) const;
+  /// The true pose of the stone's mesh-file frame, world, m.
+  Eigen::Isometry3d TrueMeshPose(int index) const;
+  /// The true centre of mass, world.
+  Eigen::Vector3d TrueCenterOfMass(int index) const;
+  /// Reality's friction coefficient and mass of the stone (after the mismatch).
+  double friction(int index) const;
+  double mass(int index) const;
+  /// Highest collision point of all stones, m (0 for an empty world).
+  double TopHeight() const;
+
+  /// Picks stone `index` where it lies, carries it kinematically (immobile,
+  /// nothing simulated in the air) to `approach_height` above the target with
+  /// the placement error applied, descends step by step with the physics
+  /// running so the stack reacts, stops at `release_height` above the
+  /// commanded pose or earlier when the contact force exceeds
+  /// `impact_force`, releases (mobile, at rest) and lets the world settle
+  /// for `settle_time`. Draws the error from `random`.
+  PlacementExecution Place(int index, const Eigen::Isometry3d& target_mesh_pose,
+                           const PlacementSettings& settings, planning::CandidateRandom& random);
+
+  /// Advances the world by `seconds` of simulated time.
+  void Simulate(double seconds);
+  /// Stones and supports `index` touches after the last step: run indices,
+  /// physics::kGround for the table. Sorted.
+  std::vector<int> Touching(int index) const;
+  /// Total kinetic energy of the stones, J.
+  double KineticEnergy() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cairn::execution
