@@ -62,9 +62,9 @@ std::vector<std::vector<Eigen::Vector3d>> DecomposeConvex(
   hacd.SetNClusters(static_cast<size_t>(std::max(1, options.min_parts)));
   hacd.SetNVerticesPerCH(static_cast<size_t>(std::max(4, options.max_vertices_per_part)));
   hacd.SetConcavity(options.max_concavity * 1000.0);
-  hacd.SetAddExtraDistPoints(false);
+  hacd.SetAddExtraDistPoints(true);
   hacd.SetAddNeighboursDistPoints(false);
-  hacd.SetAddFacesPoints(false);
+  hacd.SetAddFacesPoints(true);
 
   std::vector<std::vector<Eigen::Vector3d>> parts;
   if (hacd.Compute() && hacd.GetNClusters() > 0 && hacd.GetPartition() != nullptr) {

@@ -7,7 +7,6 @@
 #include <assimp/DefaultLogger.hpp>
 #include <assimp/Importer.hpp>
 #include <assimp/LogStream.hpp>
-#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -15,9 +14,9 @@
 #include <fstream>
 #include <mutex>
 #include <sstream>
-#include <thread>
 #include <unordered_map>
 
+#include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
 
 namespace cairn::geometry {
@@ -61,15 +60,53 @@ std::string StripAssimpPrefix(const std::string& message) {
   return message;
 }
 
-std::string MaterialWarning(const std::string& message) {
-  // "OBJ: Unable to locate material file stone_150.mtl"
+// Turns an assimp message into a warning for the user, or "" for noise that
+// says nothing about the stone (assimp's own bookkeeping).
+std::string AssimpWarning(const std::string& message) {
+  // "OBJ: Unable to locate material file stone_150.mtl" (once by name, once by path)
   const std::string key = "material file ";
   const auto pos = message.find(key);
   if (pos != std::string::npos) {
-    return "material library '" + message.substr(pos + key.size()) +
-           "' is missing; using vertex colours";
+    const std::string name =
+        std::filesystem::path(message.substr(pos + key.size())).filename().string();
+    return "material library '" + name + "' is missing (materials are not used)";
   }
-  return {};
+  if (message.find("failed to locate material") != std::string::npos) return {};
+  if (message.find("No object detected to attach") != std::string::npos) return {};
+  return "assimp: " + message;
+}
+
+// Boundary edges of an OBJ's faces in its own "v" numbering.
+int ObjBoundaryEdges(const std::string& text, long* file_vertices) {
+  std::unordered_map<uint64_t, int> uses;
+  std::istringstream lines(text);
+  std::string line;
+  long vertex_count = 0;
+  while (std::getline(lines, line)) {
+    if (line.size() < 2 || (line[1] != ' ' && line[1] != '\t')) continue;
+    if (line[0] == 'v') {
+      ++vertex_count;
+      continue;
+    }
+    if (line[0] != 'f') continue;
+    std::istringstream fields(line.substr(2));
+    std::vector<long> corners;
+    std::string token;
+    while (fields >> token) {
+      long index = std::strtol(token.c_str(), nullptr, 10);
+      if (index < 0) index = vertex_count + 1 + index;  // relative indices
+      corners.push_back(index);
+    }
+    for (size_t k = 0; k < corners.size(); ++k) {
+      const uint64_t a = static_cast<uint64_t>(corners[k]);
+      const uint64_t b = static_cast<uint64_t>(corners[(k + 1) % corners.size()]);
+      ++uses[(std::min(a, b) << 32) | std::max(a, b)];
+    }
+  }
+  int boundary = 0;
+  for (const auto& [edge, count] : uses) boundary += count == 1;
+  *file_vertices = vertex_count;
+  return boundary;
 }
 
 // OBJ: assimp reads a non-number as 0 and skips lines it cannot parse, so a
@@ -226,47 +263,19 @@ double UnitScale(const std::string& unit) {
   throw InputError("unit '" + unit + "' is not one of mm, cm, m");
 }
 
-std::string ReadFileBytes(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(Name(file) + ": cannot open for reading");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) throw InputError(Name(file) + ": read error");
-  return buffer.str();
-}
-
-void WriteFileAtomically(const std::filesystem::path& file, const std::string& bytes) {
-  std::error_code error;
-  if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path(), error);
-  if (error) {
-    throw InputError(Name(file.parent_path()) + ": cannot create folder: " + error.message());
-  }
-  // A unique temporary name per thread and call, in the same folder so the
-  // rename stays on one file system.
-  static std::atomic<uint64_t> counter{0};
-  const std::filesystem::path temporary =
-      file.string() + ".tmp" + std::to_string(counter.fetch_add(1)) + "-" +
-      std::to_string(std::hash<std::thread::id>{}(std::this_thread::get_id()) % 100000);
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(Name(file) + ": cannot open for writing");
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) {
-      out.close();
-      std::filesystem::remove(temporary, error);
-      throw InputError(Name(file) + ": write failed (disk full?)");
-    }
-  }
-  std::filesystem::rename(temporary, file, error);
-  if (error) {
-    std::filesystem::remove(temporary, error);
-    throw InputError(Name(file) + ": cannot replace: " + error.message());
-  }
-}
-
 TriangleMesh ImportMesh(const std::filesystem::path& file, double unit_scale,
                         std::vector<std::string>* warnings) {
+  MeshImportReport report;
+  TriangleMesh mesh = ImportMeshWithReport(file, unit_scale, &report);
+  if (warnings != nullptr) {
+    warnings->insert(warnings->end(), report.warnings.begin(), report.warnings.end());
+  }
+  return mesh;
+}
+
+TriangleMesh ImportMeshWithReport(const std::filesystem::path& file, double unit_scale,
+                                  MeshImportReport* report) {
+  *report = MeshImportReport{};
   if (!(unit_scale > 0.0) || !std::isfinite(unit_scale)) {
     throw InputError(Name(file) + ": unit scale " + std::to_string(unit_scale) +
                      " is not positive");
@@ -275,16 +284,18 @@ TriangleMesh ImportMesh(const std::filesystem::path& file, double unit_scale,
   if (!std::filesystem::is_regular_file(file, error)) {
     throw InputError(Name(file) + ": no such file");
   }
-  const std::string bytes = ReadFileBytes(file);
+  const std::string bytes = ReadFile(file);
   if (bytes.find_first_not_of(" \t\r\n") == std::string::npos) {
     throw InputError(Name(file) + ": empty file");
   }
   const std::string ext = LowerExtension(file);
+  long obj_vertices = -1;
   if (ext == ".obj") {
     if (bytes.find('\0') != std::string::npos) {
       throw InputError(Name(file) + ": not a text OBJ file (binary data)");
     }
     CheckObjText(file, bytes);
+    report->file_boundary_edges = ObjBoundaryEdges(bytes, &obj_vertices);
   }
 
   InstallAssimpLogger();
@@ -301,6 +312,8 @@ TriangleMesh ImportMesh(const std::filesystem::path& file, double unit_scale,
   if (scene == nullptr) {
     std::string why = importer.GetErrorString();
     if (why.empty()) why = "not a mesh file assimp can read";
+    // assimp drops point and line "meshes"; what is left is nothing.
+    if (why == "No meshes remaining") throw InputError(Name(file) + ": no triangle faces");
     // assimp's messages can span lines; the user gets one.
     std::replace(why.begin(), why.end(), '\n', ' ');
     throw InputError(Name(file) + ": cannot read mesh: " + why);
@@ -380,16 +393,17 @@ TriangleMesh ImportMesh(const std::filesystem::path& file, double unit_scale,
     mesh = std::move(compact);
   }
 
-  if (warnings != nullptr) {
-    std::vector<std::string> seen;
-    for (const auto& raw : messages) {
-      const std::string message = StripAssimpPrefix(raw);
-      std::string warning = MaterialWarning(message);
-      if (warning.empty()) warning = "assimp: " + message;
-      if (std::find(seen.begin(), seen.end(), warning) != seen.end()) continue;
-      seen.push_back(warning);
-      warnings->push_back(warning);
-    }
+  if (obj_vertices > static_cast<long>(mesh.vertices.size())) {
+    report->welded_vertices =
+        static_cast<int>(obj_vertices - static_cast<long>(mesh.vertices.size()));
+  }
+  for (const auto& raw : messages) {
+    const std::string warning = AssimpWarning(StripAssimpPrefix(raw));
+    if (warning.empty()) continue;
+    if (std::find(report->warnings.begin(), report->warnings.end(), warning) !=
+        report->warnings.end())
+      continue;
+    report->warnings.push_back(warning);
   }
   return mesh;
 }
@@ -410,6 +424,8 @@ void ExportMesh(const TriangleMesh& mesh, const std::filesystem::path& file) {
     throw InputError(Name(file) + ": cannot export: extension '" + ext +
                      "' is not one of .obj, .ply, .stl");
   }
+  std::error_code error;
+  if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path(), error);
   WriteFileAtomically(file, FormatMesh(mesh, ext));
 }
 

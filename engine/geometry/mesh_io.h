@@ -29,6 +29,20 @@ double UnitScale(const std::string& unit);
 TriangleMesh ImportMesh(const std::filesystem::path& file, double unit_scale,
                         std::vector<std::string>* warnings = nullptr);
 
+/// What ImportMeshWithReport saw beyond the mesh itself.
+struct MeshImportReport {
+  std::vector<std::string> warnings;  ///< as ImportMesh's `warnings`
+  /// Edges used by one face in the file's own vertex indexing (OBJ only; -1
+  /// when the format has no shared indexing). A scan can look open in its
+  /// indices and still be closed once coincident vertices are welded.
+  int file_boundary_edges = -1;
+  int welded_vertices = 0;  ///< file vertices merged into another at the same position
+};
+
+/// ImportMesh, also reporting what welding changed. Same throws as ImportMesh.
+TriangleMesh ImportMeshWithReport(const std::filesystem::path& file, double unit_scale,
+                                  MeshImportReport* report);
+
 /// Writes `mesh` as it is (no unit conversion) to `file`, in the format its
 /// extension names: .obj (text), .ply (ASCII, with vertex colours when the
 /// mesh has them) or .stl (binary). Coordinates are written with fixed
@@ -41,13 +55,5 @@ void ExportMesh(const TriangleMesh& mesh, const std::filesystem::path& file);
 /// The bytes ExportMesh would write for the format named by `extension`
 /// (".obj", ".ply", ".stl"). @throws cairn::InputError for other extensions.
 std::string FormatMesh(const TriangleMesh& mesh, const std::string& extension);
-
-/// Writes `bytes` to `file` atomically (a temporary file beside it, then a
-/// rename), creating the parent folder if needed.
-/// @throws cairn::InputError naming the file when it cannot be written.
-void WriteFileAtomically(const std::filesystem::path& file, const std::string& bytes);
-
-/// Reads a whole file. @throws cairn::InputError naming the file when it cannot be read.
-std::string ReadFileBytes(const std::filesystem::path& file);
 
 }  // namespace cairn::geometry

@@ -14,6 +14,7 @@
 #include <set>
 #include <sstream>
 
+#include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
 #include "engine/geometry/convex_hull.h"
 #include "engine/geometry/mass_properties.h"
@@ -57,6 +58,11 @@ double Rounded(double value) {
   return std::strtod(buffer, nullptr);
 }
 
+// Colours are floats: 4 decimals is finer than any display shows.
+double RoundedColor(float value) {
+  return std::round(static_cast<double>(value) * 1e4) / 1e4;
+}
+
 Json VectorJson(const Eigen::Vector3d& v) {
   return Json::array({Rounded(v.x()), Rounded(v.y()), Rounded(v.z())});
 }
@@ -80,6 +86,21 @@ std::string HashHex(const std::string& bytes) {
 float SrgbToLinear(float c) {
   c = std::clamp(c, 0.0f, 1.0f);
   return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+}
+
+// Meshes Cairn writes hold 6 decimals of their unit (1 µm in metres). Meshes
+// that will be written are rounded to exactly that at build time, so a saved
+// and reloaded stone is bit-identical to the one built in memory.
+void QuantizeToFileGrid(TriangleMesh& mesh, double unit_scale) {
+  for (auto& v : mesh.vertices) {
+    for (int k = 0; k < 3; ++k) v[k] = std::round(v[k] / unit_scale * 1e6) / 1e6 * unit_scale;
+  }
+}
+
+void QuantizeToFileGrid(std::vector<Eigen::Vector3d>& points) {
+  for (auto& v : points) {
+    for (int k = 0; k < 3; ++k) v[k] = std::round(v[k] * 1e6) / 1e6;
+  }
 }
 
 Stone Refuse(Stone stone, const std::string& why) {
@@ -116,10 +137,13 @@ void BuildCollision(Stone& stone) {
   stone.collision_parts.clear();
   if (stone.collision_kind == CollisionKind::kDecomposition) {
     for (auto& points : geometry::DecomposeConvex(stone.simulation_mesh)) {
+      QuantizeToFileGrid(points);
       stone.collision_parts.push_back(ConvexPart{std::move(points)});
     }
   } else if (!hull.empty()) {
-    stone.collision_parts.push_back(ConvexPart{hull.vertices});
+    std::vector<Eigen::Vector3d> points = hull.vertices;
+    QuantizeToFileGrid(points);
+    stone.collision_parts.push_back(ConvexPart{std::move(points)});
   }
   stone.hull_volume_ratio = hull.empty() ? 0.0 : hull.SignedVolume() / stone.mass.volume;
 }
@@ -143,13 +167,7 @@ Stone StoneFromOptions(const std::string& id, const ImportOptions& options) {
 
 // Reads "v x y z", "f a b c" and "o name" lines as written by ExportMesh /
 // WritePartsObj. Each "o" starts a new part.
-bool ReadCacheObj(const fs::path& file, std::vector<TriangleMesh>* parts) {
-  std::string text;
-  try {
-    text = geometry::ReadFileBytes(file);
-  } catch (const InputError&) {
-    return false;
-  }
+bool ParseCairnObj(const std::string& text, std::vector<TriangleMesh>* parts) {
   parts->clear();
   parts->emplace_back();
   size_t vertex_base = 0, total_vertices = 0;
@@ -192,6 +210,92 @@ bool ReadCacheObj(const fs::path& file, std::vector<TriangleMesh>* parts) {
   }
   if (parts->back().vertices.empty()) parts->pop_back();
   return true;
+}
+
+bool ReadCacheObj(const fs::path& file, std::vector<TriangleMesh>* parts) {
+  std::string text;
+  try {
+    text = ReadFile(file);
+  } catch (const InputError&) {
+    return false;
+  }
+  return ParseCairnObj(text, parts);
+}
+
+bool IsCairnObj(const std::string& bytes) {
+  return bytes.rfind("# cairn mesh", 0) == 0;
+}
+
+// The welded full mesh of a stone whose file is not Cairn's own OBJ, in
+// metres, as raw little-endian doubles and ints: assimp takes milliseconds
+// per scan, this a memcpy, and the numbers are bit-identical to the import.
+constexpr char kMeshCacheMagic[8] = {'C', 'A', 'I', 'R', 'N', 'M', 'S', '1'};
+
+std::string FormatMeshCache(const TriangleMesh& mesh) {
+  const uint32_t counts[2] = {static_cast<uint32_t>(mesh.vertices.size()),
+                              static_cast<uint32_t>(mesh.faces.size())};
+  std::string out(kMeshCacheMagic, sizeof kMeshCacheMagic);
+  out.append(reinterpret_cast<const char*>(counts), sizeof counts);
+  for (const auto& v : mesh.vertices)
+    out.append(reinterpret_cast<const char*>(v.data()), 3 * sizeof(double));
+  for (const auto& f : mesh.faces) {
+    const int32_t face[3] = {f[0], f[1], f[2]};
+    out.append(reinterpret_cast<const char*>(face), sizeof face);
+  }
+  return out;
+}
+
+bool ParseMeshCache(const std::string& bytes, TriangleMesh* mesh) {
+  uint32_t counts[2];
+  const size_t header = sizeof kMeshCacheMagic + sizeof counts;
+  if (bytes.size() < header ||
+      bytes.compare(0, sizeof kMeshCacheMagic, kMeshCacheMagic, sizeof kMeshCacheMagic) != 0) {
+    return false;
+  }
+  std::memcpy(counts, bytes.data() + sizeof kMeshCacheMagic, sizeof counts);
+  if (bytes.size() != header + counts[0] * 3 * sizeof(double) + counts[1] * 3 * sizeof(int32_t))
+    return false;
+  mesh->vertices.resize(counts[0]);
+  mesh->faces.resize(counts[1]);
+  const char* p = bytes.data() + header;
+  for (auto& v : mesh->vertices) {
+    std::memcpy(v.data(), p, 3 * sizeof(double));
+    p += 3 * sizeof(double);
+  }
+  for (auto& f : mesh->faces) {
+    int32_t face[3];
+    std::memcpy(face, p, sizeof face);
+    p += sizeof face;
+    for (int k = 0; k < 3; ++k) {
+      if (face[k] < 0 || static_cast<uint32_t>(face[k]) >= counts[0]) return false;
+      f[k] = face[k];
+    }
+  }
+  return true;
+}
+
+std::string MeshCacheName(const Stone& stone) {
+  return "cache/" + stone.id + ".mesh.bin";
+}
+
+// A stone's full mesh on load: Cairn's own OBJ (repaired and generated
+// stones) is parsed exactly; other files come from the binary cache, or
+// through ImportMesh when it is missing.
+TriangleMesh ReadStoneMesh(const fs::path& dir, const Stone& stone, const std::string& bytes) {
+  if (IsCairnObj(bytes)) {
+    std::vector<TriangleMesh> parts;
+    if (ParseCairnObj(bytes, &parts) && parts.size() == 1) {
+      for (auto& v : parts.front().vertices) v *= stone.unit_scale;
+      return std::move(parts.front());
+    }
+  }
+  TriangleMesh mesh;
+  std::error_code error;
+  const fs::path cache = dir / MeshCacheName(stone);
+  if (fs::is_regular_file(cache, error) && ParseMeshCache(ReadFile(cache), &mesh)) return mesh;
+  mesh = geometry::ImportMesh(dir / stone.mesh_file, stone.unit_scale);
+  mesh.colors.clear();
+  return mesh;
 }
 
 std::string FormatPartsObj(const std::vector<ConvexPart>& parts) {
@@ -254,8 +358,8 @@ Json StoneJson(const Stone& stone, const std::string& cache_key) {
   if (stone.center_of_mass_override) {
     entry["center_of_mass_override_m"] = VectorJson(*stone.center_of_mass_override);
   }
-  entry["color"] =
-      Json::array({Rounded(stone.color.x()), Rounded(stone.color.y()), Rounded(stone.color.z())});
+  entry["color"] = Json::array({RoundedColor(stone.color.x()), RoundedColor(stone.color.y()),
+                                RoundedColor(stone.color.z())});
   entry["collision"] = ToString(stone.collision_kind);
   entry["simulation_faces"] = stone.simulation_faces;
   if (!stone.model_cloud_file.empty()) entry["model_cloud"] = stone.model_cloud_file;
@@ -357,7 +461,7 @@ Stone LoadStone(const fs::path& dir, const Json& entry, const std::string& where
     throw InputError(where + ": stone '" + spec.id + "': mesh file '" + spec.mesh_file +
                      "' is missing");
   }
-  const std::string bytes = geometry::ReadFileBytes(file);
+  const std::string bytes = ReadFile(file);
   const Json computed = entry.contains("computed") ? entry.at("computed") : Json::object();
   const bool current = computed.is_object() && Field<std::string>(computed, "cache_key", "",
                                                                   where) == CacheKey(bytes, spec);
@@ -375,8 +479,7 @@ Stone LoadStone(const fs::path& dir, const Json& entry, const std::string& where
         ReadCacheObj(dir / SimulationCacheName(stone), &simulation) && simulation.size() == 1 &&
         ReadCacheObj(dir / CollisionCacheName(stone), &parts) && !parts.empty()) {
       stone.status = status == "ok" ? StoneStatus::kOk : StoneStatus::kRepaired;
-      stone.mesh = geometry::ImportMesh(file, stone.unit_scale);
-      stone.mesh.colors.clear();
+      stone.mesh = ReadStoneMesh(dir, stone, bytes);
       stone.simulation_mesh = std::move(simulation.front());
       for (auto& part : parts)
         stone.collision_parts.push_back(ConvexPart{std::move(part.vertices)});
@@ -518,6 +621,7 @@ Stone BuildStone(const std::string& id, const std::string& source, TriangleMesh 
         return Refuse(stone, source + ": " + found + "; repair failed: " + report.failure);
       }
       mesh = std::move(repaired);
+      QuantizeToFileGrid(mesh, stone.unit_scale);  // it will be saved as a Cairn OBJ
       stone.warnings.push_back("repaired: " + found + ": " + Join(report.actions, ", "));
     }
     stone.status = StoneStatus::kRepaired;
@@ -536,6 +640,7 @@ Stone BuildStone(const std::string& id, const std::string& source, TriangleMesh 
 
   try {
     stone.simulation_mesh = geometry::SimplifyMesh(stone.mesh, options.simulation_faces);
+    QuantizeToFileGrid(stone.simulation_mesh, 1.0);  // cached in metres
   } catch (const std::exception& error) {
     return Refuse(stone, source + ": cannot make a simulation mesh: " + error.what());
   }
@@ -555,18 +660,31 @@ Stone BuildStone(const std::string& id, const std::string& source, TriangleMesh 
 Stone ImportStone(const fs::path& file, const ImportOptions& options) {
   ValidateImportOptions(options);
   const std::string id = file.stem().string();
-  std::vector<std::string> warnings;
+  geometry::MeshImportReport report;
   TriangleMesh mesh;
   try {
-    mesh = geometry::ImportMesh(file, geometry::UnitScale(options.unit), &warnings);
+    mesh = geometry::ImportMeshWithReport(file, geometry::UnitScale(options.unit), &report);
   } catch (const InputError& error) {
     Stone stone = StoneFromOptions(id, options);
     stone.mesh_file = file.filename().string();
-    stone.warnings = std::move(warnings);
     return Refuse(std::move(stone), error.what());
   }
-  Stone stone = BuildStone(id, file.string(), std::move(mesh), options, std::move(warnings));
+  const int welded_boundary_edges = geometry::ValidateMesh(mesh).boundary_edges;
+  Stone stone = BuildStone(id, file.string(), std::move(mesh), options, report.warnings);
   stone.mesh_file = file.filename().string();
+  if (report.file_boundary_edges > welded_boundary_edges && stone.status != StoneStatus::kRefused) {
+    // The file's own indexing is open; welding coincident vertices closed some
+    // or all of it. That is a repair the user should know about.
+    const int closed = report.file_boundary_edges - welded_boundary_edges;
+    if (stone.status == StoneStatus::kOk) stone.status = StoneStatus::kRepaired;
+    stone.warnings.insert(
+        stone.warnings.begin() + static_cast<long>(report.warnings.size()),
+        "repaired: " + std::to_string(report.file_boundary_edges) +
+            " boundary edges (holes) in the file's vertex indexing; welding " +
+            std::to_string(report.welded_vertices) + " duplicate vertices closed " +
+            (welded_boundary_edges == 0 ? std::string("them all")
+                                        : std::to_string(std::max(0, closed)) + " of them"));
+  }
   return stone;
 }
 
@@ -581,7 +699,7 @@ StoneLibrary StoneLibrary::Load(const fs::path& dir) {
   if (!fs::is_regular_file(manifest_path, error)) throw InputError(where + ": no such file");
   Json manifest;
   try {
-    manifest = Json::parse(geometry::ReadFileBytes(manifest_path));
+    manifest = Json::parse(ReadFile(manifest_path));
   } catch (const Json::parse_error& parse_error) {
     std::string message = parse_error.what();
     std::replace(message.begin(), message.end(), '\n', ' ');
@@ -710,21 +828,23 @@ void StoneLibrary::Save(const fs::path& dir) const {
       TriangleMesh in_file_units = stone.mesh;
       for (auto& v : in_file_units.vertices) v /= stone.unit_scale;
       bytes = geometry::FormatMesh(in_file_units, ".obj");
-      geometry::WriteFileAtomically(dir / stone.mesh_file, bytes);
+      WriteFileAtomically(dir / stone.mesh_file, bytes);
     } else {
-      bytes = geometry::ReadFileBytes(source);
-      if (!same_root) geometry::WriteFileAtomically(dir / stone.mesh_file, bytes);
+      bytes = ReadFile(source);
+      if (!same_root) WriteFileAtomically(dir / stone.mesh_file, bytes);
     }
     if (stone.status != StoneStatus::kRefused) {
-      geometry::WriteFileAtomically(dir / SimulationCacheName(stone),
-                                    geometry::FormatMesh(stone.simulation_mesh, ".obj"));
-      geometry::WriteFileAtomically(dir / CollisionCacheName(stone),
-                                    FormatPartsObj(stone.collision_parts));
+      if (!IsCairnObj(bytes)) {
+        WriteFileAtomically(dir / MeshCacheName(stone), FormatMeshCache(stone.mesh));
+      }
+      WriteFileAtomically(dir / SimulationCacheName(stone),
+                          geometry::FormatMesh(stone.simulation_mesh, ".obj"));
+      WriteFileAtomically(dir / CollisionCacheName(stone), FormatPartsObj(stone.collision_parts));
     }
     entries.push_back(StoneJson(stone, CacheKey(bytes, stone)));
   }
   manifest["stones"] = entries;
-  geometry::WriteFileAtomically(dir / "manifest.json", manifest.dump(2) + "\n");
+  WriteFileAtomically(dir / "manifest.json", manifest.dump(2) + "\n");
 }
 
 }  // namespace cairn::stones

@@ -1,0 +1,189 @@
+// ImportMesh / ExportMesh: formats, welding, units, and the exact one-line
+// errors for files that are not usable meshes.
+#include "engine/geometry/mesh_io.h"
+
+#include <gtest/gtest.h>
+
+#include "engine/core/error.h"
+#include "engine/geometry/mesh_validation.h"
+#include "tests/stones/test_support.h"
+
+namespace cairn::geometry {
+namespace {
+
+using stones::testing::ReadText;
+using stones::testing::TempDir;
+using stones::testing::WriteText;
+
+// The message of the InputError that importing `file` throws, or "" if none.
+std::string ImportError(const std::filesystem::path& file) {
+  try {
+    ImportMesh(file, 0.01);
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+const char kTetrahedronObj[] =
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+
+TEST(StoneMeshIo, ReadsObjWeldsAndScalesToMetres) {
+  TempDir dir("io");
+  // A cube written the way scanners write seams: every face has its own
+  // copies of its corners, so nothing is shared until welded.
+  std::string text;
+  const TriangleMesh box = MakeBox({2, 4, 6});
+  for (const auto& f : box.faces) {
+    for (int k = 0; k < 3; ++k) {
+      const auto& v = box.vertices[f[k]];
+      text += "v " + std::to_string(v.x()) + " " + std::to_string(v.y()) + " " +
+              std::to_string(v.z()) + "\n";
+    }
+  }
+  for (int f = 0; f < 12; ++f) {
+    text += "f " + std::to_string(3 * f + 1) + " " + std::to_string(3 * f + 2) + " " +
+            std::to_string(3 * f + 3) + "\n";
+  }
+  WriteText(dir / "box.obj", text);
+  const TriangleMesh mesh = ImportMesh(dir / "box.obj", 0.01);
+  EXPECT_EQ(mesh.vertices.size(), 8u);
+  EXPECT_EQ(mesh.faces.size(), 12u);
+  EXPECT_TRUE(ValidateMesh(mesh).IsValidSolid());
+  EXPECT_NEAR(mesh.SignedVolume(), 48e-6, 1e-15);  // 2 x 4 x 6 cm
+  EXPECT_NEAR(mesh.Bounds().sizes().z(), 0.06, 1e-12);
+
+  MeshImportReport report;
+  ImportMeshWithReport(dir / "box.obj", 0.01, &report);
+  EXPECT_EQ(report.file_boundary_edges, 36);  // open in its own indexing
+  EXPECT_EQ(report.welded_vertices, 28);
+}
+
+TEST(StoneMeshIo, ExportsAndReimportsEveryFormat) {
+  TempDir dir("formats");
+  const TriangleMesh ellipsoid = MakeEllipsoid({0.05, 0.04, 0.03}, 8, 12);
+  for (const std::string ext : {".obj", ".ply", ".stl"}) {
+    const auto file = dir / ("e" + ext);
+    ExportMesh(ellipsoid, file);
+    const TriangleMesh back = ImportMesh(file, 1.0);
+    EXPECT_EQ(back.faces.size(), ellipsoid.faces.size()) << ext;
+    EXPECT_EQ(back.vertices.size(), ellipsoid.vertices.size()) << ext;
+    EXPECT_NEAR(back.SignedVolume(), ellipsoid.SignedVolume(), 1e-9) << ext;
+    EXPECT_TRUE(ValidateMesh(back).IsValidSolid()) << ext;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "e.obj.tmp0"));
+  // Same mesh, same bytes; no "-0.000000" that would make equal meshes differ.
+  TriangleMesh signed_zero = MakeBox({1, 1, 1});
+  signed_zero.vertices[0].x() = -1e-9;
+  const std::string obj = FormatMesh(signed_zero, ".obj");
+  EXPECT_EQ(obj, FormatMesh(signed_zero, ".obj"));
+  EXPECT_EQ(obj.find("-0.000000"), std::string::npos);
+  EXPECT_NE(obj.find("v 0.000000 -0.500000 -0.500000"), std::string::npos);
+}
+
+TEST(StoneMeshIo, RefusesUnsupportedExportExtension) {
+  TempDir dir("ext");
+  try {
+    ExportMesh(MakeBox({1, 1, 1}), dir / "box.fbx");
+    FAIL() << "no error";
+  } catch (const InputError& error) {
+    EXPECT_EQ(std::string(error.what()),
+              (dir / "box.fbx").string() +
+                  ": cannot export: extension '.fbx' is not one of .obj, .ply, .stl");
+  }
+}
+
+TEST(StoneMeshIo, BadFilesGiveOneLineErrorsNamingTheFile) {
+  TempDir dir("bad");
+  const auto name = [&](const char* file) { return (dir / file).string(); };
+  WriteText(dir / "empty.obj", "");
+  EXPECT_EQ(ImportError(dir / "empty.obj"), name("empty.obj") + ": empty file");
+
+  std::string garbage(4096, '\0');
+  std::mt19937_64 random(7);
+  for (auto& c : garbage) c = static_cast<char>(random() & 0xff);
+  garbage[100] = '\0';
+  WriteText(dir / "garbage.obj", garbage);
+  EXPECT_EQ(ImportError(dir / "garbage.obj"),
+            name("garbage.obj") + ": not a text OBJ file (binary data)");
+  WriteText(dir / "garbage.ply", garbage);
+  EXPECT_EQ(ImportError(dir / "garbage.ply"),
+            name("garbage.ply") +
+                ": cannot read mesh: Invalid .ply file: Incorrect magic number (expected 'ply' or "
+                "'PLY').");
+
+  WriteText(dir / "truncated.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2");
+  EXPECT_EQ(ImportError(dir / "truncated.obj"),
+            name("truncated.obj") + ": truncated (the last line 'f 1 2' is incomplete)");
+  WriteText(dir / "cut_number.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0.");
+  EXPECT_EQ(ImportError(dir / "cut_number.obj"),
+            name("cut_number.obj") + ": truncated (the last line 'v 0 0.' is incomplete)");
+
+  WriteText(dir / "nan.obj",
+            "v 0 0 0\nv 1 nan 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n");
+  EXPECT_EQ(ImportError(dir / "nan.obj"),
+            name("nan.obj") + ": line 2: non-finite vertex coordinate 'nan'");
+  WriteText(dir / "inf.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 -inf\nf 1 3 2\n");
+  EXPECT_EQ(ImportError(dir / "inf.obj"),
+            name("inf.obj") + ": line 4: non-finite vertex coordinate '-inf'");
+  WriteText(dir / "word.obj", "v 0 0 zero\nf 1 1 1\n");
+  EXPECT_EQ(ImportError(dir / "word.obj"),
+            name("word.obj") + ": line 1: vertex coordinate 'zero' is not a number");
+
+  WriteText(dir / "nofaces.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n");
+  EXPECT_EQ(ImportError(dir / "nofaces.obj"), name("nofaces.obj") + ": no triangle faces");
+  WriteText(dir / "badindex.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+  EXPECT_EQ(ImportError(dir / "badindex.obj"),
+            name("badindex.obj") + ": cannot read mesh: OBJ: vertex index out of range");
+  EXPECT_EQ(ImportError(dir / "missing.obj"), name("missing.obj") + ": no such file");
+
+  for (const char* file : {"empty.obj", "garbage.obj", "garbage.ply", "truncated.obj", "nan.obj",
+                           "nofaces.obj", "badindex.obj", "missing.obj"}) {
+    EXPECT_EQ(ImportError(dir / file).find('\n'), std::string::npos) << file;
+  }
+}
+
+TEST(StoneMeshIo, MissingMaterialIsAWarningAndNothingIsPrinted) {
+  TempDir dir("mtl");
+  WriteText(dir / "t.obj", std::string("mtllib t.mtl\nusemtl stone\n") + kTetrahedronObj);
+  std::vector<std::string> warnings;
+  ::testing::internal::CaptureStderr();
+  ::testing::internal::CaptureStdout();
+  const TriangleMesh mesh = ImportMesh(dir / "t.obj", 1.0, &warnings);
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  const std::string out = ::testing::internal::GetCapturedStdout();
+  EXPECT_EQ(err, "");
+  EXPECT_EQ(out, "");
+  EXPECT_EQ(mesh.faces.size(), 4u);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0], "material library 't.mtl' is missing (materials are not used)");
+}
+
+TEST(StoneMeshIo, KeepsVertexColours) {
+  TempDir dir("colour");
+  WriteText(dir / "c.obj",
+            "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nv 0 0 1 1 1 1\nf 1 3 2\nf 1 2 4\nf 1 4 "
+            "3\nf 2 3 4\n");
+  const TriangleMesh mesh = ImportMesh(dir / "c.obj", 1.0);
+  ASSERT_EQ(mesh.colors.size(), mesh.vertices.size());
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    if (mesh.vertices[i].isApprox(Eigen::Vector3d(1, 0, 0))) {
+      EXPECT_TRUE(mesh.colors[i].isApprox(Eigen::Vector3f(0, 1, 0)));
+    }
+  }
+}
+
+TEST(StoneMeshIo, UnitScales) {
+  EXPECT_EQ(UnitScale("mm"), 0.001);
+  EXPECT_EQ(UnitScale("cm"), 0.01);
+  EXPECT_EQ(UnitScale("m"), 1.0);
+  try {
+    UnitScale("in");
+    FAIL();
+  } catch (const InputError& error) {
+    EXPECT_STREQ(error.what(), "unit 'in' is not one of mm, cm, m");
+  }
+}
+
+}  // namespace
+}  // namespace cairn::geometry
