@@ -1,0 +1,829 @@
+#include "ui/studio/app_state.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "engine/core/error.h"
+#include "engine/planning/pose_search.h"
+
+namespace cairn::studio {
+
+namespace fs = std::filesystem;
+using planning::Placement;
+using planning::PlacementStatus;
+
+// ---------------------------------------------------------------- BackgroundJob
+
+BackgroundJob::~BackgroundJob() {
+  if (current_) current_->control.cancel = true;
+  if (thread_.joinable()) thread_.join();
+  for (std::thread& thread : abandoned_) thread.join();
+}
+
+void BackgroundJob::Start(const std::string& label, Work work) {
+  if (thread_.joinable()) thread_.join();  // a finished, taken job
+  label_ = label;
+  auto shared = std::make_shared<Shared>();
+  current_ = shared;
+  thread_ = std::thread([shared, work = std::move(work)]() {
+    try {
+      shared->result = work(shared->control);
+    } catch (const std::exception& error) {
+      shared->error = error.what();
+    }
+    shared->done = true;
+  });
+}
+
+float BackgroundJob::progress() const {
+  return current_ ? current_->control.progress.load() : 0;
+}
+
+std::string BackgroundJob::stage() const {
+  if (!current_) return "";
+  std::lock_guard<std::mutex> lock(current_->control.mutex);
+  return current_->control.stage;
+}
+
+void BackgroundJob::Cancel() {
+  if (!current_) return;
+  current_->control.cancel = true;
+  if (thread_.joinable()) abandoned_.push_back(std::move(thread_));
+  current_.reset();
+}
+
+bool BackgroundJob::Finished() const {
+  return current_ && current_->done;
+}
+
+std::optional<BackgroundJob::Apply> BackgroundJob::TakeResult(std::string* error) {
+  if (!Finished()) return std::nullopt;
+  if (thread_.joinable()) thread_.join();
+  std::shared_ptr<Shared> shared = std::move(current_);
+  current_.reset();
+  if (error) *error = shared->error;
+  return std::move(shared->result);
+}
+
+void BackgroundJob::Wait() const {
+  if (thread_.joinable() && current_) {
+    while (!current_->done) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+}
+
+// ---------------------------------------------------------------- helpers
+
+namespace {
+
+std::string Format(const char* format, double value) {
+  char text[64];
+  std::snprintf(text, sizeof(text), format, value);
+  return text;
+}
+
+// The planner's view of a design: stones (pointers into `stones`) and the
+// stack of `placements` at their settled poses. Placements whose stone is
+// missing or refused are skipped and reported in `skipped`.
+struct PlanningInput {
+  std::vector<const stones::Stone*> pool;
+  planning::StackState stack;
+  std::vector<int> available;
+  std::vector<std::string> skipped;
+};
+
+PlanningInput MakePlanningInput(const std::vector<stones::Stone>& stones,
+                                const std::vector<Placement>& placements) {
+  PlanningInput input;
+  std::map<std::string, int> index_of;
+  for (const stones::Stone& stone : stones) {
+    if (stone.status == stones::StoneStatus::kRefused || stone.collision_parts.empty()) continue;
+    index_of[stone.id] = static_cast<int>(input.pool.size());
+    input.pool.push_back(&stone);
+  }
+  std::vector<bool> used(input.pool.size(), false);
+  for (const Placement& placement : placements) {
+    auto it = index_of.find(placement.stone_id);
+    if (it == index_of.end()) {
+      input.skipped.push_back(placement.stone_id);
+      continue;
+    }
+    planning::StackStone stack_stone;
+    stack_stone.pool_index = it->second;
+    stack_stone.mesh_pose = placement.settled_pose;
+    stack_stone.support = placement.support;
+    input.stack.stones.push_back(stack_stone);
+    used[static_cast<size_t>(it->second)] = true;
+  }
+  for (size_t i = 0; i < used.size(); ++i) {
+    if (!used[i]) input.available.push_back(static_cast<int>(i));
+  }
+  return input;
+}
+
+stones::Stone ApplyOverride(stones::Stone stone, const project::StoneOverride& values) {
+  if (values.friction) stone.friction = *values.friction;
+  if (values.density && stone.status != stones::StoneStatus::kRefused && stone.mass.volume > 0) {
+    const double factor = *values.density / (stone.mass.mass / stone.mass.volume);
+    stone.mass.mass *= factor;
+    stone.mass.inertia *= factor;
+    stone.mass.principal_moments *= factor;
+    stone.mass.density = *values.density;
+    stone.density = *values.density;
+    stone.measured_mass.reset();
+  }
+  return stone;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- AppState
+
+AppState::AppState(fs::path state_folder)
+    : effective_stones_(std::make_shared<std::vector<stones::Stone>>()),
+      state_folder_(std::move(state_folder)),
+      recent_(state_folder_ / "recent.json") {
+  project_.plan.seed = 1;
+  project_.plan.parameters = planning::PlannerParameters::Default();
+  project_.plan.record_timing = false;
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  planner_threads = static_cast<int>(std::max(1u, cores - 1));
+  if (std::string problem = recent_.Load(); !problem.empty()) Warn(problem);
+}
+
+AppState::~AppState() = default;
+
+void AppState::Log(LogEntry::Level level, const std::string& text) {
+  log_.push_back({level, text});
+  if (log_.size() > 500) log_.erase(log_.begin(), log_.begin() + 100);
+}
+
+const stones::Stone* AppState::FindStone(const std::string& id) const {
+  for (const stones::Stone& stone : *effective_stones_) {
+    if (stone.id == id) return &stone;
+  }
+  return nullptr;
+}
+
+void AppState::RebuildEffectiveStones() {
+  auto stones = std::make_shared<std::vector<stones::Stone>>();
+  if (library_) {
+    for (const stones::Stone& stone : library_->stones()) {
+      auto it = project_.overrides.find(stone.id);
+      stones->push_back(it == project_.overrides.end() ? stone : ApplyOverride(stone, it->second));
+    }
+  }
+  effective_stones_ = std::move(stones);
+  // The plan's stone list records the pool as the planner sees it.
+  project_.plan.stones.clear();
+  for (const stones::Stone& stone : *effective_stones_) {
+    if (stone.status == stones::StoneStatus::kRefused) continue;
+    project_.plan.stones.push_back(planning::PlanStone{stone.id, stone.mesh_file, stone.unit_scale,
+                                                       stone.mass.mass, stone.friction});
+  }
+}
+
+bool AppState::LoadLibrary(const fs::path& folder, const std::string& unit) {
+  try {
+    std::shared_ptr<stones::StoneLibrary> library;
+    std::error_code ignored;
+    if (fs::exists(folder / "manifest.json", ignored)) {
+      library = std::make_shared<stones::StoneLibrary>(stones::StoneLibrary::Load(folder));
+    } else {
+      stones::ImportOptions options;
+      options.unit = unit;
+      library = std::make_shared<stones::StoneLibrary>(
+          stones::StoneLibrary::ImportDirectory(folder, options));
+    }
+    library_ = std::move(library);
+    project_.library = folder.string();
+    project_.plan.library = folder.string();
+    RebuildEffectiveStones();
+    int refused = 0, warned = 0;
+    for (const stones::Stone& stone : library_->stones()) {
+      refused += stone.status == stones::StoneStatus::kRefused;
+      warned += !stone.warnings.empty();
+    }
+    std::ostringstream message;
+    message << "Loaded " << library_->stones().size() << " stones from " << folder.string();
+    if (refused) message << " (" << refused << " refused)";
+    if (warned) message << " (" << warned << " with warnings)";
+    Info(message.str());
+    for (const Placement& placement : placements()) {
+      if (!FindStone(placement.stone_id)) {
+        Warn("stone '" + placement.stone_id + "' of the design is not in this library");
+      }
+    }
+    dirty_ = true;
+    autosaved_ = false;
+    DesignChanged();
+    return true;
+  } catch (const std::exception& error) {
+    Error(std::string("Cannot load library: ") + error.what());
+    return false;
+  }
+}
+
+bool AppState::Save(const fs::path& path) {
+  const fs::path target = path.empty() ? project_path_ : path;
+  if (target.empty()) {
+    Error("Save: no file name given");
+    return false;
+  }
+  try {
+    project::WriteProject(project_, target);
+    project_path_ = target;
+    dirty_ = false;
+    autosaved_ = true;
+    recent_.Add(target);
+    try {
+      recent_.Save();
+    } catch (const std::exception& error) {
+      Warn(std::string("recent files not saved: ") + error.what());
+    }
+    Info("Saved " + target.string());
+    return true;
+  } catch (const std::exception& error) {
+    Error(std::string("Save failed, nothing was overwritten: ") + error.what());
+    return false;
+  }
+}
+
+bool AppState::Open(const fs::path& path) {
+  try {
+    project::Project loaded = project::ReadProject(path);
+    std::shared_ptr<const stones::StoneLibrary> library;
+    if (!loaded.library.empty()) {
+      fs::path folder = loaded.library;
+      std::error_code ignored;
+      if (folder.is_relative() && !fs::exists(folder, ignored)) {
+        folder = path.parent_path() / folder;
+      }
+      try {
+        library = std::make_shared<stones::StoneLibrary>(stones::StoneLibrary::Load(folder));
+      } catch (const std::exception& error) {
+        throw InputError(path.string() + ": its library cannot be loaded: " + error.what());
+      }
+    }
+    CancelJob();
+    project_ = std::move(loaded);
+    library_ = std::move(library);
+    RebuildEffectiveStones();
+    project_path_ = path;
+    undo_.clear();
+    redo_.clear();
+    selected_ = -1;
+    drop_test_.reset();
+    DesignChanged();
+    dirty_ = false;  // as saved
+    autosaved_ = true;
+    recent_.Add(path);
+    try {
+      recent_.Save();
+    } catch (const std::exception& error) {
+      Warn(std::string("recent files not saved: ") + error.what());
+    }
+    Info("Opened " + path.string() + " (" + std::to_string(placements().size()) + " placements)");
+    return true;
+  } catch (const std::exception& error) {
+    Error(std::string("Cannot open project; the current work is unchanged: ") + error.what());
+    return false;
+  }
+}
+
+fs::path AppState::autosave_path() const {
+  return project::AutosavePath(project_path_, state_folder_ / "autosave");
+}
+
+void AppState::Autosave() {
+  if (!dirty_ || autosaved_) return;
+  const fs::path target = autosave_path();
+  try {
+    std::error_code ignored;
+    fs::create_directories(target.parent_path(), ignored);
+    project::WriteProject(project_, target);
+    autosaved_ = true;
+  } catch (const std::exception& error) {
+    Warn(std::string("Autosave failed: ") + error.what());
+  }
+}
+
+void AppState::Select(int placement_index) {
+  selected_ = ValidIndex(placement_index) ? placement_index : -1;
+}
+
+// ---------------------------------------------------------------- edits
+
+AppState::Snapshot AppState::Capture(const std::string& label) const {
+  return Snapshot{label, project_.plan.placements, project_.overrides, project_.tower_count};
+}
+
+void AppState::Restore(const Snapshot& snapshot) {
+  const bool overrides_changed = snapshot.overrides.size() != project_.overrides.size() ||
+                                 !std::equal(snapshot.overrides.begin(), snapshot.overrides.end(),
+                                             project_.overrides.begin(), [](auto& a, auto& b) {
+                                               return a.first == b.first &&
+                                                      a.second.density == b.second.density &&
+                                                      a.second.friction == b.second.friction;
+                                             });
+  project_.plan.placements = snapshot.placements;
+  project_.overrides = snapshot.overrides;
+  project_.tower_count = snapshot.tower_count;
+  if (overrides_changed) RebuildEffectiveStones();
+  if (!ValidIndex(selected_)) selected_ = -1;
+}
+
+void AppState::Edit(const std::string& label, const std::function<void()>& edit) {
+  undo_.push_back(Capture(label));
+  if (undo_.size() > 200) undo_.erase(undo_.begin());
+  redo_.clear();
+  edit();
+  DesignChanged();
+}
+
+void AppState::DesignChanged() {
+  ++revision_;
+  dirty_ = true;
+  autosaved_ = false;
+  for (size_t i = 0; i < project_.plan.placements.size(); ++i) {
+    project_.plan.placements[i].step = static_cast<int>(i);
+  }
+}
+
+void AppState::Undo() {
+  if (undo_.empty()) return;
+  Snapshot current = Capture(undo_.back().label);
+  Restore(undo_.back());
+  Info("Undo: " + undo_.back().label);
+  redo_.push_back(std::move(current));
+  undo_.pop_back();
+  DesignChanged();
+}
+
+void AppState::Redo() {
+  if (redo_.empty()) return;
+  Snapshot current = Capture(redo_.back().label);
+  Restore(redo_.back());
+  Info("Redo: " + redo_.back().label);
+  undo_.push_back(std::move(current));
+  redo_.pop_back();
+  DesignChanged();
+}
+
+void AppState::SetPose(int index, const Eigen::Isometry3d& pose, const std::string& label) {
+  if (!ValidIndex(index)) return;
+  Edit(label + " " + placements()[static_cast<size_t>(index)].stone_id, [&] {
+    Placement& placement = project_.plan.placements[static_cast<size_t>(index)];
+    placement.pose = pose;
+    placement.settled_pose = pose;
+  });
+}
+
+void AppState::Translate(int index, const Eigen::Vector3d& delta) {
+  if (!ValidIndex(index)) return;
+  Eigen::Isometry3d pose = placements()[static_cast<size_t>(index)].settled_pose;
+  pose.pretranslate(delta);
+  SetPose(index, pose, "Move");
+}
+
+void AppState::Rotate(int index, const Eigen::Vector3d& axis, double angle_rad) {
+  if (!ValidIndex(index) || axis.norm() == 0) return;
+  const Placement& placement = placements()[static_cast<size_t>(index)];
+  Eigen::Isometry3d pose = placement.settled_pose;
+  // Rotate about the stone's centre of mass in the world, so it turns in place.
+  const stones::Stone* stone = FindStone(placement.stone_id);
+  const Eigen::Vector3d pivot =
+      stone ? Eigen::Vector3d(pose * stone->mass.center_of_mass) : pose.translation();
+  const Eigen::Isometry3d turn = Eigen::Translation3d(pivot) *
+                                 Eigen::AngleAxisd(angle_rad, axis.normalized()) *
+                                 Eigen::Translation3d(-pivot);
+  SetPose(index, turn * pose, "Rotate");
+}
+
+void AppState::Remove(int index) {
+  if (!ValidIndex(index)) return;
+  Edit("Remove " + placements()[static_cast<size_t>(index)].stone_id,
+       [&] { project_.plan.placements.erase(project_.plan.placements.begin() + index); });
+  if (selected_ == index) selected_ = -1;
+  if (selected_ > index) --selected_;
+}
+
+void AppState::Place(const std::string& stone_id, const Eigen::Isometry3d& pose) {
+  const stones::Stone* stone = FindStone(stone_id);
+  if (!stone || stone->status == stones::StoneStatus::kRefused) {
+    Error("Place: '" + stone_id + "' is not a usable stone of the library");
+    return;
+  }
+  Edit("Place " + stone_id, [&] {
+    Placement placement;
+    placement.stone_id = stone_id;
+    placement.pose = pose;
+    placement.settled_pose = pose;
+    placement.status = PlacementStatus::kAccepted;
+    placement.supported_by = placements().empty() ? "ground" : placements().back().stone_id;
+    placement.center_of_mass = pose * stone->mass.center_of_mass;
+    project_.plan.placements.push_back(placement);
+  });
+  selected_ = static_cast<int>(placements().size()) - 1;
+}
+
+void AppState::Reorder(int index, int direction) {
+  const int other = index + (direction < 0 ? -1 : 1);
+  if (!ValidIndex(index) || !ValidIndex(other)) return;
+  Edit("Reorder " + placements()[static_cast<size_t>(index)].stone_id, [&] {
+    std::swap(project_.plan.placements[static_cast<size_t>(index)],
+              project_.plan.placements[static_cast<size_t>(other)]);
+  });
+  if (selected_ == index) selected_ = other;
+}
+
+void AppState::SetLocked(int index, bool locked) {
+  if (!ValidIndex(index)) return;
+  Placement& placement = project_.plan.placements[static_cast<size_t>(index)];
+  if ((placement.status == PlacementStatus::kLocked) == locked) return;
+  Edit((locked ? "Lock " : "Unlock ") + placement.stone_id,
+       [&] { placement.status = locked ? PlacementStatus::kLocked : PlacementStatus::kAccepted; });
+}
+
+void AppState::Accept(int index) {
+  if (!ValidIndex(index)) return;
+  Placement& placement = project_.plan.placements[static_cast<size_t>(index)];
+  if (placement.status != PlacementStatus::kProposed) return;
+  Edit("Accept " + placement.stone_id, [&] { placement.status = PlacementStatus::kAccepted; });
+}
+
+void AppState::Reject(int index) {
+  if (!ValidIndex(index)) return;
+  if (placements()[static_cast<size_t>(index)].status != PlacementStatus::kProposed) return;
+  Edit("Reject " + placements()[static_cast<size_t>(index)].stone_id,
+       [&] { project_.plan.placements.erase(project_.plan.placements.begin() + index); });
+  if (!ValidIndex(selected_)) selected_ = -1;
+}
+
+void AppState::AcceptAllProposals() {
+  const bool any = std::any_of(placements().begin(), placements().end(), [](const Placement& p) {
+    return p.status == PlacementStatus::kProposed;
+  });
+  if (!any) return;
+  Edit("Accept all proposals", [&] {
+    for (Placement& placement : project_.plan.placements) {
+      if (placement.status == PlacementStatus::kProposed) {
+        placement.status = PlacementStatus::kAccepted;
+      }
+    }
+  });
+}
+
+void AppState::RejectAllProposals() {
+  const bool any = std::any_of(placements().begin(), placements().end(), [](const Placement& p) {
+    return p.status == PlacementStatus::kProposed;
+  });
+  if (!any) return;
+  Edit("Reject all proposals", [&] {
+    auto& list = project_.plan.placements;
+    list.erase(
+        std::remove_if(list.begin(), list.end(),
+                       [](const Placement& p) { return p.status == PlacementStatus::kProposed; }),
+        list.end());
+  });
+  if (!ValidIndex(selected_)) selected_ = -1;
+}
+
+void AppState::SetOverride(const std::string& stone_id, const project::StoneOverride& value) {
+  if ((value.density && *value.density <= 0) || (value.friction && *value.friction < 0)) {
+    Error("Override of " + stone_id + ": density must be positive and friction not negative");
+    return;
+  }
+  Edit("Override " + stone_id, [&] {
+    if (value.empty()) {
+      project_.overrides.erase(stone_id);
+    } else {
+      project_.overrides[stone_id] = value;
+    }
+    RebuildEffectiveStones();
+  });
+}
+
+void AppState::SetToggles(const project::DisplayToggles& toggles) {
+  project_.toggles = toggles;
+}
+
+void AppState::SetTowerCount(int count) {
+  count = std::clamp(count, 1, 100);
+  if (count == project_.tower_count) return;
+  Edit("Tower size " + std::to_string(count), [&] { project_.tower_count = count; });
+}
+
+void AppState::SetCamera(const project::ProjectCamera& camera) {
+  project_.camera = camera;
+}
+
+void AppState::SetPlannerParameters(const planning::PlannerParameters& parameters,
+                                    unsigned long long seed) {
+  parameters.Validate();
+  project_.plan.parameters = parameters;
+  project_.plan.seed = seed;
+}
+
+// ---------------------------------------------------------------- background work
+
+void AppState::CancelJob() {
+  if (!job_.running()) return;
+  Warn(job_.label() + " cancelled");
+  job_.Cancel();
+}
+
+void AppState::WaitForJob() {
+  job_.Wait();
+  Sync(0.0);
+}
+
+void AppState::ProposeNext() {
+  StartPlanning("Propose next", 1);
+}
+void AppState::PlanTower() {
+  StartPlanning("Plan tower", project_.tower_count);
+}
+
+void AppState::ReplanAbove(int index) {
+  if (!ValidIndex(index)) return;
+  if (placements()[static_cast<size_t>(index)].status != PlacementStatus::kLocked) {
+    Error("Re-plan above: lock the placement first");
+    return;
+  }
+  const int removed = static_cast<int>(placements().size()) - index - 1;
+  if (removed > 0) {
+    Edit("Clear above " + placements()[static_cast<size_t>(index)].stone_id,
+         [&] { project_.plan.placements.resize(static_cast<size_t>(index) + 1); });
+  }
+  StartPlanning("Re-plan above " + placements()[static_cast<size_t>(index)].stone_id,
+                std::max(1, removed));
+}
+
+void AppState::StartPlanning(const std::string& label, int count) {
+  if (job_.running()) {
+    Error(label + ": wait for '" + job_.label() + "' to finish or cancel it");
+    return;
+  }
+  if (!library_) {
+    Error(label + ": load a stone library first");
+    return;
+  }
+  std::vector<Placement> kept;
+  for (const Placement& placement : placements()) {
+    if (placement.status != PlacementStatus::kProposed) kept.push_back(placement);
+  }
+  auto stones = effective_stones_;
+  const planning::PlannerParameters parameters = project_.plan.parameters;
+  const unsigned long long seed = project_.plan.seed;
+  const int threads = planner_threads;
+  const long long revision = revision_;
+  Info(label + ": searching " + std::to_string(count) + " placement(s)");
+  job_.Start(label, [=](BackgroundJob::Control& control) -> BackgroundJob::Apply {
+    PlanningInput input = MakePlanningInput(*stones, kept);
+    planning::PlanningContext context(input.pool, parameters);
+    std::vector<Placement> proposals;
+    std::string outcome = "complete";
+    for (int n = 0; n < count; ++n) {
+      if (control.cancel) return {};
+      const int step = static_cast<int>(input.stack.stones.size());
+      control.SetStage("placement " + std::to_string(n + 1) + " of " + std::to_string(count) +
+                       " (step " + std::to_string(step) + ", " +
+                       std::to_string(input.available.size()) + " stones)");
+      if (input.available.empty()) {
+        outcome = "no stones left in the library";
+        break;
+      }
+      const planning::PlacementSearchResult result =
+          planning::SearchNextPlacement(context, input.stack, input.available, step, seed, threads);
+      if (control.cancel) return {};
+      if (!result.found) {
+        outcome = "no feasible pose at step " + std::to_string(step) + " (" +
+                  std::to_string(result.summary.tried) + " candidates:";
+        for (const auto& [reason, times] : result.summary.rejections) {
+          outcome += " " + reason + " " + std::to_string(times);
+        }
+        outcome += ")";
+        break;
+      }
+      const planning::CandidateOutcome& best = result.best;
+      Placement placement;
+      placement.step = step;
+      placement.stone_id = input.pool[static_cast<size_t>(best.stone_index)]->id;
+      placement.pose = best.mesh_pose;
+      placement.status = PlacementStatus::kProposed;
+      placement.supported_by =
+          input.stack.stones.empty()
+              ? "ground"
+              : input.pool[static_cast<size_t>(input.stack.stones.back().pool_index)]->id;
+      placement.restart = best.restart;
+      placement.cost = best.cost;
+      placement.support = best.support;
+      placement.center_of_mass = best.center_of_mass;
+      placement.contact_count = best.contact_count;
+      placement.candidates = result.summary;
+      placement.time_s = result.time_s;
+      placement.simulation_steps = result.simulation_steps;
+      input.stack = planning::SettleStack(context, input.stack, best.stone_index, best.mesh_pose,
+                                          best.support);
+      placement.settled_pose = input.stack.stones.back().mesh_pose;
+      proposals.push_back(placement);
+      input.available.erase(
+          std::find(input.available.begin(), input.available.end(), best.stone_index));
+      control.progress = static_cast<float>(n + 1) / static_cast<float>(count);
+    }
+    return [=](AppState& state) {
+      if (state.revision_ != revision) {
+        state.Warn(label + ": the design changed while planning; its result was discarded");
+        return;
+      }
+      if (proposals.empty()) {
+        state.Warn(label + ": nothing proposed (" + outcome + ")");
+        return;
+      }
+      state.Edit(label, [&] {
+        state.project_.plan.placements = kept;
+        for (const Placement& p : proposals) state.project_.plan.placements.push_back(p);
+        state.project_.plan.outcome = outcome;
+        state.project_.plan.requested_count = static_cast<int>(kept.size()) + count;
+      });
+      std::ostringstream message;
+      message << label << ": proposed " << proposals.size() << " placement(s)";
+      for (const Placement& p : proposals)
+        message << " " << p.stone_id << Format(" (%.3f)", p.cost.total);
+      if (outcome != "complete") message << "; stopped: " << outcome;
+      state.Info(message.str());
+      state.selected_ = static_cast<int>(state.placements().size()) - 1;
+    };
+  });
+}
+
+void AppState::Settle(int index) {
+  if (!ValidIndex(index)) return;
+  if (job_.running()) {
+    Error("Settle: wait for '" + job_.label() + "' to finish or cancel it");
+    return;
+  }
+  auto stones = effective_stones_;
+  const std::vector<Placement> below(placements().begin(), placements().begin() + index);
+  const Placement target = placements()[static_cast<size_t>(index)];
+  const planning::PlannerParameters parameters = project_.plan.parameters;
+  const long long revision = revision_;
+  job_.Start("Settle " + target.stone_id, [=](BackgroundJob::Control&) -> BackgroundJob::Apply {
+    PlanningInput input = MakePlanningInput(*stones, below);
+    if (!input.skipped.empty())
+      throw InputError("stone '" + input.skipped[0] + "' is not in the library");
+    planning::PlanningContext context(input.pool, parameters);
+    int next = -1;
+    for (size_t i = 0; i < input.pool.size(); ++i) {
+      if (input.pool[i]->id == target.stone_id) next = static_cast<int>(i);
+    }
+    if (next < 0) throw InputError("stone '" + target.stone_id + "' is not in the library");
+    const planning::StackState settled =
+        planning::SettleStack(context, input.stack, next, target.settled_pose, target.support);
+    return [=](AppState& state) {
+      if (state.revision_ != revision) {
+        state.Warn("Settle: the design changed meanwhile; result discarded");
+        return;
+      }
+      state.Edit("Settle " + target.stone_id, [&] {
+        for (size_t i = 0; i < settled.stones.size() && i <= static_cast<size_t>(index); ++i) {
+          state.project_.plan.placements[i].settled_pose = settled.stones[i].mesh_pose;
+        }
+        state.project_.plan.placements[static_cast<size_t>(index)].pose =
+            settled.stones.back().mesh_pose;
+      });
+      state.Info("Settled " + target.stone_id + " under gravity");
+    };
+  });
+}
+
+void AppState::DropTest() {
+  if (job_.running()) {
+    Error("Drop test: wait for '" + job_.label() + "' to finish or cancel it");
+    return;
+  }
+  if (placements().empty()) {
+    Error("Drop test: the design has no stones");
+    return;
+  }
+  auto stones = effective_stones_;
+  const std::vector<Placement> design = placements();
+  const planning::PlannerParameters parameters = project_.plan.parameters;
+  const long long revision = revision_;
+  drop_test_.reset();
+  // Show the same test live: the preview from the design's poses, playing.
+  RequestSimulation(SimulationRequest::kReset);
+  RequestSimulation(SimulationRequest::kPlay);
+  job_.Start("Drop test", [=](BackgroundJob::Control& control) -> BackgroundJob::Apply {
+    control.SetStage("simulating " + Format("%.1f s", parameters.verdict_duration));
+    PlanningInput input = MakePlanningInput(*stones, design);
+    if (!input.skipped.empty())
+      throw InputError("stone '" + input.skipped[0] + "' is not in the library");
+    planning::PlanningContext context(input.pool, parameters);
+    planning::StabilityVerdict verdict = planning::EvaluateStability(context, input.stack);
+    return [=](AppState& state) {
+      state.drop_test_ = DropTestResult{verdict, revision};
+      state.project_.plan.stability = verdict;
+      double worst = 0;
+      for (const auto& s : verdict.stones) worst = std::max(worst, s.max_displacement);
+      state.Log(verdict.stands ? LogEntry::Level::kInfo : LogEntry::Level::kWarning,
+                std::string("Drop test: ") + (verdict.stands ? "it stands" : "it does NOT stand") +
+                    Format(" (largest displacement %.1f mm)", worst * 1000.0));
+    };
+  });
+}
+
+// ---------------------------------------------------------------- simulation
+
+Eigen::Isometry3d AppState::DisplayPose(int index) const {
+  if (!ValidIndex(index)) return Eigen::Isometry3d::Identity();
+  if (SimulationActive() && simulation_.revision == revision_) {
+    for (size_t body = 0; body < simulation_.placement_of_body.size(); ++body) {
+      if (simulation_.placement_of_body[body] == index) {
+        return simulation_.world->MeshPose(static_cast<physics::BodyId>(body));
+      }
+    }
+  }
+  return placements()[static_cast<size_t>(index)].settled_pose;
+}
+
+void AppState::ResetSimulation() {
+  const planning::PlannerParameters& parameters = project_.plan.parameters;
+  physics::WorldOptions options;
+  options.time_step = parameters.time_step;
+  options.collision_margin = parameters.collision_margin;
+  options.ground.friction = parameters.friction;
+  simulation_.world = std::make_unique<physics::World>(options);
+  simulation_.placement_of_body.clear();
+  for (size_t i = 0; i < placements().size(); ++i) {
+    const stones::Stone* stone = FindStone(placements()[i].stone_id);
+    if (!stone || stone->collision_parts.empty() || stone->mass.mass <= 0) continue;
+    simulation_.world->AddStone(*stone, placements()[i].settled_pose,
+                                physics::Material{stone->friction, stone->restitution});
+    simulation_.placement_of_body.push_back(static_cast<int>(i));
+  }
+  simulation_.time = 0.0;
+  simulation_.debt = 0.0;
+  simulation_.revision = revision_;
+}
+
+void AppState::ApplySimulationRequests() {
+  if (requested_speed_) {
+    simulation_.speed = std::clamp(*requested_speed_, 0.05, 4.0);
+    requested_speed_.reset();
+  }
+  for (SimulationRequest request : simulation_requests_) {
+    switch (request) {
+      case SimulationRequest::kPlay:
+        if (!simulation_.world || simulation_.revision != revision_) ResetSimulation();
+        simulation_.playing = true;
+        break;
+      case SimulationRequest::kPause:
+        simulation_.playing = false;
+        break;
+      case SimulationRequest::kStep:
+        if (!simulation_.world || simulation_.revision != revision_) ResetSimulation();
+        simulation_.playing = false;
+        simulation_.world->Step(1);
+        simulation_.time += simulation_.world->options().time_step;
+        break;
+      case SimulationRequest::kReset:
+        ResetSimulation();
+        break;
+    }
+  }
+  simulation_requests_.clear();
+}
+
+void AppState::Sync(double frame_seconds) {
+  // A finished background result first, so this frame's requests see it.
+  if (job_.Finished()) {
+    std::string error;
+    std::optional<BackgroundJob::Apply> apply = job_.TakeResult(&error);
+    if (!error.empty()) {
+      Error(job_.label() + " failed: " + error);
+    } else if (apply && *apply) {
+      (*apply)(*this);
+    }
+  }
+  // An edit while the preview runs restarts it from the new design.
+  if (simulation_.world && simulation_.revision != revision_ && simulation_.playing) {
+    ResetSimulation();
+  }
+  ApplySimulationRequests();
+  if (simulation_.playing && simulation_.world) {
+    const double step = simulation_.world->options().time_step;
+    simulation_.debt += std::max(0.0, frame_seconds) * simulation_.speed;
+    // At most 1/4 s of simulated time per frame, so a slow frame cannot snowball.
+    const int steps = std::min(static_cast<int>(simulation_.debt / step), 60);
+    if (steps > 0) {
+      simulation_.world->Step(steps);
+      simulation_.time += steps * step;
+      simulation_.debt -= steps * step;
+      simulation_.debt = std::min(simulation_.debt, step);
+    }
+  }
+}
+
+}  // namespace cairn::studio
