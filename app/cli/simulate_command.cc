@@ -1,0 +1,372 @@
+// `cairn simulate`: the digital twin. Runs the paper's closed loop (detect →
+// plan → place → measure → judge) with a simulated robot and sensor over the
+// protocol of Furrer et al. 2017 (runs of 4 stones drawn from 6) and writes
+// results.json, tables, the Fig. 7-like cost plot and a render of each tower;
+// `--sweep` repeats it over a grid of placement noise (docs/digital-twin.md).
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "app/cli/commands.h"
+#include "app/cli/simulate_figures.h"
+#include "engine/core/atomic_file.h"
+#include "engine/core/error.h"
+#include "engine/execution/detector_measurement.h"
+#include "engine/execution/measurement.h"
+#include "engine/execution/pose_noise.h"
+#include "engine/execution/twin_loop.h"
+#include "engine/execution/twin_report.h"
+#include "engine/perception/library_models.h"
+#include "engine/planning/parameters.h"
+#include "engine/planning/plan.h"
+#include "engine/stones/stone_library.h"
+
+namespace cairn::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using execution::RunRecord;
+using execution::TwinSettings;
+using nlohmann::json;
+
+struct SimulateArgs {
+  std::string library;
+  std::string unit = "cm";
+  int pool = 6;
+  std::string pool_ids;
+  int stones = 4;
+  int runs = 11;
+  unsigned long long seed = 1;
+  std::string noise = "pos=2mm,rot=1deg";
+  std::string measure = "detect";
+  std::string measure_noise = "pos=1mm,rot=0.5deg";
+  std::string mismatch = "none";
+  std::string preset = "default";
+  std::vector<std::string> sets;
+  double release_height = 0.002;
+  double impact_force = 4.0;
+  int threads = 0;
+  std::string output;
+  bool no_render = false;
+  bool sweep = false;
+  std::string sweep_positions = "0,2,5";
+  std::string sweep_rotations = "0,1,3";
+  int sweep_runs = 0;
+};
+
+std::string Fixed(double value, int decimals) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
+  return buffer;
+}
+
+std::vector<double> ParseNumberList(const std::string& text, const std::string& option) {
+  std::vector<double> values;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ',')) {
+    size_t used = 0;
+    double value = -1.0;
+    try {
+      value = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size() || !(value >= 0.0)) {
+      throw InputError(option + " '" + text + "': '" + item + "' is not a number >= 0");
+    }
+    values.push_back(value);
+  }
+  if (values.empty()) throw InputError(option + " is empty");
+  return values;
+}
+
+// The stones a protocol draws from: --pool-ids, or --pool usable stones drawn by the seed.
+std::vector<const stones::Stone*> ChoosePool(const stones::StoneLibrary& library,
+                                             const SimulateArgs& args) {
+  std::vector<const stones::Stone*> usable;
+  for (const stones::Stone& stone : library.stones()) {
+    if (stone.status != stones::StoneStatus::kRefused) usable.push_back(&stone);
+  }
+  std::vector<const stones::Stone*> pool;
+  if (!args.pool_ids.empty()) {
+    std::stringstream stream(args.pool_ids);
+    std::string id;
+    while (std::getline(stream, id, ',')) {
+      const stones::Stone& stone = library.Get(id);
+      if (stone.status == stones::StoneStatus::kRefused) {
+        throw InputError("--pool-ids: stone '" + id + "' was refused: " + stone.refusal);
+      }
+      pool.push_back(&stone);
+    }
+    if (static_cast<int>(pool.size()) < args.stones) {
+      throw InputError("--pool-ids names " + std::to_string(pool.size()) +
+                       " stones, fewer than --stones " + std::to_string(args.stones));
+    }
+    return pool;
+  }
+  if (static_cast<int>(usable.size()) < args.pool) {
+    throw InputError(args.library + ": " + std::to_string(usable.size()) +
+                     " usable stones, fewer than --pool " + std::to_string(args.pool));
+  }
+  for (int index : execution::DrawPool(static_cast<int>(usable.size()), args.pool, args.seed)) {
+    pool.push_back(usable[static_cast<size_t>(index)]);
+  }
+  return pool;
+}
+
+/// One protocol (a noise setting) into one folder.
+struct ProtocolResult {
+  std::vector<RunRecord> runs;
+  execution::TwinSummary summary;
+};
+
+class ProtocolWriter {
+ public:
+  ProtocolWriter(fs::path folder, json header) : folder_(std::move(folder)), header_(std::move(header)) {}
+
+  // results.json with every run so far, the current one included: written
+  // atomically after every step, so the folder is complete at any moment.
+  void WriteResults(const std::vector<RunRecord>& runs, const std::optional<RunRecord>& current,
+                    int requested, int total_runs) const {
+    json document = header_;
+    json list = json::array();
+    for (const RunRecord& run : runs) list.push_back(execution::RunToJson(run));
+    if (current) list.push_back(execution::RunToJson(*current));
+    document["runs"] = list;
+    document["finished"] = static_cast<int>(runs.size()) == total_runs && !current;
+    document["summary"] = execution::SummaryToJson(execution::Summarize(runs, requested));
+    WriteFileAtomically(folder_ / "results.json", document.dump(2) + "\n");
+  }
+  const fs::path& folder() const { return folder_; }
+
+ private:
+  fs::path folder_;
+  json header_;
+};
+
+ProtocolResult RunProtocol(const SimulateArgs& args, const TwinSettings& settings,
+                           const std::vector<const stones::Stone*>& pool,
+                           execution::SceneMeasurement& sensor, const fs::path& folder,
+                           const json& header, TowerRenderer* towers, bool print) {
+  fs::create_directories(folder);
+  const ProtocolWriter writer(folder, header);
+  const auto subsets = execution::ProtocolSubsets(static_cast<int>(pool.size()), args.stones,
+                                                  args.runs, args.seed);
+  ProtocolResult result;
+  std::vector<std::string> render_problems;
+  writer.WriteResults(result.runs, std::nullopt, settings.count, args.runs);
+  if (print) {
+    std::cout << "run  stacked  costs of the placements (F: failed)        time    outcome\n";
+  }
+  for (int r = 0; r < args.runs; ++r) {
+    std::vector<const stones::Stone*> run_stones;
+    for (int index : subsets[static_cast<size_t>(r)]) run_stones.push_back(pool[static_cast<size_t>(index)]);
+    execution::TwinObservers observers;
+    observers.progress = [&](const RunRecord& partial) {
+      writer.WriteResults(result.runs, partial, settings.count, args.runs);
+    };
+    RunRecord run = execution::RunTwin(run_stones, settings, sensor, r, args.seed, observers);
+    result.runs.push_back(run);
+    writer.WriteResults(result.runs, std::nullopt, settings.count, args.runs);
+
+    // The run's tower as a plan and as a picture.
+    char name[32];
+    std::snprintf(name, sizeof name, "run-%02d", r + 1);
+    const fs::path run_folder = folder / name;
+    fs::create_directories(run_folder);
+    planning::WritePlan(execution::TowerPlan(run, run_stones, settings, args.library),
+                        run_folder / "tower.plan.json");
+    if (towers != nullptr && render_problems.empty()) {
+      try {
+        towers->Render(run, run_stones, (run_folder / "tower.png").string());
+      } catch (const EnvironmentError& error) {
+        render_problems.push_back(error.what());
+        std::cerr << "cairn simulate: no tower renders: " << error.what() << "\n";
+      }
+    }
+    result.summary = execution::Summarize(result.runs, settings.count);
+    render::WritePng(DrawCostPlot(result.runs, settings.count,
+                                  "COST OF EACH SELECTED POSE PER LEVEL, " +
+                                      std::to_string(result.runs.size()) + " RUNS, NOISE " +
+                                      execution::FormatPoseNoise(settings.placement.error)),
+                     (folder / "fig7-costs.png").string());
+    const std::string tables = execution::FormatRunTable(result.runs, settings.count) + "\n" +
+                               execution::FormatSummary(result.summary, settings.count) + "\n" +
+                               execution::FormatTimingTable(result.summary);
+    WriteFileAtomically(folder / "summary.txt", tables);
+    if (print) {
+      const std::string line = execution::FormatRunTable({run}, settings.count);
+      std::cout << line.substr(line.find('\n') + 1) << std::flush;
+    }
+  }
+  if (print) {
+    std::cout << "\n"
+              << execution::FormatSummary(result.summary, settings.count) << "\n"
+              << execution::FormatTimingTable(result.summary);
+  }
+  return result;
+}
+
+void RunSimulate(const SimulateArgs& args) {
+  if (args.library.empty()) throw InputError("--library DIR is required");
+  if (args.output.empty()) throw InputError("-o OUTDIR is required");
+  if (args.runs < 1) throw InputError("--runs " + std::to_string(args.runs) + ": must be >= 1");
+  if (args.stones < 1 || (args.pool_ids.empty() && args.stones > args.pool)) {
+    throw InputError("--stones " + std::to_string(args.stones) + ": must be in 1..--pool " +
+                     std::to_string(args.pool));
+  }
+  if (args.measure != "detect" && args.measure != "truth") {
+    throw InputError("--measure '" + args.measure + "': must be detect or truth");
+  }
+  TwinSettings settings;
+  settings.planner = planning::PlannerParameters::Preset(args.preset);
+  for (const std::string& set : args.sets) {
+    const auto equals = set.find('=');
+    if (equals == std::string::npos) throw InputError("--set '" + set + "' is not KEY=VALUE");
+    settings.planner.Set(set.substr(0, equals), set.substr(equals + 1));
+  }
+  settings.planner.Validate();
+  settings.count = args.stones;
+  settings.threads = args.threads;
+  settings.placement.error = execution::ParsePoseNoise(args.noise);
+  settings.placement.release_height = args.release_height;
+  settings.placement.impact_force = args.impact_force;
+  if (!(args.release_height >= 0.0 && args.release_height < settings.placement.approach_height)) {
+    throw InputError("--release-height must be in [0, " +
+                     Fixed(settings.placement.approach_height, 3) + ") m");
+  }
+  if (!(args.impact_force > 0.0)) throw InputError("--impact-force must be > 0 N");
+  settings.reality.mismatch = execution::ParseModelMismatch(args.mismatch);
+  const execution::PoseNoise measure_noise = execution::ParsePoseNoise(args.measure_noise);
+
+  const fs::path output = args.output;
+  fs::create_directories(output);
+  if (!fs::is_directory(output)) throw InputError(args.output + ": not a folder");
+
+  std::cerr << "cairn simulate: loading " << args.library << "\n";
+  const stones::StoneLibrary library = perception::OpenStoneLibrary(args.library, args.unit);
+  const std::vector<const stones::Stone*> pool = ChoosePool(library, args);
+  std::string pool_text;
+  for (const auto* stone : pool) pool_text += (pool_text.empty() ? "" : ", ") + stone->id;
+  std::cerr << "cairn simulate: pool " << pool_text << "; measuring by " << args.measure << "\n";
+
+  std::unique_ptr<execution::SceneMeasurement> sensor;
+  if (args.measure == "truth") {
+    sensor = std::make_unique<execution::TruthMeasurement>(measure_noise);
+  } else {
+    sensor = std::make_unique<execution::DetectorMeasurement>(pool);
+  }
+  std::unique_ptr<TowerRenderer> towers;
+  if (!args.no_render) towers = std::make_unique<TowerRenderer>();
+
+  json header{{"schema", execution::kTwinResultsSchema},
+              {"library", args.library},
+              {"seed", args.seed},
+              {"runs_requested", args.runs},
+              {"stones_per_run", args.stones},
+              {"measurement", args.measure},
+              {"measurement_noise", args.measure == "truth" ? execution::FormatPoseNoise(measure_noise) : "detector"},
+              {"mismatch", args.mismatch}};
+  json pool_ids = json::array();
+  for (const auto* stone : pool) pool_ids.push_back(stone->id);
+  header["pool"] = pool_ids;
+
+  if (!args.sweep) {
+    header["settings"] = execution::SettingsToJson(settings);
+    RunProtocol(args, settings, pool, *sensor, output, header, towers.get(), true);
+    std::cout << "wrote " << (output / "results.json").string() << ", summary.txt, fig7-costs.png"
+              << (towers ? ", run-NN/tower.png" : "") << "\n";
+    return;
+  }
+
+  // The noise sweep: the same protocol (seed, pool, subsets) for each noise.
+  SimulateArgs sweep_args = args;
+  if (args.sweep_runs > 0) sweep_args.runs = args.sweep_runs;
+  const auto positions = ParseNumberList(args.sweep_positions, "--sweep-pos");
+  const auto rotations = ParseNumberList(args.sweep_rotations, "--sweep-rot");
+  json cells = json::array();
+  std::ostringstream table;
+  table << "runs stacking all " << args.stones << " of " << sweep_args.runs
+        << " (mean stacked), by placement noise\n";
+  table << "pos sigma \\ rot sigma";
+  for (double rot : rotations) table << "        " << Fixed(rot, 1) << " deg";
+  table << "\n";
+  for (double pos : positions) {
+    table << "      " << Fixed(pos, 1) << " mm      ";
+    for (double rot : rotations) {
+      TwinSettings cell = settings;
+      cell.placement.error = execution::PoseNoise{pos * 1e-3, rot * M_PI / 180.0};
+      const std::string name = "pos" + Fixed(pos, 1) + "mm-rot" + Fixed(rot, 1) + "deg";
+      json cell_header = header;
+      cell_header["settings"] = execution::SettingsToJson(cell);
+      std::cerr << "cairn simulate: sweep " << name << "\n";
+      const ProtocolResult result = RunProtocol(sweep_args, cell, pool, *sensor, output / name,
+                                                cell_header, nullptr, false);
+      const auto& s = result.summary;
+      char entry[64];
+      std::snprintf(entry, sizeof entry, "   %2d/%-2d (%.2f)", s.complete, s.runs, s.mean_stacked);
+      table << entry << std::flush;
+      cells.push_back(json{{"position_sigma_mm", pos},
+                           {"rotation_sigma_deg", rot},
+                           {"folder", name},
+                           {"summary", execution::SummaryToJson(s)}});
+      json sweep = header;
+      sweep["schema"] = "cairn.twin-sweep/1";
+      sweep["runs_per_cell"] = sweep_args.runs;
+      sweep["settings"] = execution::SettingsToJson(settings);
+      sweep["cells"] = cells;
+      WriteFileAtomically(output / "sweep.json", sweep.dump(2) + "\n");
+    }
+    table << "\n";
+    WriteFileAtomically(output / "sweep.txt", table.str());
+  }
+  std::cout << table.str() << "wrote " << (output / "sweep.json").string() << ", sweep.txt\n";
+}
+
+const CommandRegistration kSimulateCommand(50, [](CLI::App& root) {
+  auto args = std::make_shared<SimulateArgs>();
+  CLI::App* cmd = root.add_subcommand(
+      "simulate", "Digital twin: the closed stacking loop with a simulated robot and sensor");
+  cmd->add_option("--library", args->library, "stone library folder (manifest or bare meshes)")
+      ->required();
+  cmd->add_option("--unit", args->unit, "unit of bare mesh files: mm, cm or m")->capture_default_str();
+  cmd->add_option("--pool", args->pool, "stones drawn from the library by the seed")->capture_default_str();
+  cmd->add_option("--pool-ids", args->pool_ids, "the pool as id,id,… instead of drawing it");
+  cmd->add_option("--stones", args->stones, "stones per run (a subset of the pool)")->capture_default_str();
+  cmd->add_option("--runs", args->runs, "runs of the protocol")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "seed of everything random")->capture_default_str();
+  cmd->add_option("--noise", args->noise, "placement error, e.g. pos=2mm,rot=1deg")->capture_default_str();
+  cmd->add_option("--measure", args->measure, "detect (camera + detector) or truth (true pose + noise)")
+      ->capture_default_str();
+  cmd->add_option("--measure-noise", args->measure_noise, "error of --measure truth")->capture_default_str();
+  cmd->add_option("--mismatch", args->mismatch, "reality vs model, e.g. friction=0.2,mass=0.05")
+      ->capture_default_str();
+  cmd->add_option("--preset", args->preset, "planner preset: default or paper")->capture_default_str();
+  cmd->add_option("--set", args->sets, "planner parameter KEY=VALUE (repeatable)");
+  cmd->add_option("--release-height", args->release_height, "m above the target the gripper opens")
+      ->capture_default_str();
+  cmd->add_option("--impact-force", args->impact_force, "N, F/T threshold that stops the descent")
+      ->capture_default_str();
+  cmd->add_option("--threads", args->threads, "pose-search threads (0: all cores)")->capture_default_str();
+  cmd->add_option("-o,--output", args->output, "output folder")->required();
+  cmd->add_flag("--no-render", args->no_render, "skip the tower renders (no OpenGL needed)");
+  cmd->add_flag("--sweep", args->sweep, "run the protocol for each placement noise of the grid");
+  cmd->add_option("--sweep-pos", args->sweep_positions, "position sigmas of the sweep, mm")
+      ->capture_default_str();
+  cmd->add_option("--sweep-rot", args->sweep_rotations, "rotation sigmas of the sweep, deg")
+      ->capture_default_str();
+  cmd->add_option("--sweep-runs", args->sweep_runs, "runs per sweep cell (0: --runs)");
+  cmd->callback([args] { RunSimulate(*args); });
+});
+
+}  // namespace
+}  // namespace cairn::cli
