@@ -1,0 +1,83 @@
+// Headless scripted run of the real studio UI (EGL, offscreen), compared with
+// reference screenshots: empty start, library loaded, proposal shown,
+// simulation running, drop-test verdict. Set CAIRN_UPDATE_GOLDEN=1 to
+// (re)write the references after a deliberate change; look at them first.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+#include "engine/project/project.h"
+#include "tests/studio/studio_process.h"
+#include "tests/studio/test_library.h"
+#include "ui/render/image.h"
+#include "ui/render/image_compare.h"
+
+namespace cairn::studio {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(StudioHeadless, ScriptedSessionMatchesTheReferenceScreenshots) {
+  const fs::path out = fs::path(CAIRN_BINARY_DIR) / "test-output" / "studio" / "headless-golden";
+  fs::remove_all(out);
+  const fs::path script =
+      testing::PrepareScript(fs::path(CAIRN_SOURCE_DIR) / "tests/studio/scripts/golden.txt",
+                             testing::TestLibraryFolder(), out);
+  std::string log;
+  const int status = testing::RunLogged(std::string("'") + CAIRN_STUDIO_EXE +
+                                            "' --headless --width 1280 --height 720 --script '" +
+                                            script.string() + "' --out '" + out.string() + "'",
+                                        out, &log);
+  ASSERT_EQ(status, 0) << log;
+  // The session's project was written and holds the accepted tower.
+  const project::Project saved = project::ReadProject(out / "golden.cairn");
+  EXPECT_FALSE(saved.plan.placements.empty());
+  EXPECT_TRUE(saved.plan.stability.evaluated);
+
+  const bool update = std::getenv("CAIRN_UPDATE_GOLDEN") != nullptr;
+  const fs::path golden = fs::path(CAIRN_SOURCE_DIR) / "tests/golden/studio";
+  for (const char* name :
+       {"empty", "library_loaded", "proposal", "simulation_running", "drop_test_verdict"}) {
+    SCOPED_TRACE(name);
+    const fs::path actual_file = out / (std::string(name) + ".png");
+    ASSERT_TRUE(fs::exists(actual_file)) << log;
+    const render::Image actual = render::ReadPng(actual_file.string());
+    EXPECT_TRUE(render::HasContent(actual));
+    const fs::path expected_file = golden / (std::string(name) + ".png");
+    if (update) {
+      fs::create_directories(golden);
+      fs::copy_file(actual_file, expected_file, fs::copy_options::overwrite_existing);
+      continue;
+    }
+    ASSERT_TRUE(fs::exists(expected_file))
+        << expected_file << " is missing; run with CAIRN_UPDATE_GOLDEN=1 to create it";
+    const render::Image expected = render::ReadPng(expected_file.string());
+    // Text and UI are exact; the 3-D view may differ by driver rounding.
+    const render::ImageComparison comparison = render::CompareImages(actual, expected, 12);
+    ASSERT_TRUE(comparison.same_size);
+    if (comparison.pass_fraction < 0.995) {
+      render::WritePng(comparison.diff, (out / (std::string(name) + "-diff.png")).string());
+      ADD_FAILURE() << name << ": " << comparison.failing_pixels << " pixels differ (max "
+                    << comparison.max_channel_difference << "); actual " << actual_file << ", diff "
+                    << (out / (std::string(name) + "-diff.png"));
+    }
+  }
+}
+
+TEST(StudioHeadless, AFailingScriptCommandExitsNonZeroWithItsLine) {
+  const fs::path out = fs::path(CAIRN_BINARY_DIR) / "test-output" / "studio" / "headless-fail";
+  fs::remove_all(out);
+  fs::create_directories(out);
+  WriteFileAtomically(out / "bad.txt", "frames 1\npress \"No such button\"\n");
+  std::string log;
+  const int status = testing::RunLogged(
+      std::string("'") + CAIRN_STUDIO_EXE + "' --headless --width 800 --height 600 --script '" +
+          (out / "bad.txt").string() + "' --out '" + out.string() + "'",
+      out, &log);
+  EXPECT_EQ(status, 1) << log;
+  EXPECT_NE(log.find("bad.txt:2"), std::string::npos) << log;
+  EXPECT_NE(log.find("No such button"), std::string::npos) << log;
+}
+
+}  // namespace
+}  // namespace cairn::studio

@@ -1,0 +1,237 @@
+#include "ui/studio/script.h"
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include "engine/core/error.h"
+#include "ui/studio/app_state.h"
+#include "ui/studio/studio_ui.h"
+
+namespace cairn::studio {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// name -> number of arguments (-1: any).
+const std::map<std::string, int>& Arity() {
+  static const std::map<std::string, int> arity = {
+      {"load_library", 1}, {"press", 1},  {"wait_planner", 0}, {"set_count", 1},
+      {"select", 1},       {"move", 4},   {"rotate", 5},       {"toggle", 2},
+      {"run_sim", 1},      {"frames", 1}, {"camera", 3},       {"frame", 0},
+      {"screenshot", 1},   {"save", 1},   {"open", 1},         {"expect_placements", 1},
+      {"expect_stands", 1}};
+  return arity;
+}
+
+std::vector<std::string> SplitWords(const std::string& line, const std::string& where) {
+  std::vector<std::string> words;
+  size_t i = 0;
+  while (i < line.size()) {
+    if (std::isspace(static_cast<unsigned char>(line[i]))) {
+      ++i;
+      continue;
+    }
+    if (line[i] == '#') break;
+    std::string word;
+    if (line[i] == '"') {
+      const size_t end = line.find('"', i + 1);
+      if (end == std::string::npos) throw InputError(where + ": unterminated \"quote\"");
+      word = line.substr(i + 1, end - i - 1);
+      i = end + 1;
+    } else {
+      while (i < line.size() && !std::isspace(static_cast<unsigned char>(line[i])))
+        word += line[i++];
+    }
+    words.push_back(word);
+  }
+  return words;
+}
+
+double ParseNumber(const std::string& text, const std::string& where) {
+  try {
+    size_t used = 0;
+    const double value = std::stod(text, &used);
+    if (used != text.size() || !std::isfinite(value)) throw std::invalid_argument(text);
+    return value;
+  } catch (const std::exception&) {
+    throw InputError(where + ": '" + text + "' is not a number");
+  }
+}
+
+int PlacementOf(const AppState& state, const std::string& stone_id) {
+  for (size_t i = 0; i < state.placements().size(); ++i) {
+    if (state.placements()[i].stone_id == stone_id) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+}  // namespace
+
+std::vector<ScriptCommand> ParseScript(const std::string& text, const std::string& source) {
+  std::vector<ScriptCommand> commands;
+  std::istringstream lines(text);
+  std::string line;
+  int number = 0;
+  while (std::getline(lines, line)) {
+    ++number;
+    const std::string where = source + ":" + std::to_string(number);
+    std::vector<std::string> words = SplitWords(line, where);
+    if (words.empty()) continue;
+    ScriptCommand command;
+    command.name = words[0];
+    command.args.assign(words.begin() + 1, words.end());
+    command.line = number;
+    auto arity = Arity().find(command.name);
+    if (arity == Arity().end())
+      throw InputError(where + ": unknown command '" + command.name + "'");
+    if (arity->second >= 0 && static_cast<int>(command.args.size()) != arity->second) {
+      throw InputError(where + ": '" + command.name + "' takes " + std::to_string(arity->second) +
+                       " argument(s), got " + std::to_string(command.args.size()));
+    }
+    commands.push_back(command);
+  }
+  return commands;
+}
+
+ScriptPlayer::ScriptPlayer(std::vector<ScriptCommand> commands, std::filesystem::path out_dir,
+                           std::string source)
+    : commands_(std::move(commands)), out_dir_(std::move(out_dir)), source_(std::move(source)) {}
+
+void ScriptPlayer::Fail(const std::string& message) const {
+  const int line = next_ > 0 && next_ <= commands_.size() ? commands_[next_ - 1].line : 0;
+  throw InputError(source_ + ":" + std::to_string(line) + ": " + message);
+}
+
+std::filesystem::path ScriptPlayer::Resolve(const std::string& path) const {
+  const std::filesystem::path p(path);
+  return p.is_absolute() ? p : out_dir_ / p;
+}
+
+void ScriptPlayer::CheckPress(StudioUi& ui) {
+  if (ui.automation.pending_press.empty()) return;
+  if (ui.automation.press_consumed) {
+    ui.automation.pending_press.clear();
+    ui.automation.press_consumed = false;
+    in_progress_ = false;
+  } else if (++press_frames_ > 10) {
+    Fail("no enabled button labelled \"" + ui.automation.pending_press + "\" was shown");
+  }
+}
+
+bool ScriptPlayer::BeforeFrame(AppState& state, StudioUi& ui) {
+  if (in_progress_) {
+    const ScriptCommand& command = commands_[next_ - 1];
+    if (command.name == "wait_planner") {
+      if (state.job().running()) {
+        // Leave the cores to the planner while waiting.
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        return true;
+      }
+      in_progress_ = false;
+    } else if (command.name == "run_sim") {
+      if (state.simulation().time + 1e-9 < sim_until_) return true;
+      state.RequestSimulation(SimulationRequest::kPause);
+      in_progress_ = false;
+    } else if (command.name == "frames") {
+      if (--frames_left_ > 0) return true;
+      in_progress_ = false;
+    } else {
+      return true;  // press, screenshot: finished in AfterFrame
+    }
+  }
+  if (next_ >= commands_.size()) return false;
+  const ScriptCommand& command = commands_[next_++];
+  const std::string& name = command.name;
+  const auto& a = command.args;
+  const std::string where = source_ + ":" + std::to_string(command.line);
+  auto placement = [&](const std::string& id) {
+    const int index = PlacementOf(state, id);
+    if (index < 0) Fail("stone '" + id + "' is not in the design");
+    return index;
+  };
+  if (name == "load_library") {
+    ui.automation.pending_text["library path"] = a[0];
+    ui.automation.pending_press = "Load library";
+    ui.automation.press_consumed = false;
+    press_frames_ = 0;
+    in_progress_ = true;
+  } else if (name == "press") {
+    ui.automation.pending_press = a[0];
+    ui.automation.press_consumed = false;
+    press_frames_ = 0;
+    in_progress_ = true;
+  } else if (name == "wait_planner") {
+    in_progress_ = true;
+  } else if (name == "set_count") {
+    state.SetTowerCount(static_cast<int>(ParseNumber(a[0], where)));
+  } else if (name == "select") {
+    state.Select(placement(a[0]));
+  } else if (name == "move") {
+    state.Translate(placement(a[0]),
+                    Eigen::Vector3d(ParseNumber(a[1], where), ParseNumber(a[2], where),
+                                    ParseNumber(a[3], where)));
+  } else if (name == "rotate") {
+    state.Rotate(placement(a[0]),
+                 Eigen::Vector3d(ParseNumber(a[1], where), ParseNumber(a[2], where),
+                                 ParseNumber(a[3], where)),
+                 ParseNumber(a[4], where) * kPi / 180.0);
+  } else if (name == "toggle") {
+    project::DisplayToggles toggles = state.project().toggles;
+    const bool on = a[1] == "on";
+    if (a[1] != "on" && a[1] != "off") Fail("toggle takes on or off");
+    if (a[0] == "contacts") {
+      toggles.contacts = on;
+    } else if (a[0] == "support_polygons") {
+      toggles.support_polygons = on;
+    } else if (a[0] == "centers_of_mass") {
+      toggles.centers_of_mass = on;
+    } else if (a[0] == "collision_shapes") {
+      toggles.collision_shapes = on;
+    } else if (a[0] == "ghosts") {
+      toggles.ghosts = on;
+    } else {
+      Fail("unknown toggle '" + a[0] + "'");
+    }
+    state.SetToggles(toggles);
+  } else if (name == "run_sim") {
+    sim_until_ = state.simulation().time + ParseNumber(a[0], where);
+    state.RequestSimulation(SimulationRequest::kPlay);
+    in_progress_ = true;
+  } else if (name == "frames") {
+    frames_left_ = std::max(1, static_cast<int>(ParseNumber(a[0], where)));
+    in_progress_ = true;
+  } else if (name == "camera") {
+    ui.camera.yaw = ParseNumber(a[0], where) * kPi / 180.0;
+    ui.camera.pitch = ParseNumber(a[1], where) * kPi / 180.0;
+    ui.camera.distance = ParseNumber(a[2], where);
+  } else if (name == "frame") {
+    ui.FrameSelection();
+  } else if (name == "screenshot") {
+    pending_screenshot_ = Resolve(a[0] + ".png").string();
+    in_progress_ = true;
+  } else if (name == "save") {
+    if (!state.Save(Resolve(a[0]))) Fail(state.log().back().text);
+  } else if (name == "open") {
+    if (!state.Open(Resolve(a[0]))) Fail(state.log().back().text);
+  } else if (name == "expect_placements") {
+    const int expected = static_cast<int>(ParseNumber(a[0], where));
+    if (static_cast<int>(state.placements().size()) != expected) {
+      Fail("expected " + std::to_string(expected) + " placements, the design has " +
+           std::to_string(state.placements().size()));
+    }
+  } else if (name == "expect_stands") {
+    if (!state.drop_test()) Fail("no drop test has been run");
+    const bool expected = a[0] == "true";
+    if (state.drop_test()->verdict.stands != expected) {
+      Fail(std::string("the drop test says it ") +
+           (state.drop_test()->verdict.stands ? "stands" : "does not stand"));
+    }
+  }
+  return true;
+}
+
+}  // namespace cairn::studio

@@ -1,0 +1,84 @@
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace cairn::studio {
+
+class AppState;
+class StudioUi;
+
+/// One line of a studio script.
+struct ScriptCommand {
+  std::string name;               ///< e.g. "press"
+  std::vector<std::string> args;  ///< words; "quoted text" is one word
+  int line = 0;                   ///< 1-based line in the script file
+};
+
+/// Parses a studio script: one command per line, words separated by spaces,
+/// "double quotes" around words with spaces, '#' starts a comment. Commands:
+///   load_library PATH          type PATH into the library field, press Load library
+///   press "LABEL"              press the button with this visible label
+///   wait_planner               wait until the background job has finished
+///   set_count N                N of "Plan tower (N)"
+///   select STONE_ID            select the placement of that stone
+///   move STONE_ID DX DY DZ     translate it (metres)
+///   rotate STONE_ID AX AY AZ DEGREES   rotate it about its centre of mass
+///   toggle NAME on|off         contacts, support_polygons, centers_of_mass,
+///                              collision_shapes, ghosts
+///   run_sim SECONDS            play the preview for SECONDS of simulated time
+///   frames N                   draw N frames
+///   camera YAW_DEG PITCH_DEG DISTANCE_M   place the camera (target unchanged)
+///   frame                      frame the selection (as the F key)
+///   screenshot NAME            write OUT/NAME.png of the whole window
+///   save PATH / open PATH      project file (relative paths: inside OUT)
+///   expect_placements N        fail unless the design has N placements
+///   expect_stands true|false   fail unless the last drop test says so
+/// @throws InputError "FILE:LINE: ..." for an unknown command or wrong arguments.
+std::vector<ScriptCommand> ParseScript(const std::string& text, const std::string& source);
+
+/// Plays a script one frame at a time through the UI's own widgets.
+class ScriptPlayer {
+ public:
+  ScriptPlayer(std::vector<ScriptCommand> commands, std::filesystem::path out_dir,
+               std::string source);
+
+  /// Called before the frame's panels are drawn: starts or continues the
+  /// current command. Returns false when the script has finished.
+  /// @throws InputError "SOURCE:LINE: ..." when a command fails (a button that
+  ///   is never shown enabled, an unknown stone, a failed expectation).
+  bool BeforeFrame(AppState& state, StudioUi& ui);
+  /// Called after the frame was drawn; `screenshot` is asked for a picture
+  /// when a screenshot command is due and gets the file to write.
+  template <typename Screenshot>
+  void AfterFrame(StudioUi& ui, Screenshot&& screenshot) {
+    if (!pending_screenshot_.empty()) {
+      screenshot(pending_screenshot_);
+      pending_screenshot_.clear();
+      in_progress_ = false;
+    }
+    CheckPress(ui);
+  }
+
+  /// Seconds each scripted frame lasts (fixed, so runs are reproducible).
+  static constexpr double kFrameSeconds = 1.0 / 30.0;
+
+ private:
+  void CheckPress(StudioUi& ui);
+  [[noreturn]] void Fail(const std::string& message) const;
+  std::filesystem::path Resolve(const std::string& path) const;
+
+  std::vector<ScriptCommand> commands_;
+  std::filesystem::path out_dir_;
+  std::string source_;
+  size_t next_ = 0;
+  // State of the command in progress.
+  bool in_progress_ = false;
+  int frames_left_ = 0;
+  double sim_until_ = 0.0;
+  std::string pending_screenshot_;
+  int press_frames_ = 0;
+};
+
+}  // namespace cairn::studio

@@ -1,0 +1,1227 @@
+#include "ui/studio/studio_ui.h"
+
+#include <GL/gl.h>
+#include <GL/glext.h>
+#include <GLFW/glfw3.h>
+#include <imgui.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "engine/core/atomic_file.h"
+#include "engine/core/error.h"
+#include "engine/geometry/convex_hull.h"
+#include "engine/geometry/mesh_io.h"
+#include "ui/render/framebuffer.h"
+#include "ui/render/image.h"
+
+namespace cairn::studio {
+
+namespace fs = std::filesystem;
+using planning::Placement;
+using planning::PlacementStatus;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The visible part of an ImGui label ("Plan tower (3)###plan" -> "Plan tower (3)").
+std::string VisibleLabel(const char* label) {
+  std::string text = label;
+  const size_t hashes = text.find("##");
+  return hashes == std::string::npos ? text : text.substr(0, hashes);
+}
+
+ImVec4 StatusColor(PlacementStatus status) {
+  switch (status) {
+    case PlacementStatus::kProposed:
+      return ImVec4(0.55f, 0.75f, 1.0f, 1.0f);
+    case PlacementStatus::kAccepted:
+      return ImVec4(0.55f, 0.9f, 0.55f, 1.0f);
+    case PlacementStatus::kLocked:
+      return ImVec4(1.0f, 0.8f, 0.35f, 1.0f);
+    case PlacementStatus::kExecuted:
+      return ImVec4(0.8f, 0.8f, 0.8f, 1.0f);
+    case PlacementStatus::kFailed:
+      return ImVec4(1.0f, 0.4f, 0.4f, 1.0f);
+  }
+  return ImVec4(1, 1, 1, 1);
+}
+
+Eigen::Vector3d Extents(const geometry::TriangleMesh& mesh) {
+  if (mesh.vertices.empty()) return Eigen::Vector3d::Zero();
+  Eigen::AlignedBox3d box;
+  for (const Eigen::Vector3d& v : mesh.vertices) box.extend(v);
+  return box.sizes();
+}
+
+// Ray-triangle intersection (Möller–Trumbore); the distance along the ray or -1.
+double RayTriangle(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                   const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d e1 = b - a, e2 = c - a;
+  const Eigen::Vector3d p = direction.cross(e2);
+  const double det = e1.dot(p);
+  if (std::abs(det) < 1e-14) return -1;
+  const double inv = 1.0 / det;
+  const Eigen::Vector3d s = origin - a;
+  const double u = s.dot(p) * inv;
+  if (u < 0 || u > 1) return -1;
+  const Eigen::Vector3d q = s.cross(e1);
+  const double v = direction.dot(q) * inv;
+  if (v < 0 || u + v > 1) return -1;
+  const double t = e2.dot(q) * inv;
+  return t > 0 ? t : -1;
+}
+
+// Roll, pitch, yaw (about x, then y, then z; degrees) of a rotation.
+Eigen::Vector3d RollPitchYawDegrees(const Eigen::Matrix3d& rotation) {
+  const Eigen::Vector3d zyx = rotation.eulerAngles(2, 1, 0);
+  return Eigen::Vector3d(zyx[2], zyx[1], zyx[0]) * 180.0 / kPi;
+}
+
+Eigen::Matrix3d RotationFromRollPitchYawDegrees(const Eigen::Vector3d& rpy) {
+  const Eigen::Vector3d r = rpy * kPi / 180.0;
+  return (Eigen::AngleAxisd(r[2], Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(r[1], Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(r[0], Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+std::string Base64(const std::string& bytes) {
+  static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const unsigned n = (static_cast<unsigned char>(bytes[i]) << 16) |
+                       (static_cast<unsigned char>(bytes[i + 1]) << 8) |
+                       static_cast<unsigned char>(bytes[i + 2]);
+    out += table[(n >> 18) & 63];
+    out += table[(n >> 12) & 63];
+    out += table[(n >> 6) & 63];
+    out += table[n & 63];
+  }
+  if (i < bytes.size()) {
+    unsigned n = static_cast<unsigned char>(bytes[i]) << 16;
+    if (i + 1 < bytes.size()) n |= static_cast<unsigned char>(bytes[i + 1]) << 8;
+    out += table[(n >> 18) & 63];
+    out += table[(n >> 12) & 63];
+    out += i + 1 < bytes.size() ? table[(n >> 6) & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
+// glTF 2.0 of one mesh (positions and triangle indices) with an embedded buffer.
+std::string FormatGltf(const geometry::TriangleMesh& mesh) {
+  std::string buffer;
+  Eigen::Vector3f low = Eigen::Vector3f::Constant(1e30f), high = Eigen::Vector3f::Constant(-1e30f);
+  for (const Eigen::Vector3d& v : mesh.vertices) {
+    const Eigen::Vector3f f = v.cast<float>();
+    low = low.cwiseMin(f);
+    high = high.cwiseMax(f);
+    buffer.append(reinterpret_cast<const char*>(f.data()), sizeof(float) * 3);
+  }
+  const size_t index_offset = buffer.size();
+  for (const Eigen::Vector3i& face : mesh.faces) {
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t index = static_cast<uint32_t>(face[k]);
+      buffer.append(reinterpret_cast<const char*>(&index), sizeof(index));
+    }
+  }
+  nlohmann::json gltf = {
+      {"asset", {{"version", "2.0"}, {"generator", "Cairn Studio"}}},
+      {"scene", 0},
+      {"scenes", {{{"nodes", {0}}}}},
+      {"nodes", {{{"mesh", 0}, {"name", "stack"}}}},
+      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"indices", 1}}}}}}},
+      {"buffers",
+       {{{"byteLength", buffer.size()},
+         {"uri", "data:application/octet-stream;base64," + Base64(buffer)}}}},
+      {"bufferViews",
+       {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", index_offset}, {"target", 34962}},
+        {{"buffer", 0},
+         {"byteOffset", index_offset},
+         {"byteLength", buffer.size() - index_offset},
+         {"target", 34963}}}},
+      {"accessors",
+       {{{"bufferView", 0},
+         {"componentType", 5126},
+         {"count", mesh.vertices.size()},
+         {"type", "VEC3"},
+         {"min", {low.x(), low.y(), low.z()}},
+         {"max", {high.x(), high.y(), high.z()}}},
+        {{"bufferView", 1},
+         {"componentType", 5125},
+         {"count", mesh.faces.size() * 3},
+         {"type", "SCALAR"}}}}};
+  return gltf.dump(1) + "\n";
+}
+
+// Saves and restores the draw framebuffer and viewport around offscreen work.
+struct FramebufferBindingGuard {
+  GLint framebuffer = 0;
+  GLint viewport[4] = {0, 0, 0, 0};
+  FramebufferBindingGuard() {
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &framebuffer);
+    glGetIntegerv(GL_VIEWPORT, viewport);
+  }
+  ~FramebufferBindingGuard() {
+    glBindFramebuffer(GL_FRAMEBUFFER, static_cast<GLuint>(framebuffer));
+    glViewport(viewport[0], viewport[1], viewport[2], viewport[3]);
+  }
+};
+
+void Tooltip(const char* text) {
+  if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled)) ImGui::SetTooltip("%s", text);
+}
+
+}  // namespace
+
+StudioUi::StudioUi(AppState& state)
+    : state_(state), renderer_(std::make_unique<render::Renderer>()) {
+  const project::ProjectCamera& c = state_.project().camera;
+  camera.target = c.target;
+  camera.distance = c.distance;
+  camera.yaw = c.yaw;
+  camera.pitch = c.pitch;
+  render_options.shadow_map_size = 1024;
+}
+
+StudioUi::~StudioUi() {
+  ReleaseLibraryCaches();
+}
+
+void StudioUi::ReleaseLibraryCaches() {
+  for (auto& [id, texture] : thumbnails_) {
+    GLuint name = texture;
+    glDeleteTextures(1, &name);
+  }
+  thumbnails_.clear();
+  meshes_.clear();
+  collision_meshes_.clear();
+}
+
+bool StudioUi::Button(const char* label, bool enabled, const char* disabled_reason) {
+  if (!enabled) ImGui::BeginDisabled();
+  bool pressed = ImGui::Button(label);
+  if (!enabled) {
+    ImGui::EndDisabled();
+    if (disabled_reason) Tooltip(disabled_reason);
+    return false;
+  }
+  if (!automation.pending_press.empty() && !automation.press_consumed &&
+      VisibleLabel(label) == automation.pending_press) {
+    automation.press_consumed = true;
+    pressed = true;
+  }
+  return pressed;
+}
+
+bool StudioUi::TextField(const char* label, char* buffer, size_t size) {
+  std::string key = label;  // "##library path" is found as "library path"
+  key.erase(std::remove(key.begin(), key.end(), '#'), key.end());
+  auto pending = automation.pending_text.find(key);
+  if (pending != automation.pending_text.end()) {
+    std::snprintf(buffer, size, "%s", pending->second.c_str());
+    automation.pending_text.erase(pending);
+  }
+  return ImGui::InputText(label, buffer, size, ImGuiInputTextFlags_EnterReturnsTrue);
+}
+
+std::shared_ptr<const geometry::TriangleMesh> StudioUi::MeshOf(const stones::Stone& stone) {
+  auto& mesh = meshes_[stone.id];
+  if (!mesh) mesh = std::make_shared<geometry::TriangleMesh>(stone.mesh);
+  return mesh;
+}
+
+std::shared_ptr<const geometry::TriangleMesh> StudioUi::CollisionMeshOf(
+    const stones::Stone& stone) {
+  auto& mesh = collision_meshes_[stone.id];
+  if (!mesh) {
+    auto merged = std::make_shared<geometry::TriangleMesh>();
+    for (const stones::ConvexPart& part : stone.collision_parts) {
+      try {
+        const geometry::TriangleMesh hull = geometry::ComputeConvexHull(part.points);
+        const int offset = static_cast<int>(merged->vertices.size());
+        merged->vertices.insert(merged->vertices.end(), hull.vertices.begin(), hull.vertices.end());
+        for (const Eigen::Vector3i& f : hull.faces) {
+          merged->faces.push_back(f + Eigen::Vector3i::Constant(offset));
+        }
+      } catch (const std::exception&) {
+        // A degenerate part has no hull to show; the rest still draws.
+      }
+    }
+    mesh = merged;
+  }
+  return mesh;
+}
+
+unsigned StudioUi::ThumbnailOf(const stones::Stone& stone, int* budget) {
+  auto it = thumbnails_.find(stone.id);
+  if (it != thumbnails_.end()) return it->second;
+  if (*budget <= 0 || stone.mesh.vertices.empty()) return 0;
+  --*budget;
+  constexpr int kSize = 96;
+  render::Image image;
+  {
+    FramebufferBindingGuard guard;
+    render::Framebuffer target(kSize, kSize, 1);
+    target.Bind();
+    render::Scene scene;
+    render::SceneMesh mesh;
+    mesh.mesh = MeshOf(stone);
+    mesh.color = stone.color;
+    scene.meshes.push_back(mesh);
+    render::Camera view;
+    view.FitToBounds(scene.MeshBounds(), 1.0, 1.05);
+    render::RenderOptions options;
+    options.grid = false;
+    options.axes = false;
+    options.shadows = false;
+    options.msaa_samples = 1;
+    options.ground = false;
+    renderer_->Render(scene, view, render::Viewport{0, 0, kSize, kSize}, options);
+    image = target.Read();
+  }
+  GLuint texture = 0;
+  glGenTextures(1, &texture);
+  glBindTexture(GL_TEXTURE_2D, texture);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, image.width, image.height, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+               image.rgba.data());
+  thumbnails_[stone.id] = texture;
+  return texture;
+}
+
+// ---------------------------------------------------------------- frame
+
+void StudioUi::DrawPanels() {
+  if (state_.library() != cached_library_) {
+    ReleaseLibraryCaches();
+    cached_library_ = state_.library();
+  }
+  // Overrides change a stone's physics, not its look; meshes stay cached.
+  HandleShortcuts();
+  Layout();
+  DrawToolbar();
+  DrawLibrary();
+  DrawViewport();
+  if (last_placement_count_ == 0 && !state_.placements().empty()) FrameDesign();
+  last_placement_count_ = state_.placements().size();
+  DrawStack();
+  DrawInspector();
+  DrawSimulation();
+  DrawCostPlot();
+  DrawLog();
+  if (show_help_) DrawHelp();
+  project::ProjectCamera saved;
+  saved.target = camera.target;
+  saved.distance = camera.distance;
+  saved.yaw = camera.yaw;
+  saved.pitch = camera.pitch;
+  state_.SetCamera(saved);
+}
+
+namespace {
+ImGuiCond layout_condition = ImGuiCond_FirstUseEver;
+void PlacePanel(float x, float y, float w, float h) {
+  ImGui::SetNextWindowPos(ImVec2(x, y), layout_condition);
+  ImGui::SetNextWindowSize(ImVec2(w, h), layout_condition);
+}
+}  // namespace
+
+void StudioUi::Layout() {
+  const ImVec2 display = ImGui::GetIO().DisplaySize;
+  layout_condition = (display.x != last_display_width_ || display.y != last_display_height_)
+                         ? ImGuiCond_Always
+                         : ImGuiCond_FirstUseEver;
+  last_display_width_ = display.x;
+  last_display_height_ = display.y;
+}
+
+void StudioUi::DrawToolbar() {
+  const ImVec2 display = ImGui::GetIO().DisplaySize;
+  PlacePanel(0, 0, display.x, 58);
+  ImGui::Begin("Cairn Studio", nullptr,
+               ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoScrollbar |
+                   ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoResize);
+  ImGui::SetNextItemWidth(220);
+  const bool enter = TextField("Project", project_path_, sizeof(project_path_));
+  ImGui::SameLine();
+  if (Button("Open") || (enter && fs::exists(project_path_))) state_.Open(project_path_);
+  ImGui::SameLine();
+  if (Button("Save")) state_.Save(project_path_);
+  ImGui::SameLine();
+  if (ImGui::BeginCombo("##recent", "Recent", ImGuiComboFlags_NoPreview)) {
+    if (state_.recent_files().entries().empty()) ImGui::TextDisabled("no recent projects");
+    for (const fs::path& file : state_.recent_files().entries()) {
+      if (ImGui::Selectable(file.string().c_str())) {
+        std::snprintf(project_path_, sizeof(project_path_), "%s", file.string().c_str());
+        state_.Open(file);
+      }
+    }
+    ImGui::EndCombo();
+  }
+  ImGui::SameLine();
+  ImGui::TextDisabled("|");
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(160);
+  TextField("Export", export_path_, sizeof(export_path_));
+  Tooltip(".obj, .ply, .stl or .gltf for the stack's meshes; .png for a picture of the view");
+  ImGui::SameLine();
+  if (Button("Export stack", !state_.placements().empty(), "the design has no stones")) {
+    const fs::path path = export_path_;
+    if (path.extension() == ".png") {
+      ExportPng(path, 1920, 1080);
+    } else {
+      ExportStack(path);
+    }
+  }
+  ImGui::SameLine();
+  ImGui::TextDisabled("|");
+  ImGui::SameLine();
+  if (Button("Undo", state_.CanUndo(), "nothing to undo")) state_.Undo();
+  if (state_.CanUndo()) Tooltip(("Ctrl+Z: " + state_.UndoLabel()).c_str());
+  ImGui::SameLine();
+  if (Button("Redo", state_.CanRedo(), "nothing to redo")) state_.Redo();
+  if (state_.CanRedo()) Tooltip(("Ctrl+Y: " + state_.RedoLabel()).c_str());
+  ImGui::SameLine();
+  if (Button("Help (F1)")) show_help_ = !show_help_;
+
+  // Status line.
+  std::string status = state_.project_path().empty() ? std::string("untitled")
+                                                     : state_.project_path().filename().string();
+  if (state_.dirty()) status += " *";
+  status += "   " + std::to_string(state_.placements().size()) + " placements";
+  if (state_.library()) status += ", library " + std::to_string(state_.stones().size()) + " stones";
+  ImGui::TextUnformatted(status.c_str());
+  if (!deterministic) {
+    ImGui::SameLine(ImGui::GetWindowWidth() - 150);
+    ImGui::Text("frame %.1f ms", frame_ms);
+  }
+  ImGui::End();
+}
+
+void StudioUi::DrawLibrary() {
+  const ImVec2 d = ImGui::GetIO().DisplaySize;
+  const float top = 58, bottom = d.y * 0.30f;
+  PlacePanel(0, top, d.x * 0.21f, d.y - top - bottom);
+  ImGui::Begin("Stone library");
+  ImGui::SetNextItemWidth(-90);
+  const bool enter = TextField("##library path", library_path_, sizeof(library_path_));
+  Tooltip(
+      "a library folder (manifest.json) or a folder of mesh files (.obj .ply .stl .gltf .glb .off, "
+      "in cm)");
+  ImGui::SameLine();
+  if (Button("Load library") || enter) state_.LoadLibrary(library_path_);
+
+  if (!state_.library()) {
+    ImGui::TextWrapped("No library loaded. Type a folder above and press Load library.");
+    ImGui::End();
+    return;
+  }
+  ImGui::SetNextItemWidth(110);
+  ImGui::InputTextWithHint("##filter", "filter by id", filter_, sizeof(filter_));
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(-1);
+  const char* sorts[] = {"sort: id", "sort: mass", "sort: size"};
+  ImGui::Combo("##sort", &sort_column_, sorts, 3);
+
+  std::vector<const stones::Stone*> shown;
+  for (const stones::Stone& stone : state_.stones()) {
+    if (filter_[0] && stone.id.find(filter_) == std::string::npos) continue;
+    shown.push_back(&stone);
+  }
+  std::stable_sort(shown.begin(), shown.end(), [&](const stones::Stone* a, const stones::Stone* b) {
+    if (sort_column_ == 1) return a->mass.mass > b->mass.mass;
+    if (sort_column_ == 2) return Extents(a->mesh).maxCoeff() > Extents(b->mesh).maxCoeff();
+    return a->id < b->id;
+  });
+  std::map<std::string, int> used;
+  for (const Placement& p : state_.placements()) ++used[p.stone_id];
+
+  int thumbnail_budget = 2;  // render at most two thumbnails a frame: loading never stalls
+  if (ImGui::BeginTable("stones", 3, ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY)) {
+    ImGui::TableSetupColumn("", ImGuiTableColumnFlags_WidthFixed, 52);
+    ImGui::TableSetupColumn("stone");
+    ImGui::TableSetupColumn("", ImGuiTableColumnFlags_WidthFixed, 40);
+    for (const stones::Stone* stone : shown) {
+      ImGui::PushID(stone->id.c_str());
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      const unsigned texture = ThumbnailOf(*stone, &thumbnail_budget);
+      if (texture) {
+        ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<intptr_t>(texture)), ImVec2(48, 48));
+      } else {
+        ImGui::Dummy(ImVec2(48, 48));
+      }
+      ImGui::TableNextColumn();
+      const bool selected = state_.selected_stone == stone->id;
+      if (ImGui::Selectable(stone->id.c_str(), selected)) state_.selected_stone = stone->id;
+      if (stone->status == stones::StoneStatus::kRefused) {
+        ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "refused");
+        Tooltip(stone->refusal.c_str());
+      } else {
+        const Eigen::Vector3d size = Extents(stone->mesh) * 100.0;
+        ImGui::Text("%.0fx%.0fx%.0f cm  %.2f kg", size.x(), size.y(), size.z(), stone->mass.mass);
+        if (!stone->warnings.empty()) {
+          ImGui::SameLine();
+          ImGui::TextColored(ImVec4(1, 0.75f, 0.3f, 1), "(!)");
+          std::string all;
+          for (const std::string& w : stone->warnings) all += w + "\n";
+          Tooltip(all.c_str());
+        }
+        if (used.count(stone->id)) ImGui::TextDisabled("in design");
+      }
+      ImGui::TableNextColumn();
+      const bool usable = stone->status != stones::StoneStatus::kRefused && !used.count(stone->id);
+      if (Button(("Add##" + stone->id).c_str(), usable,
+                 "refused stones and stones already in the design cannot be added")) {
+        // Beside the design, on the ground: the designer moves it from there.
+        double x = 0.0;
+        for (int i = 0; i < static_cast<int>(state_.placements().size()); ++i) {
+          x = std::max(x, state_.DisplayPose(i).translation().x());
+        }
+        const Eigen::Vector3d size = Extents(stone->mesh);
+        Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+        Eigen::AlignedBox3d box;
+        for (const Eigen::Vector3d& v : stone->mesh.vertices) box.extend(v);
+        pose.translation() = Eigen::Vector3d(state_.placements().empty() ? 0.0 : x + 0.25, 0.0,
+                                             -box.min().z() + 0.0005);
+        (void)size;
+        state_.Place(stone->id, pose);
+      }
+      Tooltip("add this stone to the design by hand, on the ground beside it");
+      ImGui::PopID();
+    }
+    ImGui::EndTable();
+  }
+  ImGui::End();
+}
+
+void StudioUi::DrawViewport() {
+  const ImVec2 d = ImGui::GetIO().DisplaySize;
+  const float top = 58, bottom = d.y * 0.30f;
+  PlacePanel(d.x * 0.21f, top, d.x * 0.51f, d.y - top - bottom);
+  ImGui::PushStyleVar(ImGuiStyleVar_WindowPadding, ImVec2(0, 0));
+  ImGui::Begin("Viewport", nullptr,
+               ImGuiWindowFlags_NoBackground | ImGuiWindowFlags_NoScrollbar |
+                   ImGuiWindowFlags_NoScrollWithMouse | ImGuiWindowFlags_NoBringToFrontOnFocus);
+  const ImVec2 origin = ImGui::GetCursorScreenPos();
+  const ImVec2 size = ImGui::GetContentRegionAvail();
+  viewport_x_ = origin.x;
+  viewport_y_ = origin.y;
+  viewport_width_ = std::max(1.0f, size.x);
+  viewport_height_ = std::max(1.0f, size.y);
+  ImGui::InvisibleButton("scene", ImVec2(viewport_width_, viewport_height_),
+                         ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonRight |
+                             ImGuiButtonFlags_MouseButtonMiddle);
+  ImGuiIO& io = ImGui::GetIO();
+  const bool hovered = ImGui::IsItemHovered();
+  const double mx = io.MousePos.x, my = io.MousePos.y;
+  hovered_ = hovered && !dragging_stone_ ? PickPlacement(mx, my) : -1;
+
+  const int selected = state_.selected();
+  if (hovered && ImGui::IsMouseClicked(ImGuiMouseButton_Left) && io.KeyShift && selected >= 0 &&
+      hovered_ == selected) {
+    // Shift-drag moves the selected stone over the ground plane at its height.
+    dragging_stone_ = true;
+    drag_start_pose_ = state_.placements()[static_cast<size_t>(selected)].settled_pose;
+    drag_offset_ = Eigen::Vector3d::Zero();
+  }
+  if (dragging_stone_) {
+    if (ImGui::IsMouseDown(ImGuiMouseButton_Left)) {
+      const ImVec2 delta = io.MouseDelta;
+      const double metres_per_pixel =
+          2.0 * camera.distance * std::tan(camera.vertical_fov / 2) / viewport_height_;
+      Eigen::Vector3d right = camera.Right(), forward = -camera.Direction();
+      right.z() = 0;
+      forward.z() = 0;
+      if (right.norm() > 1e-9) right.normalize();
+      if (forward.norm() > 1e-9) forward.normalize();
+      drag_offset_ += metres_per_pixel * (delta.x * right - delta.y * forward);
+    } else {
+      dragging_stone_ = false;
+      if (drag_offset_.norm() > 0 && selected >= 0) state_.Translate(selected, drag_offset_);
+    }
+  } else if (ImGui::IsItemActive()) {
+    const ImVec2 delta = io.MouseDelta;
+    if (ImGui::IsMouseDown(ImGuiMouseButton_Left)) {
+      camera.Orbit(-delta.x * 0.008, delta.y * 0.008);
+    } else if (ImGui::IsMouseDown(ImGuiMouseButton_Right) ||
+               ImGui::IsMouseDown(ImGuiMouseButton_Middle)) {
+      camera.Pan(delta.x, delta.y, static_cast<int>(viewport_height_));
+    }
+  }
+  if (hovered && io.MouseWheel != 0) camera.Zoom(std::pow(0.88, io.MouseWheel));
+  if (hovered && ImGui::IsMouseReleased(ImGuiMouseButton_Left) && !dragging_stone_) {
+    const ImVec2 drag = ImGui::GetMouseDragDelta(ImGuiMouseButton_Left, 0.0f);
+    if (std::abs(drag.x) + std::abs(drag.y) < 3.0f) state_.Select(hovered_);
+  }
+  if (hovered_ >= 0) {
+    const Placement& p = state_.placements()[static_cast<size_t>(hovered_)];
+    const stones::Stone* stone = state_.FindStone(p.stone_id);
+    ImGui::BeginTooltip();
+    ImGui::Text("#%d %s  (%s)", hovered_, p.stone_id.c_str(), planning::ToString(p.status));
+    if (stone) ImGui::Text("mass %.2f kg, friction %.2f", stone->mass.mass, stone->friction);
+    ImGui::Text("cost %.3f, on %s", p.cost.total, p.supported_by.c_str());
+    const Eigen::Vector3d t = state_.DisplayPose(hovered_).translation() * 1000.0;
+    ImGui::Text("at (%.0f, %.0f, %.0f) mm", t.x(), t.y(), t.z());
+    ImGui::EndTooltip();
+  }
+  // Legend and state, drawn over the scene.
+  ImDrawList* draw = ImGui::GetWindowDrawList();
+  std::string caption =
+      "drag: orbit   right-drag: pan   wheel: zoom   click: select   "
+      "shift-drag: move selected   F: frame";
+  draw->AddText(ImVec2(origin.x + 8, origin.y + viewport_height_ - 20), IM_COL32(30, 30, 35, 255),
+                caption.c_str());
+  if (state_.SimulationActive()) {
+    char text[96];
+    std::snprintf(text, sizeof(text), "simulation %s  t = %.2f s",
+                  state_.simulation().playing ? "playing" : "paused", state_.simulation().time);
+    draw->AddText(ImVec2(origin.x + 8, origin.y + 6), IM_COL32(20, 20, 25, 255), text);
+  }
+  ImGui::End();
+  ImGui::PopStyleVar();
+  framebuffer_scale_ = io.DisplayFramebufferScale.y > 0 ? io.DisplayFramebufferScale.y : 1.0f;
+}
+
+int StudioUi::PickPlacement(double mouse_x, double mouse_y) const {
+  if (viewport_width_ <= 1 || viewport_height_ <= 1) return -1;
+  const double ndc_x = 2.0 * (mouse_x - viewport_x_) / viewport_width_ - 1.0;
+  const double ndc_y = 1.0 - 2.0 * (mouse_y - viewport_y_) / viewport_height_;
+  if (std::abs(ndc_x) > 1 || std::abs(ndc_y) > 1) return -1;
+  const double tangent = std::tan(camera.vertical_fov / 2);
+  const double aspect = viewport_width_ / viewport_height_;
+  const Eigen::Vector3d origin = camera.Eye();
+  const Eigen::Vector3d direction =
+      (-camera.Direction() + ndc_x * tangent * aspect * camera.Right() +
+       ndc_y * tangent * camera.Up())
+          .normalized();
+  int best = -1;
+  double nearest = 1e30;
+  for (int i = 0; i < static_cast<int>(state_.placements().size()); ++i) {
+    const stones::Stone* stone =
+        state_.FindStone(state_.placements()[static_cast<size_t>(i)].stone_id);
+    if (!stone) continue;
+    const Eigen::Isometry3d pose = state_.DisplayPose(i);
+    // Quick reject with the bounding sphere.
+    Eigen::AlignedBox3d box;
+    for (const Eigen::Vector3d& v : stone->mesh.vertices) box.extend(v);
+    const Eigen::Vector3d centre = pose * box.center();
+    const double radius = box.sizes().norm() / 2;
+    const Eigen::Vector3d to_centre = centre - origin;
+    const double along = to_centre.dot(direction);
+    if ((to_centre - along * direction).norm() > radius) continue;
+    std::vector<Eigen::Vector3d> world(stone->mesh.vertices.size());
+    for (size_t k = 0; k < world.size(); ++k) world[k] = pose * stone->mesh.vertices[k];
+    for (const Eigen::Vector3i& f : stone->mesh.faces) {
+      const double t =
+          RayTriangle(origin, direction, world[static_cast<size_t>(f[0])],
+                      world[static_cast<size_t>(f[1])], world[static_cast<size_t>(f[2])]);
+      if (t > 0 && t < nearest) {
+        nearest = t;
+        best = i;
+      }
+    }
+  }
+  return best;
+}
+
+render::Scene StudioUi::BuildScene() {
+  render::Scene scene;
+  const project::DisplayToggles& toggles = state_.project().toggles;
+  const auto& placements = state_.placements();
+  for (int i = 0; i < static_cast<int>(placements.size()); ++i) {
+    const Placement& p = placements[static_cast<size_t>(i)];
+    const stones::Stone* stone = state_.FindStone(p.stone_id);
+    if (!stone || stone->mesh.vertices.empty()) continue;
+    Eigen::Isometry3d pose = state_.DisplayPose(i);
+    if (dragging_stone_ && i == state_.selected()) pose.pretranslate(drag_offset_);
+    const bool proposed = p.status == PlacementStatus::kProposed;
+    if (proposed && !toggles.ghosts) continue;
+    render::SceneMesh mesh;
+    mesh.mesh = MeshOf(*stone);
+    mesh.pose = pose;
+    mesh.color = stone->color;
+    mesh.ghost = proposed;
+    mesh.selected = i == state_.selected() || i == hovered_;
+    scene.meshes.push_back(mesh);
+    if (toggles.collision_shapes) {
+      render::SceneMesh hull;
+      hull.mesh = CollisionMeshOf(*stone);
+      hull.pose = pose;
+      hull.color = Eigen::Vector3f(0.2f, 0.55f, 1.0f);
+      hull.ghost = true;
+      hull.stone_texture = false;
+      if (!hull.mesh->faces.empty()) scene.meshes.push_back(hull);
+    }
+    if (toggles.centers_of_mass) {
+      render::OverlayMarker marker;
+      marker.position = pose * stone->mass.center_of_mass;
+      marker.style = render::MarkerStyle::kCenterOfMass;
+      marker.radius_px = 7;
+      scene.markers.push_back(marker);
+    }
+    if (toggles.support_polygons && p.support.points.size() >= 3) {
+      // The polygon was found at the settled pose; it moves with the stone.
+      const Eigen::Isometry3d moved = pose * p.settled_pose.inverse();
+      render::OverlayPolygon polygon;
+      for (const Eigen::Vector3d& point : p.support.points) polygon.points.push_back(moved * point);
+      polygon.color =
+          proposed ? Eigen::Vector3f(0.3f, 0.6f, 1.0f) : Eigen::Vector3f(0.1f, 0.7f, 0.3f);
+      scene.polygons.push_back(polygon);
+    }
+  }
+  if (toggles.contacts && state_.simulation().world &&
+      state_.simulation().revision == state_.revision()) {
+    for (const physics::Contact& contact : state_.simulation().world->Contacts()) {
+      render::OverlayMarker marker;
+      marker.position = contact.position;
+      marker.color = Eigen::Vector3f(0.95f, 0.2f, 0.15f);
+      marker.radius_px = 3.5f;
+      scene.markers.push_back(marker);
+      render::OverlaySegment normal;
+      normal.a = contact.position;
+      normal.b = contact.position + 0.02 * contact.normal_on_b;
+      normal.color = Eigen::Vector3f(0.95f, 0.2f, 0.15f);
+      normal.arrow = true;
+      normal.width_px = 1.5f;
+      scene.segments.push_back(normal);
+    }
+  }
+  return scene;
+}
+
+void StudioUi::RenderScene(int framebuffer_height) {
+  if (viewport_width_ < 2 || viewport_height_ < 2) return;
+  const float s = framebuffer_scale_;
+  render::Viewport viewport;
+  viewport.x = static_cast<int>(std::lround(viewport_x_ * s));
+  viewport.width = static_cast<int>(std::lround(viewport_width_ * s));
+  viewport.height = static_cast<int>(std::lround(viewport_height_ * s));
+  viewport.y =
+      framebuffer_height - static_cast<int>(std::lround(viewport_y_ * s)) - viewport.height;
+  if (viewport.width <= 0 || viewport.height <= 0) return;
+  renderer_->Render(BuildScene(), camera, viewport, render_options);
+}
+
+void StudioUi::FrameDesign() {
+  const Eigen::AlignedBox3d bounds = BuildScene().MeshBounds();
+  if (bounds.isEmpty()) return;
+  camera.FitToBounds(bounds, viewport_width_ / std::max(1.0f, viewport_height_), 1.5);
+}
+
+void StudioUi::FrameSelection() {
+  render::Scene scene = BuildScene();
+  Eigen::AlignedBox3d bounds;
+  const int selected = state_.selected();
+  if (selected >= 0) {
+    const stones::Stone* stone =
+        state_.FindStone(state_.placements()[static_cast<size_t>(selected)].stone_id);
+    if (stone) {
+      const Eigen::Isometry3d pose = state_.DisplayPose(selected);
+      for (const Eigen::Vector3d& v : stone->mesh.vertices) bounds.extend(pose * v);
+    }
+  }
+  if (bounds.isEmpty()) bounds = scene.MeshBounds();
+  if (bounds.isEmpty()) return;
+  camera.FitToBounds(bounds, viewport_width_ / std::max(1.0f, viewport_height_), 1.6);
+}
+
+bool StudioUi::ExportStack(const fs::path& path) {
+  geometry::TriangleMesh merged;
+  for (int i = 0; i < static_cast<int>(state_.placements().size()); ++i) {
+    const stones::Stone* stone =
+        state_.FindStone(state_.placements()[static_cast<size_t>(i)].stone_id);
+    if (!stone) continue;
+    const Eigen::Isometry3d pose = state_.placements()[static_cast<size_t>(i)].settled_pose;
+    const int offset = static_cast<int>(merged.vertices.size());
+    for (const Eigen::Vector3d& v : stone->mesh.vertices) merged.vertices.push_back(pose * v);
+    for (const Eigen::Vector3i& f : stone->mesh.faces) {
+      merged.faces.push_back(f + Eigen::Vector3i::Constant(offset));
+    }
+  }
+  try {
+    if (path.extension() == ".gltf") {
+      WriteFileAtomically(path, FormatGltf(merged));
+    } else {
+      geometry::ExportMesh(merged, path);
+    }
+    state_.Info("Exported " + std::to_string(state_.placements().size()) + " stones to " +
+                path.string());
+    return true;
+  } catch (const std::exception& error) {
+    state_.Error(std::string("Export failed: ") + error.what());
+    return false;
+  }
+}
+
+bool StudioUi::ExportPng(const fs::path& path, int width, int height) {
+  try {
+    render::Image image;
+    {
+      FramebufferBindingGuard guard;
+      render::Framebuffer target(width, height, 4);
+      target.Bind();
+      renderer_->Render(BuildScene(), camera, render::Viewport{0, 0, width, height},
+                        render_options);
+      image = target.Read();
+    }
+    render::WritePng(image, path.string());
+    state_.Info("Wrote picture " + path.string());
+    return true;
+  } catch (const std::exception& error) {
+    state_.Error(std::string("PNG export failed: ") + error.what());
+    return false;
+  }
+}
+
+// ---------------------------------------------------------------- right column
+
+void StudioUi::DrawStack() {
+  const ImVec2 d = ImGui::GetIO().DisplaySize;
+  const float top = 58, bottom = d.y * 0.30f;
+  const float height = (d.y - top - bottom) * 0.58f;
+  PlacePanel(d.x * 0.72f, top, d.x * 0.28f, height);
+  ImGui::Begin("Stack");
+  const bool busy = state_.job().running();
+  const bool has_library = state_.library() != nullptr;
+  const char* why = !has_library ? "load a stone library first" : "the planner is busy";
+  if (Button("Propose next", has_library && !busy, why)) state_.ProposeNext();
+  Tooltip("plan one more stone above the stack (proposals are replaced)");
+  ImGui::SameLine();
+  const std::string plan_label =
+      "Plan tower (" + std::to_string(state_.project().tower_count) + ")###plan";
+  if (Button(plan_label.c_str(), has_library && !busy, why)) state_.PlanTower();
+  ImGui::SameLine();
+  int count = state_.project().tower_count;
+  ImGui::SetNextItemWidth(80);
+  if (ImGui::InputInt("##count", &count, 1, 1)) state_.SetTowerCount(count);
+  Tooltip("N, the stones \"Plan tower\" proposes above the kept stack");
+  if (busy) {
+    ImGui::ProgressBar(state_.job().progress(), ImVec2(-70, 0), state_.job().stage().c_str());
+    ImGui::SameLine();
+    if (Button("Cancel")) state_.CancelJob();
+    ImGui::TextDisabled("%s running in the background", state_.job().label().c_str());
+  }
+  int proposals = 0;
+  for (const Placement& p : state_.placements())
+    proposals += p.status == PlacementStatus::kProposed;
+  if (Button("Accept all", proposals > 0, "no proposals")) state_.AcceptAllProposals();
+  ImGui::SameLine();
+  if (Button("Reject all", proposals > 0, "no proposals")) state_.RejectAllProposals();
+
+  if (ImGui::BeginTable(
+          "placements", 5,
+          ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV | ImGuiTableFlags_ScrollY,
+          ImVec2(0, ImGui::GetContentRegionAvail().y - 60))) {
+    ImGui::TableSetupScrollFreeze(0, 1);
+    ImGui::TableSetupColumn("#", ImGuiTableColumnFlags_WidthFixed, 22);
+    ImGui::TableSetupColumn("stone");
+    ImGui::TableSetupColumn("status", ImGuiTableColumnFlags_WidthFixed, 62);
+    ImGui::TableSetupColumn("cost", ImGuiTableColumnFlags_WidthFixed, 44);
+    ImGui::TableSetupColumn("on");
+    ImGui::TableHeadersRow();
+    // Top of the tower first, as it stands.
+    for (int i = static_cast<int>(state_.placements().size()) - 1; i >= 0; --i) {
+      const Placement& p = state_.placements()[static_cast<size_t>(i)];
+      ImGui::PushID(i);
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      ImGui::Text("%d", i);
+      ImGui::TableNextColumn();
+      if (ImGui::Selectable(p.stone_id.c_str(), state_.selected() == i,
+                            ImGuiSelectableFlags_SpanAllColumns)) {
+        state_.Select(i);
+      }
+      if (ImGui::IsItemHovered()) {
+        const planning::PlannerParameters& w = state_.project().plan.parameters;
+        ImGui::SetTooltip(
+            "cost %.3f = %.3f area + %.3f energy + %.3f distance + %.3f normal\n"
+            "support %.1f cm2, E_kin %.2g J, CoM offset %.1f mm, tilt %.1f deg\n"
+            "%d contacts, %d of %d candidates valid",
+            p.cost.total, w.w_area * p.cost.area_term, w.w_energy * p.cost.energy_term,
+            w.w_distance * p.cost.distance_term, w.w_normal * p.cost.normal_term,
+            p.cost.support_area * 1e4, p.cost.kinetic_energy, p.cost.com_distance * 1000,
+            p.cost.normal_tilt * 180 / kPi, p.contact_count, p.candidates.valid,
+            p.candidates.tried);
+      }
+      ImGui::TableNextColumn();
+      ImGui::TextColored(StatusColor(p.status), "%s", planning::ToString(p.status));
+      ImGui::TableNextColumn();
+      if (p.candidates.tried > 0) {
+        ImGui::Text("%.3f", p.cost.total);
+      } else {
+        ImGui::TextDisabled("hand");
+      }
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(p.supported_by.c_str());
+      ImGui::PopID();
+    }
+    ImGui::EndTable();
+  }
+  if (state_.placements().empty()) ImGui::TextDisabled("The design is empty.");
+  // Room for the operator console (execution, issue 9): it will approve each
+  // placement (status accepted -> executed), show the robot and stop it.
+  if (ImGui::CollapsingHeader("Operator console")) {
+    ImGui::BeginDisabled();
+    ImGui::Button("Approve placement");
+    ImGui::SameLine();
+    ImGui::Button("Stop robot");
+    ImGui::EndDisabled();
+    ImGui::TextDisabled("Not available yet: the executor and robot driver are not built.");
+  }
+  ImGui::End();
+}
+
+void StudioUi::DrawInspector() {
+  const ImVec2 d = ImGui::GetIO().DisplaySize;
+  const float top = 58, bottom = d.y * 0.30f;
+  const float stack_height = (d.y - top - bottom) * 0.58f;
+  PlacePanel(d.x * 0.72f, top + stack_height, d.x * 0.28f, d.y - top - bottom - stack_height);
+  ImGui::Begin("Inspector");
+  const int index = state_.selected();
+  if (index < 0) {
+    ImGui::TextDisabled("Select a stone in the viewport or the stack.");
+    ImGui::End();
+    return;
+  }
+  const Placement& p = state_.placements()[static_cast<size_t>(index)];
+  const stones::Stone* stone = state_.FindStone(p.stone_id);
+  ImGui::Text("#%d %s", index, p.stone_id.c_str());
+  ImGui::SameLine();
+  ImGui::TextColored(StatusColor(p.status), "%s", planning::ToString(p.status));
+  if (!stone) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "not in the loaded library");
+
+  // Numeric pose of the stone's mesh frame: position in mm, roll/pitch/yaw in degrees.
+  const Eigen::Isometry3d pose = p.settled_pose;
+  float position[3] = {static_cast<float>(pose.translation().x() * 1000),
+                       static_cast<float>(pose.translation().y() * 1000),
+                       static_cast<float>(pose.translation().z() * 1000)};
+  const Eigen::Vector3d rpy = RollPitchYawDegrees(pose.linear());
+  float angles[3] = {static_cast<float>(rpy.x()), static_cast<float>(rpy.y()),
+                     static_cast<float>(rpy.z())};
+  ImGui::SetNextItemWidth(-80);
+  ImGui::InputFloat3("xyz mm", position, "%.1f");
+  if (ImGui::IsItemDeactivatedAfterEdit()) {
+    Eigen::Isometry3d moved = pose;
+    moved.translation() = Eigen::Vector3d(position[0], position[1], position[2]) / 1000.0;
+    state_.SetPose(index, moved, "Move");
+  }
+  ImGui::SetNextItemWidth(-80);
+  ImGui::InputFloat3("rpy deg", angles, "%.1f");
+  if (ImGui::IsItemDeactivatedAfterEdit()) {
+    Eigen::Isometry3d turned = pose;
+    turned.linear() =
+        RotationFromRollPitchYawDegrees(Eigen::Vector3d(angles[0], angles[1], angles[2]));
+    state_.SetPose(index, turned, "Rotate");
+  }
+  const bool editable = p.status != PlacementStatus::kExecuted;
+  if (Button("-x", editable)) state_.Translate(index, {-0.005, 0, 0});
+  ImGui::SameLine();
+  if (Button("+x", editable)) state_.Translate(index, {0.005, 0, 0});
+  ImGui::SameLine();
+  if (Button("-y", editable)) state_.Translate(index, {0, -0.005, 0});
+  ImGui::SameLine();
+  if (Button("+y", editable)) state_.Translate(index, {0, 0.005, 0});
+  ImGui::SameLine();
+  if (Button("+z", editable)) state_.Translate(index, {0, 0, 0.005});
+  ImGui::SameLine();
+  if (Button("yaw+15", editable)) state_.Rotate(index, Eigen::Vector3d::UnitZ(), 15 * kPi / 180);
+  Tooltip("nudges: 5 mm, 15 degrees about the stone's centre of mass");
+
+  const bool busy = state_.job().running();
+  if (Button("Settle", stone && !busy, "needs the stone in the library and an idle planner")) {
+    state_.Settle(index);
+  }
+  Tooltip("let the stack up to this stone come to rest under gravity");
+  ImGui::SameLine();
+  if (Button("Down", index > 0)) state_.Reorder(index, -1);
+  ImGui::SameLine();
+  if (Button("Up", index + 1 < static_cast<int>(state_.placements().size())))
+    state_.Reorder(index, +1);
+  ImGui::SameLine();
+  if (Button("Remove")) state_.Remove(index);
+  if (p.status == PlacementStatus::kProposed) {
+    if (Button("Accept")) state_.Accept(index);
+    ImGui::SameLine();
+    if (Button("Reject")) state_.Reject(index);
+  } else {
+    bool locked = p.status == PlacementStatus::kLocked;
+    if (ImGui::Checkbox("Locked", &locked)) state_.SetLocked(index, locked);
+    Tooltip("a locked placement is kept when re-planning; Re-plan above replaces what is above it");
+    ImGui::SameLine();
+    if (Button("Re-plan above", locked && !busy,
+               "lock this placement first (and wait for the planner)")) {
+      state_.ReplanAbove(index);
+    }
+  }
+  if (stone) {
+    ImGui::Separator();
+    project::StoneOverride values;
+    auto it = state_.project().overrides.find(stone->id);
+    if (it != state_.project().overrides.end()) values = it->second;
+    float density = static_cast<float>(stone->mass.mass / std::max(1e-12, stone->mass.volume));
+    float friction = static_cast<float>(stone->friction);
+    ImGui::SetNextItemWidth(120);
+    ImGui::InputFloat("density kg/m3", &density, 0, 0, "%.0f");
+    if (ImGui::IsItemDeactivatedAfterEdit()) {
+      values.density = density;
+      state_.SetOverride(stone->id, values);
+    }
+    ImGui::SetNextItemWidth(120);
+    ImGui::InputFloat("friction", &friction, 0, 0, "%.2f");
+    if (ImGui::IsItemDeactivatedAfterEdit()) {
+      values.friction = friction;
+      state_.SetOverride(stone->id, values);
+    }
+    ImGui::Text("mass %.3f kg   volume %.0f cm3", stone->mass.mass, stone->mass.volume * 1e6);
+    if (!values.empty()) {
+      if (Button("Reset to library")) state_.SetOverride(stone->id, project::StoneOverride{});
+      ImGui::SameLine();
+      ImGui::TextDisabled("overridden in this project");
+    }
+    ImGui::TextDisabled(
+        "the preview and drop test use these values; the planner's pose search uses "
+        "its global friction");
+  }
+  ImGui::End();
+}
+
+// ---------------------------------------------------------------- bottom row
+
+void StudioUi::DrawSimulation() {
+  const ImVec2 d = ImGui::GetIO().DisplaySize;
+  const float height = d.y * 0.30f;
+  PlacePanel(0, d.y - height, d.x * 0.34f, height);
+  ImGui::Begin("Simulation");
+  const SimulationPreview& sim = state_.simulation();
+  const bool has_design = !state_.placements().empty();
+  if (Button(sim.playing ? "Pause###play" : "Play###play", has_design,
+             "the design has no stones")) {
+    state_.RequestSimulation(sim.playing ? SimulationRequest::kPause : SimulationRequest::kPlay);
+  }
+  ImGui::SameLine();
+  if (Button("Step", has_design, "the design has no stones"))
+    state_.RequestSimulation(SimulationRequest::kStep);
+  ImGui::SameLine();
+  if (Button("Reset", has_design, "the design has no stones"))
+    state_.RequestSimulation(SimulationRequest::kReset);
+  ImGui::SameLine();
+  float speed = static_cast<float>(sim.speed);
+  ImGui::SetNextItemWidth(100);
+  if (ImGui::SliderFloat("speed", &speed, 0.1f, 2.0f, "%.2fx")) state_.SetSimulationSpeed(speed);
+  ImGui::Text("t = %.2f s", sim.time);
+
+  project::DisplayToggles toggles = state_.project().toggles;
+  bool changed = false;
+  changed |= ImGui::Checkbox("contacts", &toggles.contacts);
+  ImGui::SameLine();
+  changed |= ImGui::Checkbox("support polygons", &toggles.support_polygons);
+  changed |= ImGui::Checkbox("centres of mass", &toggles.centers_of_mass);
+  ImGui::SameLine();
+  changed |= ImGui::Checkbox("collision shapes", &toggles.collision_shapes);
+  ImGui::SameLine();
+  changed |= ImGui::Checkbox("ghosts", &toggles.ghosts);
+  if (changed) state_.SetToggles(toggles);
+
+  ImGui::Separator();
+  const bool busy = state_.job().running();
+  if (Button("Drop test", has_design && !busy, "needs a design and an idle planner"))
+    state_.DropTest();
+  Tooltip("does it stand? every stone mobile for the verdict time; also plays the preview");
+  const auto& result = state_.drop_test();
+  if (result) {
+    const planning::StabilityVerdict& v = result->verdict;
+    ImGui::SameLine();
+    if (v.stands) {
+      ImGui::TextColored(ImVec4(0.4f, 0.95f, 0.4f, 1), "IT STANDS");
+    } else {
+      ImGui::TextColored(ImVec4(1, 0.35f, 0.3f, 1), "IT DOES NOT STAND");
+    }
+    if (result->revision != state_.revision()) {
+      ImGui::SameLine();
+      ImGui::TextDisabled("(design changed since)");
+    }
+    ImGui::TextDisabled("%.1f s, limits %.1f mm and %.1f deg", v.duration,
+                        v.max_displacement * 1000, v.max_rotation * 180 / kPi);
+    if (ImGui::BeginTable("verdict", 4, ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY)) {
+      ImGui::TableSetupColumn("stone");
+      ImGui::TableSetupColumn("moved mm");
+      ImGui::TableSetupColumn("turned deg");
+      ImGui::TableSetupColumn("");
+      ImGui::TableHeadersRow();
+      for (const planning::StoneStability& s : v.stones) {
+        ImGui::TableNextRow();
+        ImGui::TableNextColumn();
+        ImGui::TextUnformatted(s.stone_id.c_str());
+        ImGui::TableNextColumn();
+        ImGui::Text("%.2f", s.max_displacement * 1000);
+        ImGui::TableNextColumn();
+        ImGui::Text("%.2f", s.max_rotation * 180 / kPi);
+        ImGui::TableNextColumn();
+        if (s.stands) {
+          ImGui::TextColored(ImVec4(0.4f, 0.95f, 0.4f, 1), "ok");
+        } else {
+          ImGui::TextColored(ImVec4(1, 0.35f, 0.3f, 1), "moves");
+        }
+      }
+      ImGui::EndTable();
+    }
+  }
+  ImGui::End();
+}
+
+void StudioUi::DrawCostPlot() {
+  const ImVec2 d = ImGui::GetIO().DisplaySize;
+  const float height = d.y * 0.30f;
+  PlacePanel(d.x * 0.34f, d.y - height, d.x * 0.33f, height);
+  ImGui::Begin("Cost per level");
+  const auto& placements = state_.placements();
+  const planning::PlannerParameters& w = state_.project().plan.parameters;
+  // Stacked bars of the weighted terms of Eq. 3 per level, like Fig. 7 of the paper.
+  const ImU32 colors[4] = {IM_COL32(86, 156, 214, 255), IM_COL32(230, 126, 60, 255),
+                           IM_COL32(110, 190, 100, 255), IM_COL32(200, 110, 200, 255)};
+  const char* names[4] = {"area", "energy", "distance", "normal"};
+  for (int k = 0; k < 4; ++k) {
+    ImGui::ColorButton(names[k], ImGui::ColorConvertU32ToFloat4(colors[k]),
+                       ImGuiColorEditFlags_NoTooltip, ImVec2(10, 10));
+    ImGui::SameLine();
+    ImGui::TextUnformatted(names[k]);
+    if (k < 3) ImGui::SameLine();
+  }
+  const ImVec2 origin = ImGui::GetCursorScreenPos();
+  const ImVec2 size = ImGui::GetContentRegionAvail();
+  ImDrawList* draw = ImGui::GetWindowDrawList();
+  const float left = origin.x + 36, bottom = origin.y + size.y - 18;
+  const float plot_w = size.x - 44, plot_h = size.y - 26;
+  draw->AddRectFilled(ImVec2(left, origin.y), ImVec2(left + plot_w, bottom),
+                      IM_COL32(30, 32, 36, 255));
+  std::vector<std::array<double, 4>> terms;
+  double highest = 0.0;
+  for (const Placement& p : placements) {
+    std::array<double, 4> t = {w.w_area * p.cost.area_term, w.w_energy * p.cost.energy_term,
+                               w.w_distance * p.cost.distance_term,
+                               w.w_normal * p.cost.normal_term};
+    terms.push_back(t);
+    highest = std::max(highest, t[0] + t[1] + t[2] + t[3]);
+  }
+  if (terms.empty() || plot_w < 20 || plot_h < 20) {
+    ImGui::Dummy(size);
+    ImGui::End();
+    return;
+  }
+  const double scale = highest > 0 ? plot_h / (highest * 1.1) : 0.0;
+  const float slot = plot_w / static_cast<float>(terms.size());
+  const float bar = std::min(40.0f, slot * 0.7f);
+  for (size_t i = 0; i < terms.size(); ++i) {
+    const float x0 = left + slot * (static_cast<float>(i) + 0.5f) - bar / 2;
+    float y = bottom;
+    for (int k = 0; k < 4; ++k) {
+      const float h = static_cast<float>(terms[i][static_cast<size_t>(k)] * scale);
+      draw->AddRectFilled(ImVec2(x0, y - h), ImVec2(x0 + bar, y), colors[k]);
+      y -= h;
+    }
+    if (static_cast<int>(i) == state_.selected()) {
+      draw->AddRect(ImVec2(x0 - 2, y - 2), ImVec2(x0 + bar + 2, bottom),
+                    IM_COL32(255, 140, 30, 255), 0, 0, 2);
+    }
+    char level[24];
+    std::snprintf(level, sizeof(level), "%zu", i);
+    draw->AddText(ImVec2(x0 + bar / 2 - 4, bottom + 2), IM_COL32(200, 200, 200, 255), level);
+  }
+  char top_label[16];
+  std::snprintf(top_label, sizeof(top_label), "%.2f", highest * 1.1);
+  draw->AddText(ImVec2(origin.x, origin.y), IM_COL32(200, 200, 200, 255), top_label);
+  draw->AddText(ImVec2(origin.x + 8, bottom - 14), IM_COL32(200, 200, 200, 255), "0");
+  ImGui::Dummy(size);
+  ImGui::End();
+}
+
+void StudioUi::DrawLog() {
+  const ImVec2 d = ImGui::GetIO().DisplaySize;
+  const float height = d.y * 0.30f;
+  PlacePanel(d.x * 0.67f, d.y - height, d.x * 0.33f, height);
+  ImGui::Begin("Messages");
+  for (const LogEntry& entry : state_.log()) {
+    const ImVec4 color = entry.level == LogEntry::Level::kError ? ImVec4(1, 0.45f, 0.4f, 1)
+                         : entry.level == LogEntry::Level::kWarning
+                             ? ImVec4(1, 0.8f, 0.4f, 1)
+                             : ImVec4(0.85f, 0.85f, 0.85f, 1);
+    ImGui::PushStyleColor(ImGuiCol_Text, color);
+    ImGui::TextWrapped("%s", entry.text.c_str());
+    ImGui::PopStyleColor();
+  }
+  if (state_.log().size() != log_size_seen_) {
+    log_size_seen_ = state_.log().size();
+    ImGui::SetScrollHereY(1.0f);
+  }
+  ImGui::End();
+}
+
+void StudioUi::DrawHelp() {
+  const ImVec2 d = ImGui::GetIO().DisplaySize;
+  ImGui::SetNextWindowPos(ImVec2(d.x / 2, d.y / 2), ImGuiCond_Always, ImVec2(0.5f, 0.5f));
+  ImGui::SetNextWindowBgAlpha(0.94f);
+  ImGui::Begin("Help", &show_help_,
+               ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoCollapse);
+  ImGui::TextUnformatted("Keyboard");
+  ImGui::BulletText("Space          play / pause the simulation preview");
+  ImGui::BulletText("Ctrl+Z         undo        Ctrl+Y or Ctrl+Shift+Z   redo");
+  ImGui::BulletText("Ctrl+S         save the project (to the Project field's file)");
+  ImGui::BulletText("F              frame the selected stone (or the whole design)");
+  ImGui::BulletText("Delete         remove the selected placement");
+  ImGui::BulletText("Esc            stop: cancel the planner and pause the preview");
+  ImGui::BulletText("F1             this help");
+  ImGui::Separator();
+  ImGui::TextUnformatted("Viewport");
+  ImGui::BulletText("left drag: orbit, right or middle drag: pan, wheel: zoom");
+  ImGui::BulletText("click: select a stone, hover: its details");
+  ImGui::BulletText("shift + drag on the selected stone: move it over the ground plane");
+  ImGui::Separator();
+  ImGui::TextUnformatted("Proposals are ghosts: accept or reject them in the Stack or Inspector.");
+  ImGui::TextUnformatted(
+      "Every edit can be undone. Autosave keeps a hidden copy beside the project.");
+  ImGui::End();
+}
+
+void StudioUi::HandleShortcuts() {
+  ImGuiIO& io = ImGui::GetIO();
+  if (ImGui::IsKeyPressed(GLFW_KEY_F1, false)) show_help_ = !show_help_;
+  if (io.WantTextInput) return;
+  const bool ctrl = io.KeyCtrl;
+  if (ctrl && ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Z), false)) {
+    if (io.KeyShift) {
+      state_.Redo();
+    } else {
+      state_.Undo();
+    }
+  }
+  if (ctrl && ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Y), false)) state_.Redo();
+  if (ctrl && ImGui::IsKeyPressed(GLFW_KEY_S, false)) state_.Save(project_path_);
+  if (!ctrl && ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Space), false) &&
+      !state_.placements().empty()) {
+    state_.RequestSimulation(state_.simulation().playing ? SimulationRequest::kPause
+                                                         : SimulationRequest::kPlay);
+  }
+  if (!ctrl && ImGui::IsKeyPressed(GLFW_KEY_F, false)) FrameSelection();
+  if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Delete), false) && state_.selected() >= 0) {
+    state_.Remove(state_.selected());
+  }
+  if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Escape), false)) {
+    if (show_help_) {
+      show_help_ = false;
+    } else {
+      state_.CancelJob();
+      state_.RequestSimulation(SimulationRequest::kPause);
+    }
+  }
+}
+
+}  // namespace cairn::studio

@@ -1,0 +1,119 @@
+#pragma once
+
+#include <Eigen/Geometry>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "ui/render/camera.h"
+#include "ui/render/renderer.h"
+#include "ui/render/scene.h"
+#include "ui/studio/app_state.h"
+
+namespace cairn::studio {
+
+/// How a script or a test drives the UI from outside, through the same
+/// widgets a person uses: a button is pressed by its visible label on the next
+/// frame it is drawn enabled; a text field is filled by its label.
+struct UiAutomation {
+  std::string pending_press;    ///< visible label of the button to press; "" for none
+  bool press_consumed = false;  ///< set by the frame that pressed it
+  std::map<std::string, std::string> pending_text;  ///< text field label -> text to put in it
+};
+
+/// The studio's panels over an AppState, drawn with Dear ImGui, and its 3-D
+/// viewport drawn with the shared render::Renderer. Layout: a toolbar on top,
+/// the library on the left, the viewport in the middle, the stack and the
+/// inspector on the right, the simulation, cost plot and log along the
+/// bottom. ImGui 1.86 (Debian) has no docking, so panels sit in this fixed
+/// arrangement (re-laid out when the window size changes); each can be
+/// resized and moved, and collapsed.
+///
+/// Per frame: ImGui::NewFrame(), DrawPanels(), ImGui::Render(),
+/// RenderScene(), then the ImGui draw data. Input to the viewport (orbit,
+/// pan, zoom, pick, drag) comes through ImGui's IO, so the headless mode
+/// feeds the same code.
+class StudioUi {
+ public:
+  /// Preconditions: an OpenGL 3.3 core context is current on this thread and
+  /// an ImGui context exists. @throws cairn::EnvironmentError from the renderer.
+  explicit StudioUi(AppState& state);
+  ~StudioUi();
+  StudioUi(const StudioUi&) = delete;
+  StudioUi& operator=(const StudioUi&) = delete;
+
+  /// Draws every panel and handles shortcuts; records requests in the AppState.
+  void DrawPanels();
+  /// Draws the 3-D scene into the viewport panel's rectangle of the bound
+  /// draw framebuffer of `framebuffer_height` pixels (restores the binding).
+  void RenderScene(int framebuffer_height);
+
+  /// The scene the viewport shows (also used by PNG export and tests).
+  render::Scene BuildScene();
+  /// Points the camera at the selected stone (or the whole design).
+  void FrameSelection();
+  /// Points the camera at the whole design.
+  void FrameDesign();
+  /// Writes the design's stones, merged in the world frame, to `path`
+  /// (.obj, .ply, .stl by extension, or .gltf as glTF 2.0 with an embedded
+  /// buffer). Logs and returns false on failure.
+  bool ExportStack(const std::filesystem::path& path);
+  /// Renders the viewport's view at `width` x `height` to a PNG file.
+  bool ExportPng(const std::filesystem::path& path, int width, int height);
+
+  bool quit_requested() const { return quit_requested_; }
+  UiAutomation automation;
+  /// Hide wall-clock numbers (frame times, planner seconds) so screenshots
+  /// are reproducible.
+  bool deterministic = false;
+  double frame_ms = 0.0;  ///< last frame's duration, shown in the status bar
+  render::Camera camera;
+  render::RenderOptions render_options;
+
+ private:
+  bool Button(const char* label, bool enabled = true, const char* disabled_reason = nullptr);
+  bool TextField(const char* label, char* buffer, size_t size);
+  void Layout();
+  void DrawToolbar();
+  void DrawLibrary();
+  void DrawViewport();
+  void DrawStack();
+  void DrawInspector();
+  void DrawSimulation();
+  void DrawCostPlot();
+  void DrawLog();
+  void DrawHelp();
+  void HandleShortcuts();
+  int PickPlacement(double mouse_x, double mouse_y) const;
+  std::shared_ptr<const geometry::TriangleMesh> MeshOf(const stones::Stone& stone);
+  std::shared_ptr<const geometry::TriangleMesh> CollisionMeshOf(const stones::Stone& stone);
+  unsigned ThumbnailOf(const stones::Stone& stone, int* budget);
+  void ReleaseLibraryCaches();
+
+  AppState& state_;
+  std::unique_ptr<render::Renderer> renderer_;
+  bool quit_requested_ = false;
+  bool show_help_ = false;
+  float last_display_width_ = 0, last_display_height_ = 0;
+  // Viewport rectangle in ImGui (top-left origin) coordinates.
+  float viewport_x_ = 0, viewport_y_ = 0, viewport_width_ = 0, viewport_height_ = 0;
+  float framebuffer_scale_ = 1;
+  int hovered_ = -1;
+  bool dragging_stone_ = false;
+  Eigen::Isometry3d drag_start_pose_ = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d drag_offset_ = Eigen::Vector3d::Zero();
+  const stones::StoneLibrary* cached_library_ = nullptr;
+  std::map<std::string, std::shared_ptr<const geometry::TriangleMesh>> meshes_, collision_meshes_;
+  std::map<std::string, unsigned> thumbnails_;
+  char library_path_[512] = "assets/stones/default";
+  char project_path_[512] = "tower.cairn";
+  char export_path_[512] = "tower.obj";
+  char filter_[64] = "";
+  int sort_column_ = 0;
+  bool log_scroll_to_bottom_ = false;
+  size_t log_size_seen_ = 0;
+  size_t last_placement_count_ = 0;  ///< to frame the design when it first gets stones
+};
+
+}  // namespace cairn::studio
