@@ -188,21 +188,21 @@ std::vector<double> RubbleRadii(const TriangleMesh& sphere, PortableRandom& rand
   }
   for (const auto& plane : BoxPlanes(half)) planes.push_back(plane);  // bound every ray
   const SmoothNoise roughness(random, 8, 3.0, 8.0);
-  const double amplitude = random.Uniform(0.02, 0.035);
-  // One or two shallow dents make it concave.
-  const int dents = random.UniformInt(1, 2);
+  const double amplitude = random.Uniform(0.03, 0.05);
+  // Two or three dents where pieces broke away make it concave.
+  const int dents = random.UniformInt(2, 3);
   std::vector<Eigen::Vector3d> dent_directions;
   std::vector<double> dent_depths;
   for (int i = 0; i < dents; ++i) {
     dent_directions.push_back(random.UnitVector());
-    dent_depths.push_back(random.Uniform(0.05, 0.12));
+    dent_depths.push_back(random.Uniform(0.1, 0.2));
   }
   std::vector<double> radii;
   for (const auto& d : sphere.vertices) {
     double scale = 1.0 + amplitude * roughness(d);
     for (int i = 0; i < dents; ++i) {
       const double cosine = d.dot(dent_directions[static_cast<size_t>(i)]);
-      scale -= dent_depths[static_cast<size_t>(i)] * std::exp(-(1.0 - cosine) / 0.08);
+      scale -= dent_depths[static_cast<size_t>(i)] * std::exp(-(1.0 - cosine) / 0.12);
     }
     radii.push_back(RayToPolyhedron(planes, d) * scale);
   }
