@@ -443,6 +443,11 @@ Stone SpecFromJson(const Json& entry, const std::string& where, ImportOptions* o
   stone.mesh_file = Field<std::string>(entry, "file", "", stone_where);
   if (stone.mesh_file.empty()) throw InputError(stone_where + ": no 'file'");
   stone.model_cloud_file = Field<std::string>(entry, "model_cloud", "", stone_where);
+  std::error_code error;
+  if (!stone.model_cloud_file.empty() &&
+      !fs::is_regular_file(fs::path(where).parent_path() / stone.model_cloud_file, error)) {
+    throw InputError(stone_where + ": model cloud '" + stone.model_cloud_file + "' is missing");
+  }
   if (entry.contains("color")) {
     const Eigen::Vector3d c = VectorField(entry, "color", stone_where);
     stone.color = c.cwiseMax(0.0).cwiseMin(1.0).cast<float>();
@@ -752,7 +757,13 @@ StoneLibrary StoneLibrary::ImportDirectory(const fs::path& dir, const ImportOpti
   if (!fs::is_directory(dir, error)) throw InputError(dir.string() + ": not a folder");
   std::vector<fs::path> files;
   for (const auto& item : fs::directory_iterator(dir, error)) {
-    if (item.is_regular_file() && IsMeshFile(item.path())) files.push_back(item.path());
+    // Repaired copies Cairn wrote beside the scans are not stones of their own.
+    const std::string name = item.path().filename().string();
+    const bool repaired_copy =
+        name.size() > 13 && name.compare(name.size() - 13, 13, ".repaired.obj") == 0;
+    if (item.is_regular_file() && IsMeshFile(item.path()) && !repaired_copy) {
+      files.push_back(item.path());
+    }
   }
   if (error) throw InputError(dir.string() + ": cannot list: " + error.message());
   std::sort(files.begin(), files.end());
@@ -770,8 +781,16 @@ StoneLibrary StoneLibrary::ImportDirectory(const fs::path& dir, const ImportOpti
   library.root_ = dir;
   library.options_ = options;
   library.stones_.resize(files.size());
-  tbb::parallel_for(size_t{0}, files.size(),
-                    [&](size_t i) { library.stones_[i] = ImportStone(files[i], options); });
+  tbb::parallel_for(size_t{0}, files.size(), [&](size_t i) {
+    library.stones_[i] = ImportStone(files[i], options);
+    // A point cloud of the same name is the stone's model for detection.
+    fs::path cloud = files[i];
+    cloud.replace_extension(".pcd");
+    std::error_code cloud_error;
+    if (fs::is_regular_file(cloud, cloud_error)) {
+      library.stones_[i].model_cloud_file = cloud.filename().string();
+    }
+  });
   return library;
 }
 
@@ -832,6 +851,12 @@ void StoneLibrary::Save(const fs::path& dir) const {
     } else {
       bytes = ReadFile(source);
       if (!same_root) WriteFileAtomically(dir / stone.mesh_file, bytes);
+    }
+    if (!stone.model_cloud_file.empty() && !same_root && !root_.empty()) {
+      const fs::path cloud = root_ / stone.model_cloud_file;
+      if (fs::is_regular_file(cloud, error)) {
+        WriteFileAtomically(dir / stone.model_cloud_file, ReadFile(cloud));
+      }
     }
     if (stone.status != StoneStatus::kRefused) {
       if (!IsCairnObj(bytes)) {

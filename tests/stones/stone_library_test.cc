@@ -138,6 +138,7 @@ struct SampleLibrary {
     geometry::ExportMesh(rubble, source / "rubble.stl");
     WriteText(source / "broken.obj", "v 0 0 0\nv 1 0 0\nf 1 2");
     WriteText(source / "notes.txt", "not a mesh");
+    WriteText(source / "block.pcd", "# .PCD v0.7 model cloud of block\n");
   }
 };
 
@@ -180,6 +181,9 @@ TEST(StoneLibrary, ImportSaveLoadRoundTrip) {
     EXPECT_TRUE((b.color - a.color).norm() < 1e-3);
   }
   EXPECT_EQ(loaded.Get("block").mass.volume, loaded.stones()[0].mass.volume);
+  EXPECT_EQ(loaded.Get("block").model_cloud_file, "block.pcd");  // found beside the scan, copied
+  EXPECT_EQ(ReadText(sample.saved / "block.pcd"), ReadText(sample.source / "block.pcd"));
+  EXPECT_EQ(loaded.Get("rubble").model_cloud_file, "");
   EXPECT_EQ(ErrorOf([&] { loaded.Get("nope"); }),
             "unknown stone id 'nope' in library " + sample.saved.path().string());
 
@@ -242,6 +246,12 @@ TEST(StoneLibrary, LoadErrorsNameThePath) {
       R"({"schema": "cairn.stones/1", "stones": [{"id": "a", "file": "a.obj", "density_kg_m3": -1}]})");
   EXPECT_EQ(ErrorOf([&] { StoneLibrary::Load(dir.path()); }),
             manifest + ": stone 'a': density -1 kg/m^3 is not positive");
+  geometry::ExportMesh(geometry::MakeBox({10, 10, 10}), dir / "a.obj");
+  WriteText(
+      dir / "manifest.json",
+      R"({"schema": "cairn.stones/1", "stones": [{"id": "a", "file": "a.obj", "model_cloud": "a.pcd"}]})");
+  EXPECT_EQ(ErrorOf([&] { StoneLibrary::Load(dir.path()); }),
+            manifest + ": stone 'a': model cloud 'a.pcd' is missing");
   // A hand-written manifest without a cache works: the stone is built on load.
   geometry::ExportMesh(geometry::MakeBox({10, 10, 10}), dir / "a.obj");
   WriteText(
