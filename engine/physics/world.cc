@@ -307,7 +307,14 @@ World::World(const WorldOptions& options) : impl_(std::make_unique<Impl>()) {
   btContactSolverInfo& solver_info = m.world.getSolverInfo();
   solver_info.m_numIterations = options.solver_iterations;
   // Fixed solver order (no SOLVER_RANDMIZE_ORDER) keeps runs reproducible.
-  solver_info.m_solverMode = SOLVER_USE_WARMSTARTING | SOLVER_SIMD;
+  // Two fixed friction directions per contact, cached between steps: with
+  // Bullet's default single friction direction along the sliding velocity a
+  // stone resting on a 7° facet crept 5 mm/s sideways, unrestrained across
+  // that direction.
+  solver_info.m_solverMode = SOLVER_USE_WARMSTARTING | SOLVER_SIMD |
+                             SOLVER_USE_2_FRICTION_DIRECTIONS |
+                             SOLVER_ENABLE_FRICTION_DIRECTION_CACHING |
+                             SOLVER_DISABLE_VELOCITY_DEPENDENT_FRICTION_DIRECTION;
   // Bullet's default only uses split impulses beyond 4 cm of penetration; at
   // stone scale every penetration is small, and resolving it by split
   // impulse keeps position correction from adding kinetic energy, which the

@@ -41,6 +41,7 @@ const std::vector<Field>& Fields() {
       {"clearance", nullptr, &P::clearance},
       {"placement_spread", nullptr, &P::placement_spread},
       {"min_contacts", nullptr, nullptr, &P::min_contacts},
+      {"stable_steps", nullptr, nullptr, &P::stable_steps},
       {"max_search_steps", nullptr, nullptr, &P::max_search_steps},
       {"cost_steps", nullptr, nullptr, &P::cost_steps},
       {"contact_merge_distance", nullptr, &P::contact_merge_distance},
@@ -54,6 +55,7 @@ const std::vector<Field>& Fields() {
       {"gradient_rotation_delta", nullptr, &P::gradient_rotation_delta},
       {"time_step", nullptr, &P::time_step},
       {"collision_margin", nullptr, &P::collision_margin},
+      {"verify_duration", nullptr, &P::verify_duration},
       {"settle_steps", nullptr, nullptr, &P::settle_steps},
       {"verdict_duration", nullptr, &P::verdict_duration},
       {"verdict_max_displacement", nullptr, &P::verdict_max_displacement},
@@ -88,6 +90,7 @@ PlannerParameters PlannerParameters::Paper() {
   p.stable_kinetic_energy = 20.0;
   p.initial_angle = M_PI / 4.0;
   p.friction = 0.1;
+  p.stable_steps = 1;
   return p;
 }
 
@@ -143,6 +146,7 @@ void PlannerParameters::Validate() const {
   require(clearance >= 0, "clearance", "must be >= 0");
   require(placement_spread >= 0, "placement_spread", "must be >= 0");
   require(min_contacts >= 1, "min_contacts", "must be >= 1");
+  require(stable_steps >= 1, "stable_steps", "must be >= 1");
   require(max_search_steps >= 1, "max_search_steps", "must be >= 1");
   require(cost_steps >= 1, "cost_steps", "must be >= 1");
   require(contact_merge_distance >= 0, "contact_merge_distance", "must be >= 0");
@@ -157,6 +161,7 @@ void PlannerParameters::Validate() const {
   require(time_step > 0 && time_step <= 0.02, "time_step", "must be in (0, 0.02] s");
   require(collision_margin > 0 && collision_margin <= 0.01, "collision_margin",
           "must be in (0, 0.01] m");
+  require(verify_duration >= 0, "verify_duration", "must be >= 0");
   require(settle_steps >= 0, "settle_steps", "must be >= 0");
   require(verdict_duration > 0, "verdict_duration", "must be > 0");
   require(verdict_max_displacement > 0, "verdict_max_displacement", "must be > 0");

@@ -35,16 +35,20 @@ struct PlannerParameters {
   int restarts = 5;                ///< x, random initial orientations per stone
   double min_support_area = 1e-5;  ///< A_min, m²: smaller support is infeasible
   double attraction_force = 10.0;  ///< F, N, pulls the stone along the thrust line
-  double stable_kinetic_energy =
-      0.05;  ///< E_kin,stable, J: the stone's energy at contact must be below
+  /// E_kin,stable, J: the stone must stay under this (stable_steps in a row,
+  /// in contact) for its pose to be valid
+  double stable_kinetic_energy = 1e-4;
   double initial_angle =
       0.7853981633974483;    ///< θ_init, rad: random tilt of the initial orientation
   double friction = 0.6;     ///< μ stone–stone and stone–ground in the simulation
   double restitution = 0.0;  ///< stones barely bounce
   double clearance = 0.002;  ///< m, gap between the stack's top and the dropped stone's bottom
   double placement_spread =
-      0.01;                    ///< m, random horizontal offset of each restart's initial position
-  int min_contacts = 3;        ///< contacts with the stack that end the valid pose search
+      0.01;              ///< m, random horizontal offset of each restart's initial position
+  int min_contacts = 3;  ///< contacts with the stack that end the valid pose search
+  /// consecutive steps the stone must stay in contact and under
+  /// stable_kinetic_energy to be valid (1: the paper's single check)
+  int stable_steps = 8;
   int max_search_steps = 480;  ///< steps before the valid pose search gives up (no contact)
   int cost_steps = 10;         ///< steps with the stack mobile while gathering contacts
   double contact_merge_distance = 0.002;  ///< m, contact points closer than this are merged
@@ -67,6 +71,9 @@ struct PlannerParameters {
   double collision_margin = 0.0005;  ///< m, see physics::WorldOptions
 
   // ---- settling and the stability verdict ----
+  /// s, each proposed pose is simulated (all mobile) this long and refused
+  /// when a stone moves past the verdict thresholds; 0 disables.
+  double verify_duration = 3.0;
   int settle_steps = 240;         ///< steps to settle the stack after each accepted placement
   double verdict_duration = 3.0;  ///< s simulated for the stability verdict
   double verdict_max_displacement = 0.005;            ///< m

@@ -21,6 +21,10 @@ using physics::World;
 
 namespace {
 
+// How far (in multiples of the verdict's limits) a stone may seat itself
+// while the stack settles after a placement.
+constexpr double kSettleTolerance = 3.0;
+
 // The thrust line: gravity's direction. `kUp` is against it.
 const Eigen::Vector3d kThrust(0.0, 0.0, -1.0);
 const Eigen::Vector3d kUp(0.0, 0.0, 1.0);
@@ -174,6 +178,23 @@ struct PoseEvaluator::Impl {
     }
   }
 
+  // Alg. 1's check, made exact for a stack: for every support polygon S_k in
+  // the stack (stone k on what is below it), the combined centre of mass of
+  // stone k, everything above it and the candidate must project inside S_k.
+  // For the top stone alone this is the paper's "P_i' inside S_j", with
+  // stone j's own weight included.
+  bool LoadsStayOnSupports() const {
+    Eigen::Vector3d moment = world.Mass(candidate) * world.CenterOfMass(candidate);
+    double mass = world.Mass(candidate);
+    for (BodyId k = candidate - 1; k >= 0; --k) {
+      moment += world.Mass(k) * world.CenterOfMass(k);
+      mass += world.Mass(k);
+      const geometry::SupportPolygon& support = stack.stones[static_cast<size_t>(k)].support;
+      if (support.area > 0.0 && !support.ContainsProjection(moment / mass, kThrust)) return false;
+    }
+    return true;
+  }
+
   // The CoM position that puts the candidate, in orientation `rotation`,
   // `clearance` above the stack along n_j over `point`.
   Eigen::Isometry3d DropPose(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& point) const {
@@ -202,6 +223,7 @@ struct PoseEvaluator::Impl {
     world.SetAppliedForce(candidate, weight_free_force * kThrust);
     Rejection rejection = Rejection::kNoContact;
     int contacts_below = 0;
+    int calm_steps = 0;
     for (int step = 0; step < p.max_search_steps; ++step) {
       world.Step(1);
       contacts_below = 0;
@@ -218,16 +240,27 @@ struct PoseEvaluator::Impl {
         rejection = Rejection::kTouchesOther;
         break;
       }
-      if (check_support_below &&
-          !support_below.ContainsProjection(world.CenterOfMass(candidate), kThrust)) {
+      if (!LoadsStayOnSupports()) {
         rejection = Rejection::kComOutsideSupportBelow;
         break;
       }
+      // Valid once it bears on the stone below with min_contacts points and
+      // has (nearly) stopped: a stone still tipping over when its third
+      // contact appears gets the chance to come to rest, or to fail.
+      // A stone rocking passes through zero speed at each turn, so it must
+      // stay calm for stable_steps consecutive steps.
       if (contacts_below >= p.min_contacts) {
-        rejection = world.KineticEnergy(candidate) < p.stable_kinetic_energy
-                        ? Rejection::kNone
-                        : Rejection::kKineticEnergy;
-        break;
+        if (world.KineticEnergy(candidate) < p.stable_kinetic_energy) {
+          if (++calm_steps >= p.stable_steps) {
+            rejection = Rejection::kNone;
+            break;
+          }
+        } else {
+          calm_steps = 0;
+        }
+        rejection = Rejection::kKineticEnergy;  // unless it settles in time
+      } else {
+        calm_steps = 0;
       }
     }
     out.mesh_pose = world.MeshPose(candidate);
@@ -436,25 +469,102 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
     tbb::task_arena arena(concurrency);
     arena.execute([&] { tbb::parallel_for(0, count, 1, [&](int i) { task(i); }); });
   }
-  // Combine in index order: lowest cost wins, ties go to the lower index.
-  int best = -1;
+  // Combine in index order: candidates sorted by cost, ties to the lower
+  // index; the first that passes verification wins.
+  std::vector<int> order;
   for (int i = 0; i < count; ++i) {
     const CandidateOutcome& c = result.candidates[static_cast<size_t>(i)];
     result.simulation_steps += c.simulation_steps;
     ++result.summary.tried;
     if (c.valid) {
-      ++result.summary.valid;
-      if (best < 0 || c.cost.total < result.candidates[static_cast<size_t>(best)].cost.total) {
-        best = i;
-      }
+      order.push_back(i);
     } else {
       ++result.summary.rejections[ToString(c.rejection)];
     }
   }
-  result.found = best >= 0;
-  if (result.found) result.best = result.candidates[static_cast<size_t>(best)];
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return result.candidates[static_cast<size_t>(a)].cost.total <
+           result.candidates[static_cast<size_t>(b)].cost.total;
+  });
+  for (int i : order) {
+    const CandidateOutcome& c = result.candidates[static_cast<size_t>(i)];
+    if (result.found) {
+      ++result.summary.valid;
+      continue;
+    }
+    long long steps = 0;
+    if (VerifyPlacement(context, stack, c, &result.settled, &steps)) {
+      result.found = true;
+      result.best = c;
+      ++result.summary.valid;
+    } else {
+      ++result.summary.rejections["unstable"];
+    }
+    result.simulation_steps += steps;
+  }
   result.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return result;
+}
+
+namespace {
+// Steps `world` (all mobile) `steps` times; false as soon as a body moves
+// farther than `displacement` or turns more than `rotation` from `start`.
+bool StaysPut(World& world, const std::vector<Eigen::Isometry3d>& start, int steps,
+              double displacement, double rotation) {
+  for (int s = 0; s < steps; ++s) {
+    world.Step(1);
+    for (BodyId id = 0; id < world.body_count(); ++id) {
+      const Eigen::Isometry3d now = world.Pose(id);
+      const size_t k = static_cast<size_t>(id);
+      const Eigen::AngleAxisd turn(start[k].rotation().transpose() * now.rotation());
+      if ((now.translation() - start[k].translation()).norm() >= displacement ||
+          std::abs(turn.angle()) >= rotation) {
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+std::vector<Eigen::Isometry3d> BodyPoses(const World& world) {
+  std::vector<Eigen::Isometry3d> poses;
+  for (BodyId id = 0; id < world.body_count(); ++id) poses.push_back(world.Pose(id));
+  return poses;
+}
+}  // namespace
+
+bool VerifyPlacement(const PlanningContext& context, const StackState& stack,
+                     const CandidateOutcome& candidate, StackState* settled, long long* steps) {
+  const PlannerParameters& p = context.parameters();
+  StackState placed = stack;
+  placed.stones.push_back(
+      StackStone{candidate.stone_index, candidate.mesh_pose, candidate.support});
+  // 1. Settle from the planned pose: the stone may still seat itself, but
+  //    within a few times the verdict's limits (a stone that slides off or
+  //    tips over does not).
+  World world(context.world_options());
+  AddStack(world, context, placed);
+  bool stands = StaysPut(world, BodyPoses(world), p.settle_steps,
+                         kSettleTolerance * p.verdict_max_displacement,
+                         kSettleTolerance * p.verdict_max_rotation);
+  StackState result = placed;
+  for (size_t i = 0; i < placed.stones.size(); ++i) {
+    result.stones[i].mesh_pose = world.MeshPose(static_cast<BodyId>(i));
+  }
+  long long taken = world.steps_taken();
+  // 2. From the settled poses at rest (as a re-measurement gives them), the
+  //    stability verdict's test: nothing moves past the limits.
+  if (stands && p.verify_duration > 0.0) {
+    World still(context.world_options());
+    AddStack(still, context, result);
+    stands = StaysPut(still, BodyPoses(still),
+                      static_cast<int>(std::ceil(p.verify_duration / p.time_step)),
+                      p.verdict_max_displacement, p.verdict_max_rotation);
+    taken += still.steps_taken();
+  }
+  if (settled != nullptr) *settled = result;
+  if (steps != nullptr) *steps = taken;
+  return stands;
 }
 
 // ------------------------------------------------------- stack physics ----

@@ -126,18 +126,30 @@ struct PlacementSearchResult {
   CandidateOutcome best;
   CandidateSummary summary;
   std::vector<CandidateOutcome> candidates;  ///< stone-major, restart-minor
+  /// The stack with the winner placed and settled (what the next step plans on).
+  StackState settled;
   double time_s = 0.0;
   long long simulation_steps = 0;
 };
 
 /// Searches every stone in `available` (pool indices) × restarts in parallel
-/// on `threads` threads (0: all cores), one Bullet world per task. The random
+/// on `threads` threads (0: all cores), one Bullet world per task, then
+/// verifies the valid ones in cost order (VerifyPlacement) and takes the
+/// first that stands ("unstable" counts the others). The random
 /// stream of each candidate depends only on (seed, step, stone index,
 /// restart) and results are combined in a fixed order (lowest cost, ties to
 /// the lower candidate index), so any thread count gives the same result.
 PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const StackState& stack,
                                           const std::vector<int>& available, int step,
                                           unsigned long long seed, int threads);
+
+/// Cairn's check before proposing a pose (not in the paper): the stack with
+/// `candidate` placed, all mobile, for max(settle_steps, verify_duration);
+/// passes when no stone moves `verdict_max_displacement` or turns
+/// `verdict_max_rotation` from where it started. `settled` (optional) gets
+/// the stack after settle_steps; `steps` the physics steps taken.
+bool VerifyPlacement(const PlanningContext& context, const StackState& stack,
+                     const CandidateOutcome& candidate, StackState* settled, long long* steps);
 
 /// Settles the stack with `next` added at `next_mesh_pose` (all mobile,
 /// settle_steps), returning every stone's settled pose (velocities dropped, as

@@ -59,7 +59,7 @@ Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest
     placement.candidates = result.summary;
     placement.time_s = result.time_s;
     placement.simulation_steps = result.simulation_steps;
-    stack = SettleStack(context, stack, best.stone_index, best.mesh_pose, best.support);
+    stack = result.settled;
     placement.settled_pose = stack.stones.back().mesh_pose;
     // Earlier stones may have shifted while settling: keep their records current.
     for (size_t i = 0; i < plan.placements.size(); ++i) {

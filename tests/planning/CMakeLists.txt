@@ -1,1 +1,3 @@
 cairn_add_test(planning_pose_search_test SOURCES pose_search_test.cc LIBS cairn_engine LABELS planning)
+cairn_add_test(planning_tower_test SOURCES tower_test.cc LIBS cairn_engine LABELS planning)
+cairn_add_test(planning_scanned_tower_test SOURCES scanned_tower_test.cc LIBS cairn_engine LABELS planning)

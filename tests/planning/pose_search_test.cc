@@ -43,7 +43,7 @@ TEST(PoseSearch, BoxOnBoxSupportIsTheContactFaceAlongZAtRest) {
   EXPECT_GT(o.support.normal.z(), 0.9999);
   EXPECT_NEAR(o.support.centroid.x(), 0.0, 0.002);
   EXPECT_NEAR(o.support.centroid.y(), 0.0, 0.002);
-  EXPECT_LT(o.cost.kinetic_energy, 1e-5);
+  EXPECT_LT(o.cost.kinetic_energy, f.context.parameters().stable_kinetic_energy);
   EXPECT_LT(o.cost.com_distance, 0.001);
   EXPECT_NEAR(o.center_of_mass.z(), 0.05 + 0.02, 0.003);
   EXPECT_GE(o.contact_count, 3);
@@ -82,14 +82,30 @@ TEST(PoseSearch, SphereOnBoxIsRejectedOrFarCostlierThanABox) {
 }
 
 TEST(PoseSearch, PoseWithCentreOfMassOutsideTheSupportBelowIsRefused) {
+  // A heavy cube over the edge of a light slab: the combined centre of mass
+  // of slab and cube leaves the slab's support polygon on the ground.
+  const stones::Stone slab = testing::MakeBoxStone("slab", {0.12, 0.12, 0.02});
+  const stones::Stone cube = testing::MakeBoxStone("cube", {0.1, 0.1, 0.1});
+  const PlanningContext context({&slab, &cube}, PlannerParameters::Default());
+  StackState stack;
+  stack.stones.push_back(StackStone{
+      0, At(0, 0, 0.0105),
+      geometry::ComputeSupportPolygon(
+          {{-0.06, -0.06, 0}, {0.06, -0.06, 0}, {0.06, 0.06, 0}, {-0.06, 0.06, 0}}, 0.002)});
+  PoseEvaluator evaluator(context, stack, 1);
+  // Cube CoM at x = 9 cm: (0.75 kg · 0 + 2.6 kg · 0.09) / 3.35 kg = 7 cm > 6 cm.
+  const CandidateOutcome outside = evaluator.Evaluate(At(0.09, 0.0, 0.075));
+  EXPECT_FALSE(outside.valid);
+  EXPECT_EQ(outside.rejection, Rejection::kComOutsideSupportBelow) << ToString(outside.rejection);
+  // Centred, the same cube is accepted.
+  EXPECT_TRUE(evaluator.Evaluate(At(0.0, 0.0, 0.075)).valid);
+
+  // A light box hanging over the edge of the base: its own CoM is beyond
+  // what supports it, and it is refused (it tips onto the ground).
   BoxStack f;
-  PoseEvaluator evaluator(f.context, f.stack, 1);
-  // The base's support polygon spans ±6 cm; this box's CoM is at x = 6.5 cm.
-  const CandidateOutcome o = evaluator.Evaluate(At(0.065, 0.0, 0.075));
-  EXPECT_FALSE(o.valid);
-  EXPECT_EQ(o.rejection, Rejection::kComOutsideSupportBelow);
-  // Well inside, the same box is accepted.
-  EXPECT_TRUE(evaluator.Evaluate(At(0.01, 0.0, 0.075)).valid);
+  PoseEvaluator light(f.context, f.stack, 1);
+  const CandidateOutcome over = light.Evaluate(At(0.065, 0.0, 0.075));
+  EXPECT_FALSE(over.valid) << ToString(over.rejection);
 }
 
 TEST(PoseSearch, EvaluationLeavesNoTrace) {

@@ -1,0 +1,260 @@
+// Whole towers from analytic stones: determinism, verticality, the plan file.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "engine/core/error.h"
+#include "engine/planning/plan.h"
+#include "engine/planning/tower_planner.h"
+#include "tests/planning/test_stones.h"
+
+namespace cairn::planning {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+fs::path TempDir() {
+  const fs::path dir = fs::path(CAIRN_BINARY_DIR) / "tests" / "planning" / "tmp";
+  fs::create_directories(dir);
+  return dir;
+}
+
+struct BoxPool {
+  std::vector<stones::Stone> stones{
+      testing::MakeBoxStone("slab_a", {0.16, 0.12, 0.05}),
+      testing::MakeBoxStone("slab_b", {0.14, 0.11, 0.045}),
+      testing::MakeBoxStone("block_c", {0.1, 0.09, 0.06}),
+      testing::MakeEllipsoidStone("pebble_d", {0.05, 0.04, 0.03}),
+      testing::MakeBoxStone("slab_e", {0.12, 0.1, 0.04}),
+  };
+  std::vector<const stones::Stone*> pool() const {
+    std::vector<const stones::Stone*> out;
+    for (const auto& s : stones) out.push_back(&s);
+    return out;
+  }
+};
+
+TowerRequest Request(int threads, unsigned long long seed = 5) {
+  TowerRequest request;
+  request.library = "analytic";
+  request.count = 3;
+  request.seed = seed;
+  request.threads = threads;
+  request.record_timing = false;
+  request.parameters.restarts = 3;
+  request.parameters.verdict_duration = 1.0;
+  return request;
+}
+
+TEST(TowerPlanner, SameSeedTwiceGivesByteIdenticalPlanJson) {
+  BoxPool boxes;
+  const fs::path a = TempDir() / "same_seed_a.json";
+  const fs::path b = TempDir() / "same_seed_b.json";
+  WritePlan(PlanTower(boxes.pool(), Request(2)), a);
+  WritePlan(PlanTower(boxes.pool(), Request(2)), b);
+  const std::string first = Slurp(a);
+  EXPECT_FALSE(first.empty());
+  EXPECT_EQ(first, Slurp(b));
+}
+
+TEST(TowerPlanner, OneAndTwoThreadsGiveIdenticalPlacements) {
+  BoxPool boxes;
+  const Plan one = PlanTower(boxes.pool(), Request(1));
+  const Plan two = PlanTower(boxes.pool(), Request(2));
+  ASSERT_EQ(one.placements.size(), 3u);
+  EXPECT_EQ(PlanToJson(one).dump(), PlanToJson(two).dump());
+  // Another seed may choose otherwise, but is just as reproducible.
+  EXPECT_EQ(PlanToJson(PlanTower(boxes.pool(), Request(1, 6))).dump(),
+            PlanToJson(PlanTower(boxes.pool(), Request(2, 6))).dump());
+}
+
+TEST(TowerPlanner, EachStoneRestsOnTheOneBelowAndTouchesNothingElse) {
+  BoxPool boxes;
+  TowerRequest request = Request(0);
+  request.count = 4;
+  const Plan plan = PlanTower(boxes.pool(), request);
+  ASSERT_EQ(plan.outcome, "complete");
+  ASSERT_EQ(plan.placements.size(), 4u);
+  EXPECT_EQ(plan.placements[0].supported_by, "ground");
+  for (size_t i = 1; i < plan.placements.size(); ++i) {
+    EXPECT_EQ(plan.placements[i].supported_by, plan.placements[i - 1].stone_id);
+    EXPECT_GT(plan.placements[i].center_of_mass.z(), plan.placements[i - 1].center_of_mass.z());
+  }
+  const auto contacts = StackContacts(PlanningContext(boxes.pool(), request.parameters),
+                                      StackFromPlan(plan, boxes.pool()));
+  ASSERT_EQ(contacts.size(), 4u);
+  EXPECT_EQ(contacts[0], (std::vector<int>{physics::kGround, 1}));
+  EXPECT_EQ(contacts[1], (std::vector<int>{0, 2}));
+  EXPECT_EQ(contacts[2], (std::vector<int>{1, 3}));
+  EXPECT_EQ(contacts[3], (std::vector<int>{2}));
+  EXPECT_TRUE(plan.stability.evaluated);
+  EXPECT_TRUE(plan.stability.stands);
+  // The pebble, if chosen at all, is not put under a flat slab.
+  for (size_t i = 0; i + 1 < plan.placements.size(); ++i) {
+    EXPECT_NE(plan.placements[i].stone_id, "pebble_d");
+  }
+}
+
+TEST(TowerPlanner, CostsAreOfOrderOne) {
+  BoxPool boxes;
+  const Plan plan = PlanTower(boxes.pool(), Request(0));
+  for (const Placement& p : plan.placements) {
+    EXPECT_GT(p.cost.total, 0.01) << p.stone_id;
+    EXPECT_LT(p.cost.total, 3.0) << p.stone_id;
+    EXPECT_GT(p.candidates.tried, 0);
+    EXPECT_GE(p.candidates.tried, p.candidates.valid);
+  }
+}
+
+TEST(TowerPlanner, CountLargerThanThePoolIsRefused) {
+  BoxPool boxes;
+  TowerRequest request = Request(1);
+  request.count = 6;
+  try {
+    PlanTower(boxes.pool(), request);
+    FAIL() << "no error";
+  } catch (const InputError& error) {
+    EXPECT_STREQ(error.what(), "count 6: larger than the pool of 5 stones");
+  }
+}
+
+TEST(PlanFile, WriteReadWriteIsByteIdentical) {
+  BoxPool boxes;
+  TowerRequest request = Request(0);
+  request.record_timing = true;
+  Plan plan = PlanTower(boxes.pool(), request);
+  plan.placements[0].status = PlacementStatus::kLocked;
+  const fs::path a = TempDir() / "roundtrip_a.json";
+  const fs::path b = TempDir() / "roundtrip_b.json";
+  WritePlan(plan, a);
+  const Plan read = ReadPlan(a);
+  EXPECT_EQ(read.placements.size(), plan.placements.size());
+  EXPECT_EQ(read.placements[0].status, PlacementStatus::kLocked);
+  EXPECT_TRUE(read.placements[1].pose.isApprox(plan.placements[1].pose, 1e-15));
+  // Everything survives the round trip exactly except the last bit of a
+  // rotation (quaternion -> matrix -> quaternion), so compare poses apart.
+  auto without_poses = [](const Plan& p) {
+    nlohmann::json j = PlanToJson(p);
+    for (auto& placement : j["placements"]) {
+      placement.erase("pose");
+      placement.erase("settled_pose");
+    }
+    return j.dump();
+  };
+  EXPECT_EQ(without_poses(read), without_poses(plan));
+  for (size_t i = 0; i < plan.placements.size(); ++i) {
+    EXPECT_TRUE(read.placements[i].settled_pose.isApprox(plan.placements[i].settled_pose, 1e-15));
+  }
+  WritePlan(read, b);
+  EXPECT_EQ(PoseToJson(ReadPlan(b).placements[2].pose)["position"],
+            PoseToJson(plan.placements[2].pose)["position"]);
+  const std::string text = Slurp(a);
+  EXPECT_NE(text.find("\"schema\": \"cairn.plan/1\""), std::string::npos);
+  EXPECT_NE(text.find("\"time_s\""), std::string::npos);
+}
+
+TEST(PlanFile, ReadErrorsNameTheFile) {
+  const fs::path missing = TempDir() / "no_such_plan.json";
+  try {
+    ReadPlan(missing);
+    FAIL();
+  } catch (const InputError& error) {
+    EXPECT_EQ(std::string(error.what()), missing.string() + ": cannot read plan file");
+  }
+  const fs::path wrong = TempDir() / "wrong_schema.json";
+  std::ofstream(wrong) << R"({"schema": "cairn.plan/0"})";
+  try {
+    ReadPlan(wrong);
+    FAIL();
+  } catch (const InputError& error) {
+    EXPECT_EQ(std::string(error.what()),
+              wrong.string() + ": schema 'cairn.plan/0' is not cairn.plan/1");
+  }
+  const fs::path broken = TempDir() / "broken.json";
+  std::ofstream(broken) << "{\"schema\": ";
+  EXPECT_THROW(ReadPlan(broken), InputError);
+}
+
+TEST(PlannerParameters, PaperPresetIsTableOne) {
+  const PlannerParameters p = PlannerParameters::Paper();
+  EXPECT_EQ(p.w_area, 0.179);
+  EXPECT_EQ(p.w_energy, 0.472);
+  EXPECT_EQ(p.w_distance, 0.094);
+  EXPECT_EQ(p.w_normal, 0.255);
+  EXPECT_EQ(p.restarts, 5);
+  EXPECT_EQ(p.min_support_area, 1e-5);
+  EXPECT_EQ(p.attraction_force, 100.0);
+  EXPECT_EQ(p.stable_kinetic_energy, 20.0);
+  EXPECT_DOUBLE_EQ(p.initial_angle, M_PI / 4);
+  EXPECT_EQ(p.friction, 0.1);
+  EXPECT_NO_THROW(p.Validate());
+  EXPECT_NO_THROW(PlannerParameters::Default().Validate());
+}
+
+TEST(PlannerParameters, SetByNameOrPaperAlias) {
+  PlannerParameters p;
+  p.Set("w1", "0.2");
+  p.Set("restarts", "7");
+  p.Set("E_kin_stable", "0.5");
+  EXPECT_EQ(p.w_area, 0.2);
+  EXPECT_EQ(p.restarts, 7);
+  EXPECT_EQ(p.stable_kinetic_energy, 0.5);
+  try {
+    p.Set("w9", "1");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "parameter 'w9': unknown");
+  }
+  try {
+    p.Set("restarts", "many");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "parameter 'restarts': 'many' is not an integer");
+  }
+}
+
+TEST(PlannerParameters, JsonRoundTripsAndBadFilesAreOneLineErrors) {
+  PlannerParameters p = PlannerParameters::Paper();
+  p.w_normal = 0.3;
+  const PlannerParameters back =
+      ParametersFromJson(ParametersToJson(p), PlannerParameters::Default(), "test");
+  EXPECT_EQ(ParametersToJson(back), ParametersToJson(p));
+  const fs::path bad = TempDir() / "bad_params.json";
+  std::ofstream(bad) << "{\"w1\": 0.2,";
+  try {
+    ReadParametersFile(bad.string(), PlannerParameters::Default());
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind(bad.string() + ": malformed JSON (", 0), 0u) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+  }
+  const fs::path unknown = TempDir() / "unknown_params.json";
+  std::ofstream(unknown) << R"({"w1": 0.2, "wobble": 3})";
+  try {
+    ReadParametersFile(unknown.string(), PlannerParameters::Default());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), unknown.string() + ": unknown parameter 'wobble'");
+  }
+  const fs::path negative = TempDir() / "negative_params.json";
+  std::ofstream(negative) << R"({"restarts": 0})";
+  try {
+    ReadParametersFile(negative.string(), PlannerParameters::Default());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), negative.string() + ": parameter 'restarts': must be >= 1");
+  }
+}
+
+}  // namespace
+}  // namespace cairn::planning
