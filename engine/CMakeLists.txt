@@ -32,8 +32,11 @@ endif()
 
 # The Open3D baseline (FPFH + RANSAC + ICP) for `cairn bench detect` only:
 # a separate target so nothing else links Open3D.
-find_package(Open3D)
+find_package(Open3D QUIET)
 if(Open3D_FOUND AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/perception/open3d/open3d_baseline.cc)
+  # Open3D's link options name its own target, so it must be visible where
+  # `cairn` links (app/), not only in this directory.
+  set_target_properties(Open3D::Open3D PROPERTIES IMPORTED_GLOBAL TRUE)
   add_library(cairn_perception_open3d STATIC ${CMAKE_CURRENT_SOURCE_DIR}/perception/open3d/open3d_baseline.cc)
   target_link_libraries(cairn_perception_open3d PUBLIC cairn_perception PRIVATE cairn_warnings Open3D::Open3D)
   target_compile_definitions(cairn_perception_open3d PUBLIC CAIRN_HAVE_OPEN3D=1)

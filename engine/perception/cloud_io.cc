@@ -11,6 +11,10 @@
 #include <algorithm>
 #include <cctype>
 #include <cstring>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
 #include <string>
 #include <system_error>
 #include <unistd.h>
@@ -73,6 +77,96 @@ void WriteTyped(const std::string& file, pcl::PointCloud<PointT>& cloud, CloudFi
   if (rc < 0) throw InputError(file + ": cannot write the point cloud");
 }
 
+// PCL's readers crash on some malformed headers (a garbage .pcd segfaults
+// PCDReader::read in PCL 1.13), so headers are checked here first.
+void CheckPcdHeader(const std::filesystem::path& path, std::uintmax_t file_size) {
+  const std::string name = path.string();
+  auto bad = [&](const std::string& why) { return InputError(name + ": not a readable PCD file (" + why + ")"); };
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(name + ": cannot be opened");
+  std::map<std::string, std::vector<std::string>> header;
+  std::string line;
+  std::uintmax_t header_bytes = 0;
+  bool data = false;
+  for (int lines = 0; lines < 64 && std::getline(in, line); ++lines) {
+    header_bytes += line.size() + 1;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream words(line);
+    std::string key;
+    words >> key;
+    std::vector<std::string> values;
+    for (std::string w; words >> w;) values.push_back(w);
+    static const std::set<std::string> kKeys = {"VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
+    if (!kKeys.count(key)) throw bad("unexpected header line '" + line.substr(0, 40) + "'");
+    header[key] = values;
+    if (key == "DATA") { data = true; break; }
+  }
+  if (!data) throw bad("no DATA line in the header");
+  for (const char* key : {"FIELDS", "SIZE", "TYPE", "WIDTH", "HEIGHT", "DATA"}) {
+    if (!header.count(key) || header[key].empty()) throw bad(std::string("header lacks ") + key);
+  }
+  const std::size_t fields = header["FIELDS"].size();
+  if (header["SIZE"].size() != fields || header["TYPE"].size() != fields ||
+      (header.count("COUNT") && header["COUNT"].size() != fields)) {
+    throw bad("FIELDS, SIZE, TYPE and COUNT disagree");
+  }
+  auto number = [&](const std::string& text, const char* what) {
+    try {
+      std::size_t used = 0;
+      const long long v = std::stoll(text, &used);
+      if (used != text.size() || v < 0) throw std::invalid_argument(what);
+      return static_cast<std::uintmax_t>(v);
+    } catch (const std::exception&) {
+      throw bad(std::string("bad ") + what + " '" + text + "'");
+    }
+  };
+  std::uintmax_t point_bytes = 0;
+  for (std::size_t f = 0; f < fields; ++f) {
+    const std::uintmax_t size = number(header["SIZE"][f], "SIZE");
+    const std::string& type = header["TYPE"][f];
+    if ((size != 1 && size != 2 && size != 4 && size != 8) || (type != "F" && type != "I" && type != "U")) {
+      throw bad("bad SIZE/TYPE of field '" + header["FIELDS"][f] + "'");
+    }
+    const std::uintmax_t count = header.count("COUNT") ? number(header["COUNT"][f], "COUNT") : 1;
+    point_bytes += size * count;
+  }
+  const std::uintmax_t points = number(header["WIDTH"][0], "WIDTH") * number(header["HEIGHT"][0], "HEIGHT");
+  if (header.count("POINTS") && !header["POINTS"].empty() && number(header["POINTS"][0], "POINTS") != points) {
+    throw bad("POINTS disagrees with WIDTH x HEIGHT");
+  }
+  const std::string& kind = header["DATA"][0];
+  if (kind == "binary") {
+    if (file_size < header_bytes + points * point_bytes) throw InputError(name + ": truncated (fewer bytes than its header declares)");
+  } else if (kind == "binary_compressed") {
+    if (file_size < header_bytes + 8) throw InputError(name + ": truncated (no compressed data)");
+  } else if (kind == "ascii") {
+    std::uintmax_t rows = 0;
+    while (std::getline(in, line)) {
+      if (line.find_first_not_of(" \t\r") != std::string::npos) ++rows;
+    }
+    if (rows < points) throw InputError(name + ": truncated (" + std::to_string(rows) + " of " + std::to_string(points) + " points)");
+  } else {
+    throw bad("unknown DATA kind '" + kind + "'");
+  }
+}
+
+void CheckPlyHeader(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  if (!std::getline(in, line) || line.rfind("ply", 0) != 0) throw InputError(name + ": not a readable PLY file (no 'ply' magic)");
+  bool vertex = false;
+  for (int lines = 0; lines < 256 && std::getline(in, line); ++lines) {
+    if (line.rfind("element vertex", 0) == 0) vertex = true;
+    if (line.rfind("end_header", 0) == 0) {
+      if (!vertex) throw InputError(name + ": not a readable PLY file (no vertex element)");
+      return;
+    }
+  }
+  throw InputError(name + ": not a readable PLY file (no end_header)");
+}
+
 }  // namespace
 
 PointCloud ReadPointCloud(const std::filesystem::path& path) {
@@ -84,6 +178,8 @@ PointCloud ReadPointCloud(const std::filesystem::path& path) {
   const std::string ext = LowerExtension(path);
   if (ext != ".pcd" && ext != ".ply") throw InputError(name + ": unknown point cloud format '" + ext + "' (expected .pcd or .ply)");
 
+  if (ext == ".pcd") CheckPcdHeader(path, std::filesystem::file_size(path, ec));
+  else CheckPlyHeader(path);
   // PCL prints its own diagnostics to the console; we report one line instead.
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   pcl::PCLPointCloud2 blob;

@@ -19,6 +19,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <map>
 #include <numeric>
@@ -253,6 +254,8 @@ struct Model {
   // Working-resolution surface (features, model inlier ratio).
   XyzCloud::Ptr cloud;
   NormalCloud::Ptr normals;
+  // A sparser surface (2 voxels) for the model inlier ratio.
+  XyzCloud::Ptr sparse;
   // Keypoints (with a valid descriptor) and their descriptors.
   XyzCloud::Ptr keypoints;
   Descriptors descriptors;
@@ -297,6 +300,7 @@ struct Detector::Impl {
     model.dense_tree.setInputCloud(model.dense);
     const PointCloud coarse = VoxelDownsample(model.surface, voxel);
     model.cloud = ToXyz(coarse.points);
+    model.sparse = ToXyz(VoxelDownsample(model.surface, 2.0 * voxel).points);
     Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
     for (const auto& p : coarse.points) centroid += p;
     centroid /= static_cast<float>(std::max<std::size_t>(1, coarse.size()));
@@ -323,7 +327,15 @@ struct Detector::Impl {
 
     pcl::KdTreeFLANN<pcl::PointXYZ> tree;
     tree.setInputCloud(model.cloud);
-    const std::vector<int> keypoints = ComputeKeypoints(model.cloud, tree, options);
+    std::vector<int> keypoints;
+    if (options.keypoints == KeypointMethod::kVoxel && options.model_keypoint_voxel <= 0.0) {
+      keypoints.resize(model.cloud->size());
+      std::iota(keypoints.begin(), keypoints.end(), 0);
+    } else {
+      DetectorOptions model_options = options;
+      if (options.model_keypoint_voxel > 0.0) model_options.keypoint_voxel = options.model_keypoint_voxel;
+      keypoints = ComputeKeypoints(model.cloud, tree, model_options);
+    }
     std::vector<bool> valid;
     const Descriptors all = ComputeDescriptors(model.cloud, model.normals, keypoints, options, &valid);
     model.keypoints.reset(new XyzCloud);
@@ -370,23 +382,25 @@ struct Detector::Impl {
   Descriptors scene_descriptors;
   std::vector<bool> scene_valid;
 
-  /// ICP (point-to-plane) of the segment's points onto the model; returns T_CO.
-  Eigen::Isometry3d Refine(const std::vector<int>& points, const Model& model, Eigen::Isometry3d object_in_scene) const {
-    // Use at most ~800 points, spread evenly over the segment, for speed.
-    const std::size_t stride = std::max<std::size_t>(1, points.size() / 800);
+  /// ICP (point-to-plane) of `points` (scene) onto the model, in three
+  /// stages of shrinking correspondence distance; returns T_CO. Uses at most
+  /// `max_points` of them, spread evenly.
+  Eigen::Isometry3d Refine(const std::vector<Eigen::Vector3f>& all_points, const Model& model,
+                           Eigen::Isometry3d object_in_scene, std::size_t max_points, int iterations) const {
+    const std::size_t stride = std::max<std::size_t>(1, all_points.size() / std::max<std::size_t>(1, max_points));
     Eigen::Isometry3d scene_to_model = object_in_scene.inverse();
     std::vector<int> nn(1);
     std::vector<float> d2(1);
     const double stages[3] = {options.icp_max_distance, options.icp_max_distance * 0.5, options.icp_max_distance * 0.3};
-    const int per_stage = std::max(1, options.icp_iterations / 3);
+    const int per_stage = std::max(1, iterations / 3);
     for (double max_distance : stages) {
       const float max_d2 = static_cast<float>(max_distance * max_distance);
       for (int iteration = 0; iteration < per_stage; ++iteration) {
         Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
         Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
         int used = 0;
-        for (std::size_t k = 0; k < points.size(); k += stride) {
-          const Eigen::Vector3d q = scene_to_model * objects.points[points[k]].cast<double>();
+        for (std::size_t k = 0; k < all_points.size(); k += stride) {
+          const Eigen::Vector3d q = scene_to_model * all_points[k].cast<double>();
           pcl::PointXYZ query;
           query.getVector3fMap() = q.cast<float>();
           if (model.dense_tree.nearestKSearch(query, 1, nn, d2) != 1 || d2[0] > max_d2) continue;
@@ -416,8 +430,23 @@ struct Detector::Impl {
     return result;
   }
 
+  /// How many of `points` lie within inlier_distance of the model at `object_in_scene`.
+  int CountInliers(const std::vector<Eigen::Vector3f>& points, const Model& model, const Eigen::Isometry3d& object_in_scene) const {
+    const Eigen::Isometry3d scene_to_model = object_in_scene.inverse();
+    const float inlier2 = static_cast<float>(options.inlier_distance * options.inlier_distance);
+    std::vector<int> nn(1);
+    std::vector<float> d2(1);
+    int inliers = 0;
+    for (const auto& p : points) {
+      pcl::PointXYZ query;
+      query.getVector3fMap() = (scene_to_model * p.cast<double>()).cast<float>();
+      if (model.dense_tree.nearestKSearch(query, 1, nn, d2) == 1 && d2[0] <= inlier2) ++inliers;
+    }
+    return inliers;
+  }
+
   /// Fitness, RMSE and inlier ratio of the model at `object_in_scene` for the segment.
-  Verified Evaluate(const std::vector<int>& points, int model_index, const Eigen::Isometry3d& object_in_scene) const {
+  Verified Evaluate(const std::vector<Eigen::Vector3f>& points, int model_index, const Eigen::Isometry3d& object_in_scene) const {
     const Model& model = models[model_index];
     Verified v;
     v.model = model_index;
@@ -433,8 +462,8 @@ struct Detector::Impl {
     std::vector<float> d2(1);
     int in_region = 0, inliers = 0;
     double sum2 = 0.0;
-    for (int index : points) {
-      const Eigen::Vector3f q = (scene_to_model * objects.points[index].cast<double>()).cast<float>();
+    for (const Eigen::Vector3f& p : points) {
+      const Eigen::Vector3f q = (scene_to_model * p.cast<double>()).cast<float>();
       if (!region.contains(q)) continue;
       ++in_region;
       pcl::PointXYZ query;
@@ -454,14 +483,14 @@ struct Detector::Impl {
     const Eigen::Isometry3f to_scene = object_in_scene.cast<float>();
     const float near2 = static_cast<float>(std::pow(1.5 * options.segmentation.voxel_size, 2));
     int explained = 0;
-    for (const auto& p : *model.cloud) {
+    for (const auto& p : *model.sparse) {
       pcl::PointXYZ query;
       query.getVector3fMap() = to_scene * p.getVector3fMap();
       if (objects_tree.nearestKSearch(query, 1, nn, d2) != 1 || d2[0] > near2) continue;
       const Eigen::Vector3f n = (*objects_normals)[nn[0]].getNormalVector3fMap();
       if (std::abs(n.dot(query.getVector3fMap() - objects.points[nn[0]])) <= inlier) ++explained;
     }
-    v.detection.inlier_ratio = model.cloud->empty() ? 0.0 : static_cast<double>(explained) / model.cloud->size();
+    v.detection.inlier_ratio = model.sparse->empty() ? 0.0 : static_cast<double>(explained) / model.sparse->size();
     return v;
   }
 
@@ -499,8 +528,13 @@ struct Detector::Impl {
     // Scene keypoints of this segment as a cloud; correspondences per model.
     XyzCloud::Ptr scene_kp(new XyzCloud);
     for (int kp : query_keypoint) scene_kp->push_back((*objects_xyz)[scene_keypoints[kp]]);
+    // Every neighbour becomes a correspondence for grouping; a model gets at
+    // most one vote per scene keypoint, so one repetitive patch cannot
+    // outvote the rest.
     std::map<int, pcl::CorrespondencesPtr> per_model;
+    std::map<int, int> vote_count;
     for (std::size_t q = 0; q < query_keypoint.size(); ++q) {
+      std::set<int> voted;
       for (int j = 0; j < k; ++j) {
         const int row = nn_index[q * k + j];
         if (row < 0 || row >= static_cast<int>(owner.size())) continue;
@@ -509,29 +543,50 @@ struct Detector::Impl {
         auto& list = per_model[m];
         if (!list) list.reset(new pcl::Correspondences);
         list->emplace_back(owner[row].second, static_cast<int>(q), nn_dist[q * k + j]);
+        if (voted.insert(m).second) ++vote_count[m];
       }
     }
-    std::vector<std::pair<int, int>> votes;  // (count, model)
-    for (const auto& entry : per_model) votes.emplace_back(static_cast<int>(entry.second->size()), entry.first);
+    // Rank models by how far their votes exceed what their share of the
+    // database would draw by chance (big models would otherwise win every
+    // segment): z = (votes - expected) / sqrt(expected).
+    std::vector<std::pair<double, int>> votes;  // (z, model)
+    for (const auto& entry : vote_count) {
+      const double share = static_cast<double>(models[entry.first].descriptors.rows()) / owner.size();
+      const double expected = std::max(1e-9, query_keypoint.size() * (1.0 - std::pow(1.0 - share, k)));
+      votes.emplace_back((entry.second - expected) / std::sqrt(expected), entry.first);
+    }
     std::sort(votes.begin(), votes.end(), [](const auto& a, const auto& b) {
       return a.first != b.first ? a.first > b.first : a.second < b.second;
     });
     if (static_cast<int>(votes.size()) > options.candidate_models) votes.resize(options.candidate_models);
 
+    // Segment points for refinement and scoring, at most a few hundred.
+    std::vector<Eigen::Vector3f> points, few;
+    {
+      const std::size_t stride = std::max<std::size_t>(1, segment.points.size() / 1500);
+      for (std::size_t i = 0; i < segment.points.size(); i += stride) points.push_back(objects.points[segment.points[i]]);
+      const std::size_t few_stride = std::max<std::size_t>(1, points.size() / 200);
+      for (std::size_t i = 0; i < points.size(); i += few_stride) few.push_back(points[i]);
+    }
+
     // Geometric consistency grouping → transforms; rank them by how many of
-    // the segment's keypoints land near the model.
+    // the segment's points land near the model.
     std::vector<Hypothesis> hypotheses;
-    std::vector<int> nn(1);
-    std::vector<float> d2(1);
-    const float quick2 = static_cast<float>(std::pow(options.icp_max_distance * 0.5, 2));
     for (const auto& vote : votes) {
       const Model& model = models[vote.second];
+      pcl::CorrespondencesPtr correspondences = per_model[vote.second];
+      if (static_cast<int>(correspondences->size()) > options.max_correspondences) {
+        std::partial_sort(correspondences->begin(), correspondences->begin() + options.max_correspondences,
+                          correspondences->end(),
+                          [](const pcl::Correspondence& a, const pcl::Correspondence& b) { return a.distance < b.distance; });
+        correspondences->resize(options.max_correspondences);
+      }
       pcl::GeometricConsistencyGrouping<pcl::PointXYZ, pcl::PointXYZ> grouping;
       grouping.setGCSize(options.gc_size);
       grouping.setGCThreshold(options.gc_threshold);
       grouping.setInputCloud(model.keypoints);
       grouping.setSceneCloud(scene_kp);
-      grouping.setModelSceneCorrespondences(per_model[vote.second]);
+      grouping.setModelSceneCorrespondences(correspondences);
       std::vector<Eigen::Matrix4f, Eigen::aligned_allocator<Eigen::Matrix4f>> transforms;
       std::vector<pcl::Correspondences> groups;
       grouping.recognize(transforms, groups);
@@ -540,32 +595,58 @@ struct Detector::Impl {
         Hypothesis h;
         h.model = vote.second;
         h.object_in_scene.matrix() = transforms[g].cast<double>();
-        const Eigen::Isometry3d scene_to_model = h.object_in_scene.inverse();
-        int close = 0;
-        for (const auto& p : *scene_kp) {
-          pcl::PointXYZ query;
-          query.getVector3fMap() = (scene_to_model * p.getVector3fMap().cast<double>()).cast<float>();
-          if (model.dense_tree.nearestKSearch(query, 1, nn, d2) == 1 && d2[0] <= quick2) ++close;
-        }
-        h.quick_score = close;
+        h.object_in_scene.linear() = Eigen::Quaterniond(h.object_in_scene.linear()).normalized().toRotationMatrix();
+        h.quick_score = CountInliers(few, model, h.object_in_scene);
         hypotheses.push_back(h);
       }
     }
     std::stable_sort(hypotheses.begin(), hypotheses.end(),
                      [](const Hypothesis& a, const Hypothesis& b) { return a.quick_score > b.quick_score; });
-    if (static_cast<int>(hypotheses.size()) > options.hypotheses) hypotheses.resize(options.hypotheses);
+    if (static_cast<int>(hypotheses.size()) > options.coarse_hypotheses) hypotheses.resize(options.coarse_hypotheses);
     timings.matching += Seconds(start);
 
-    // The b best: ICP, then verification.
+    // A quick ICP of each on a few points, then the b best: full ICP and verification.
     start = Clock::now();
-    std::vector<Verified> verified(hypotheses.size());
 #pragma omp parallel for num_threads(std::max(1, options.threads)) schedule(dynamic)
     for (int h = 0; h < static_cast<int>(hypotheses.size()); ++h) {
       const Model& model = models[hypotheses[h].model];
-      const Eigen::Isometry3d refined = Refine(segment.points, model, hypotheses[h].object_in_scene);
-      verified[h] = Evaluate(segment.points, hypotheses[h].model, refined);
+      hypotheses[h].object_in_scene = Refine(few, model, hypotheses[h].object_in_scene, few.size(), 12);
+      hypotheses[h].quick_score = CountInliers(few, model, hypotheses[h].object_in_scene);
+    }
+    std::stable_sort(hypotheses.begin(), hypotheses.end(),
+                     [](const Hypothesis& a, const Hypothesis& b) { return a.quick_score > b.quick_score; });
+    // One per model and pose: drop near-duplicates before the expensive stage.
+    std::vector<Hypothesis> best;
+    for (const Hypothesis& h : hypotheses) {
+      bool duplicate = false;
+      for (const Hypothesis& kept : best) {
+        duplicate = duplicate || (kept.model == h.model &&
+                                  (kept.object_in_scene.translation() - h.object_in_scene.translation()).norm() < 0.005 &&
+                                  Eigen::AngleAxisd(kept.object_in_scene.linear().transpose() * h.object_in_scene.linear()).angle() < 0.05);
+      }
+      if (!duplicate) best.push_back(h);
+      if (static_cast<int>(best.size()) >= options.hypotheses) break;
+    }
+    if (options.log) {
+      std::fprintf(stderr, "segment: %zu points, %zu keypoints; votes:", segment.points.size(), query_keypoint.size());
+      for (const auto& vote : votes) std::fprintf(stderr, " %s:%.1f", models[vote.second].id.c_str(), vote.first);
+      std::fprintf(stderr, "\n  hypotheses after quick icp:");
+      for (const auto& h : hypotheses) std::fprintf(stderr, " %s:%.0f", models[h.model].id.c_str(), h.quick_score);
+      std::fprintf(stderr, " (of %zu points)\n", few.size());
+    }
+    std::vector<Verified> verified(best.size());
+#pragma omp parallel for num_threads(std::max(1, options.threads)) schedule(dynamic)
+    for (int h = 0; h < static_cast<int>(best.size()); ++h) {
+      const Model& model = models[best[h].model];
+      const Eigen::Isometry3d refined = Refine(points, model, best[h].object_in_scene, 400, options.icp_iterations);
+      verified[h] = Evaluate(points, best[h].model, refined);
     }
     for (const Verified& v : verified) {
+      if (options.log) {
+        std::fprintf(stderr, "  icp %s: fitness %.3f rmse %.2f mm inlier ratio %.3f inliers %d%s\n",
+                     models[v.model].id.c_str(), v.detection.fitness, 1000 * v.detection.inlier_rmse,
+                     v.detection.inlier_ratio, v.inliers, Accept(v) ? " accepted" : "");
+      }
       if (Accept(v)) segment.candidates.push_back(v);
     }
     std::stable_sort(segment.candidates.begin(), segment.candidates.end(),

@@ -43,27 +43,34 @@ struct DetectorOptions {
   DescriptorMethod descriptor = DescriptorMethod::kFpfh;
   SegmentationOptions segmentation;  ///< its voxel_size is the working resolution of scene and models
 
-  double normal_radius = 0.010;      ///< normal estimation, m
-  double keypoint_voxel = 0.008;     ///< kVoxel: keypoint spacing, m
-  double iss_salient_radius = 0.020; ///< kIss, m (≈ 5 voxels)
-  double iss_non_max_radius = 0.012; ///< kIss, m
-  double descriptor_radius = 0.030;  ///< support of FPFH / SHOT / RoPS, m
-  int neighbours = 3;                ///< descriptor-space nearest neighbours per scene keypoint
-  int candidate_models = 6;          ///< models per segment that go on to grouping, by descriptor votes
+  double normal_radius = 0.012;      ///< normal estimation, m
+  double keypoint_voxel = 0.010;     ///< kVoxel: scene keypoint spacing, m
+  /// kVoxel: model keypoint spacing, m; 0 = every point at the working
+  /// resolution. Dense model keypoints put a model keypoint within half a
+  /// voxel of wherever a scene keypoint falls, which descriptors need.
+  double model_keypoint_voxel = 0.0;
+  double iss_salient_radius = 0.025; ///< kIss, m (≈ 5 voxels)
+  double iss_non_max_radius = 0.015; ///< kIss, m
+  double descriptor_radius = 0.025;  ///< support of FPFH / SHOT / RoPS, m
+  int neighbours = 12;               ///< descriptor-space nearest neighbours per scene keypoint
+  int candidate_models = 24;         ///< models per segment that go on to grouping, by descriptor votes
+  int max_correspondences = 200;     ///< per model and segment, the closest in descriptor space
 
   double gc_size = 0.008;            ///< geometric-consistency tolerance, m
   int gc_threshold = 5;              ///< minimum correspondences of a consistent group
-  int hypotheses = 3;                ///< b: best hypotheses per segment refined with ICP
+  int coarse_hypotheses = 8;         ///< grouping's best transforms per segment given a quick ICP
+  int hypotheses = 3;                ///< b: best of those refined with full ICP and verified
 
   int icp_iterations = 30;
   double icp_max_distance = 0.010;   ///< first ICP stage; the second halves it, m
   double inlier_distance = 0.004;    ///< a point is explained within this distance, m
   double min_inlier_ratio = 0.20;    ///< verification: share of model points explained (paper: 20 %)
-  double min_fitness = 0.50;         ///< share of the segment's points explained by the model
-  double max_rmse = 0.0025;          ///< inlier RMSE above this rejects a hypothesis, m
+  double min_fitness = 0.80;         ///< share of the scene points in the model's box it explains
+  double max_rmse = 0.0020;          ///< inlier RMSE above this rejects a hypothesis, m
 
   int threads = 2;                   ///< OpenMP threads for normals and descriptors
   std::uint64_t seed = 1;
+  bool log = false;                  ///< print each stage's candidates to stderr (diagnostics)
 };
 
 /// One detected stone, Open3D's registration-result style.

@@ -39,11 +39,11 @@ std::vector<std::vector<int>> EuclideanClusters(const PointCloud& cloud, double 
                                                 int max_points = 1 << 30);
 
 struct SegmentationOptions {
-  double voxel_size = 0.004;            ///< scene subsampling before everything else, m
+  double voxel_size = 0.005;            ///< scene subsampling before everything else, m
   double plane_distance = 0.006;        ///< RANSAC inlier band of the table, m
-  double above_plane = 0.007;           ///< object points lie at least this far above the table, m
+  double above_plane = 0.008;           ///< object points lie at least this far above the table, m
   int plane_iterations = 300;
-  double cluster_tolerance = 0.009;     ///< m; ~2 voxels
+  double cluster_tolerance = 0.011;     ///< m; ~2 voxels
   int min_cluster_points = 40;
   double max_range = 2.0;               ///< drop points farther than this from the sensor, m
   bool remove_plane = true;

@@ -1,0 +1,31 @@
+#include "engine/perception/library_models.h"
+
+#include <system_error>
+
+#include "engine/perception/model_cloud.h"
+
+namespace cairn::perception {
+
+stones::StoneLibrary OpenStoneLibrary(const std::filesystem::path& dir, const std::string& unit) {
+  std::error_code ec;
+  if (std::filesystem::exists(dir / "manifest.json", ec)) return stones::StoneLibrary::Load(dir);
+  stones::ImportOptions options;
+  options.unit = unit;
+  return stones::StoneLibrary::ImportDirectory(dir, options);
+}
+
+int AddLibraryModels(Detector& detector, const stones::StoneLibrary& library) {
+  int added = 0;
+  for (const stones::Stone& stone : library.stones()) {
+    if (stone.status == stones::StoneStatus::kRefused || stone.mesh.empty()) continue;
+    if (!stone.model_cloud_file.empty()) {
+      detector.AddModel(stone.id, StoneModelCloud(stone, library.root(), 0.001));
+    } else {
+      detector.AddModel(stone.id, stone.mesh);
+    }
+    ++added;
+  }
+  return added;
+}
+
+}  // namespace cairn::perception

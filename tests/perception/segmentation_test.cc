@@ -1,0 +1,50 @@
+#include <gtest/gtest.h>
+
+#include "engine/perception/segmentation.h"
+#include "engine/perception/synthetic_scene.h"
+#include "engine/perception/virtual_camera.h"
+
+namespace cairn::perception {
+namespace {
+
+TEST(Segmentation, TableRemovedAndObjectsClusteredApart) {
+  // Two boxes on a table seen by the default camera (z = 0 table).
+  const geometry::TriangleMesh a = geometry::MakeBox({0.08, 0.12, 0.06});
+  const geometry::TriangleMesh b = geometry::MakeBox({0.1, 0.05, 0.05});
+  const geometry::TriangleMesh table = geometry::MakeBox({1.6, 1.2, 0.02});
+  Eigen::Isometry3d pa = Eigen::Isometry3d::Identity(), pb = pa, pt = pa;
+  pa.translation() = Eigen::Vector3d(-0.1, 0.0, 0.03);
+  pb.translation() = Eigen::Vector3d(0.12, 0.05, 0.025);
+  pt.translation() = Eigen::Vector3d(0, 0, -0.01);
+  SyntheticSceneOptions options;
+  const VirtualCamera camera(options.intrinsics, DefaultCameraPose(options));
+  const PointCloud cloud = camera.Capture({{&table, pt, 1}, {&a, pa, 2}, {&b, pb, 3}}, DepthNoiseModel{}, 5);
+
+  const SceneSegments segments = SegmentScene(cloud, SegmentationOptions{});
+  ASSERT_TRUE(segments.table.found);
+  // The table's normal in the camera frame is the world's z seen from the camera.
+  const Eigen::Vector3d up_in_camera = DefaultCameraPose(options).linear().transpose() * Eigen::Vector3d::UnitZ();
+  EXPECT_GT(segments.table.plane.normal.dot(up_in_camera), 0.999);
+  ASSERT_EQ(segments.clusters.size(), 2u);
+  // Each cluster is one box: all its points on one side of x = 0 in the world.
+  for (const auto& cluster : segments.clusters) {
+    int left = 0;
+    for (int i : cluster) left += (DefaultCameraPose(options) * segments.objects.points[i].cast<double>()).x() < 0.0;
+    EXPECT_TRUE(left == 0 || left == static_cast<int>(cluster.size()));
+  }
+}
+
+TEST(Segmentation, EmptyTableHasNoObjects) {
+  const geometry::TriangleMesh table = geometry::MakeBox({1.6, 1.2, 0.02});
+  Eigen::Isometry3d pt = Eigen::Isometry3d::Identity();
+  pt.translation() = Eigen::Vector3d(0, 0, -0.01);
+  SyntheticSceneOptions options;
+  const VirtualCamera camera(options.intrinsics, DefaultCameraPose(options));
+  const PointCloud cloud = camera.Capture({{&table, pt, 1}}, DepthNoiseModel{}, 6);
+  const SceneSegments segments = SegmentScene(cloud, SegmentationOptions{});
+  EXPECT_TRUE(segments.table.found);
+  EXPECT_TRUE(segments.clusters.empty());
+}
+
+}  // namespace
+}  // namespace cairn::perception
