@@ -173,6 +173,48 @@ TEST(StoneMeshIo, KeepsVertexColours) {
   }
 }
 
+std::string Base64(const std::string& bytes) {
+  static const char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    uint32_t chunk = static_cast<uint8_t>(bytes[i]) << 16;
+    if (i + 1 < bytes.size()) chunk |= static_cast<uint8_t>(bytes[i + 1]) << 8;
+    if (i + 2 < bytes.size()) chunk |= static_cast<uint8_t>(bytes[i + 2]);
+    const size_t n = std::min<size_t>(3, bytes.size() - i);
+    out += kAlphabet[(chunk >> 18) & 63];
+    out += kAlphabet[(chunk >> 12) & 63];
+    out += n > 1 ? kAlphabet[(chunk >> 6) & 63] : '=';
+    out += n > 2 ? kAlphabet[chunk & 63] : '=';
+  }
+  return out;
+}
+
+TEST(StoneMeshIo, ReadsGltf) {
+  // A tetrahedron in glTF 2.0 with its buffer embedded as a data URI.
+  const float positions[12] = {0, 0, 0, 0.1f, 0, 0, 0, 0.1f, 0, 0, 0, 0.1f};
+  const uint16_t indices[12] = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
+  std::string buffer(reinterpret_cast<const char*>(positions), sizeof positions);
+  buffer.append(reinterpret_cast<const char*>(indices), sizeof indices);
+  const std::string gltf = R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+    "nodes": [{"mesh": 0}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+    "buffers": [{"byteLength": 72, "uri": "data:application/octet-stream;base64,)" +
+                           Base64(buffer) + R"("}],
+    "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48},
+                    {"buffer": 0, "byteOffset": 48, "byteLength": 24}],
+    "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                   "min": [0, 0, 0], "max": [0.1, 0.1, 0.1]},
+                  {"bufferView": 1, "componentType": 5123, "count": 12, "type": "SCALAR"}]})";
+  TempDir dir("gltf");
+  WriteText(dir / "t.gltf", gltf);
+  const TriangleMesh mesh = ImportMesh(dir / "t.gltf", 1.0);
+  EXPECT_EQ(mesh.vertices.size(), 4u);
+  EXPECT_EQ(mesh.faces.size(), 4u);
+  EXPECT_TRUE(ValidateMesh(mesh).IsClosedManifold());
+  EXPECT_NEAR(std::abs(mesh.SignedVolume()), 0.001 / 6.0, 1e-9);
+}
+
 TEST(StoneMeshIo, UnitScales) {
   EXPECT_EQ(UnitScale("mm"), 0.001);
   EXPECT_EQ(UnitScale("cm"), 0.01);
