@@ -239,8 +239,11 @@ void AddStonesCommand(CLI::App& root) {
   import->add_option(
       "-o,--output", import_args->output,
       "library folder to write (default: a folder PATH itself; a single file is only checked)");
-  import->add_option("--unit", import_args->unit, "unit of the mesh files")
-      ->check(CLI::IsMember({"mm", "cm", "m"}))
+  import
+      ->add_option(
+          "--unit", import_args->unit,
+          "unit of the mesh files; auto picks, per file, the one that makes a plausible stone")
+      ->check(CLI::IsMember({"mm", "cm", "m", "auto"}))
       ->capture_default_str();
   import->add_option("--density", import_args->density, "kg/m^3")->capture_default_str();
   import->add_option("--mass", import_args->mass,

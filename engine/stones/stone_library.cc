@@ -36,6 +36,9 @@ constexpr const char* kSchema = "cairn.stones/1";
 // meshes, status, warnings), so old caches are rebuilt instead of trusted.
 constexpr int kCacheVersion = 1;
 constexpr double kMaxSimulationVolumeError = 0.02;
+// Plausible stones are 1 cm to 2 m across their largest extent.
+constexpr double kMinStoneSize = 0.01, kMaxStoneSize = 2.0;
+constexpr const char* kAutoUnit = "auto";
 
 std::string Join(const std::vector<std::string>& parts, const std::string& separator) {
   std::string out;
@@ -539,7 +542,13 @@ CollisionKind ParseCollisionKind(const std::string& name) {
 }
 
 void ValidateImportOptions(const ImportOptions& options) {
-  geometry::UnitScale(options.unit);  // throws for an unknown unit
+  if (options.unit != kAutoUnit) {
+    try {
+      geometry::UnitScale(options.unit);
+    } catch (const InputError&) {
+      throw InputError("unit '" + options.unit + "' is not one of mm, cm, m, auto");
+    }
+  }
   if (!(options.density > 0.0) || !std::isfinite(options.density)) {
     throw InputError("density " + FormatNumber(options.density) + " kg/m^3 is not positive");
   }
@@ -561,24 +570,34 @@ void ValidateImportOptions(const ImportOptions& options) {
   }
 }
 
-std::optional<std::string> UnitPlausibilityWarning(const Eigen::Vector3d& extents_m,
-                                                   const std::string& unit) {
-  constexpr double kMinSize = 0.01, kMaxSize = 2.0;  // m, across the largest extent
-  const double size = extents_m.maxCoeff();
-  if (size >= kMinSize && size <= kMaxSize) return std::nullopt;
-  const double scale = geometry::UnitScale(unit);
-  // The likely unit puts the stone closest to a typical 15 cm (log scale).
+namespace {
+
+// The unit (mm, cm, m) that makes a stone whose largest extent is `size`
+// (read with `scale` metres per unit) plausible and closest to a typical
+// 15 cm on a log scale; "" when none is plausible.
+std::string LikelyUnit(double size, double scale) {
   std::string likely;
   double best = 1e300;
   for (const char* candidate : {"mm", "cm", "m"}) {
     const double candidate_size = size / scale * geometry::UnitScale(candidate);
-    if (candidate_size < kMinSize || candidate_size > kMaxSize) continue;
+    if (candidate_size < kMinStoneSize || candidate_size > kMaxStoneSize) continue;
     const double distance = std::abs(std::log(candidate_size / 0.15));
     if (distance < best) {
       best = distance;
       likely = candidate;
     }
   }
+  return likely;
+}
+
+}  // namespace
+
+std::optional<std::string> UnitPlausibilityWarning(const Eigen::Vector3d& extents_m,
+                                                   const std::string& unit) {
+  const double size = extents_m.maxCoeff();
+  if (size >= kMinStoneSize && size <= kMaxStoneSize) return std::nullopt;
+  const double scale = geometry::UnitScale(unit);
+  const std::string likely = LikelyUnit(size, scale);
   const Eigen::Vector3d in_unit = extents_m / scale;
   std::string warning = "extents " + FormatNumber(in_unit.x()) + " x " + FormatNumber(in_unit.y()) +
                         " x " + FormatNumber(in_unit.z()) + " " + unit +
@@ -592,6 +611,9 @@ std::optional<std::string> UnitPlausibilityWarning(const Eigen::Vector3d& extent
 Stone BuildStone(const std::string& id, const std::string& source, TriangleMesh mesh,
                  const ImportOptions& options, std::vector<std::string> import_warnings) {
   ValidateImportOptions(options);
+  if (options.unit == kAutoUnit) {
+    throw InputError(source + ": unit 'auto' needs the file's own numbers (use ImportStone)");
+  }
   Stone stone = StoneFromOptions(id, options);
   stone.warnings = std::move(import_warnings);
 
@@ -662,13 +684,23 @@ Stone BuildStone(const std::string& id, const std::string& source, TriangleMesh 
   return stone;
 }
 
-Stone ImportStone(const fs::path& file, const ImportOptions& options) {
-  ValidateImportOptions(options);
+Stone ImportStone(const fs::path& file, const ImportOptions& requested) {
+  ValidateImportOptions(requested);
+  ImportOptions options = requested;
+  const bool auto_unit = requested.unit == kAutoUnit;
+  if (auto_unit) options.unit = "m";  // read as metres, then choose
   const std::string id = file.stem().string();
   geometry::MeshImportReport report;
   TriangleMesh mesh;
   try {
     mesh = geometry::ImportMeshWithReport(file, geometry::UnitScale(options.unit), &report);
+    if (auto_unit) {
+      options.unit = LikelyUnit(mesh.Bounds().sizes().maxCoeff(), 1.0);
+      if (options.unit.empty()) options.unit = "m";  // no unit is plausible: warned below
+      const double scale = geometry::UnitScale(options.unit);
+      for (auto& v : mesh.vertices) v *= scale;
+      report.warnings.push_back("unit auto: read as " + options.unit);
+    }
   } catch (const InputError& error) {
     Stone stone = StoneFromOptions(id, options);
     stone.mesh_file = file.filename().string();

@@ -129,6 +129,26 @@ TEST(StoneScanned, MetreStonesDeclaredInMetresArePlausible) {
   }
 }
 
+TEST(StoneScanned, AutoUnitReadsEachMessyStoneInItsOwnUnit) {
+  ImportOptions options;
+  options.unit = "auto";
+  const StoneLibrary library =
+      StoneLibrary::ImportDirectory(testing::SharedStone("messy"), options);
+  ASSERT_EQ(library.stones().size(), 16u);
+  for (const Stone& stone : library.stones()) {
+    SCOPED_TRACE(stone.id);
+    ASSERT_NE(stone.status, StoneStatus::kRefused) << stone.refusal;
+    const bool metres = std::stoi(stone.id.substr(6)) >= 174;
+    EXPECT_EQ(stone.unit, metres ? "m" : "cm");
+    EXPECT_NE(std::find(stone.warnings.begin(), stone.warnings.end(),
+                        std::string("unit auto: read as ") + (metres ? "m" : "cm")),
+              stone.warnings.end());
+    for (const auto& w : stone.warnings) EXPECT_EQ(w.find("implausible"), std::string::npos) << w;
+    EXPECT_GT(stone.mass.mass, 0.1);
+    EXPECT_LT(stone.mass.mass, 20.0);
+  }
+}
+
 TEST(StoneScanned, SavedLibraryLoadsFastFromItsCache) {
   TempDir dir("clean-library");
   CleanLibrary().Save(dir.path());

@@ -114,7 +114,14 @@ TEST(StoneLibrary, RejectsBadOptions) {
   EXPECT_EQ(ErrorOf([&] { ValidateImportOptions(options); }), "density -3 kg/m^3 is not positive");
   options = {};
   options.unit = "ft";
-  EXPECT_EQ(ErrorOf([&] { ValidateImportOptions(options); }), "unit 'ft' is not one of mm, cm, m");
+  EXPECT_EQ(ErrorOf([&] { ValidateImportOptions(options); }),
+            "unit 'ft' is not one of mm, cm, m, auto");
+  options = {};
+  options.unit = "auto";
+  EXPECT_EQ(ErrorOf([&] {
+              BuildStone("box", "box.obj", geometry::MakeBox({1, 1, 1}), options);
+            }),
+            "box.obj: unit 'auto' needs the file's own numbers (use ImportStone)");
   options = {};
   options.simulation_faces = 2;
   EXPECT_EQ(ErrorOf([&] { ValidateImportOptions(options); }), "simulation face count 2 is below 4");
