@@ -17,8 +17,8 @@ TriangleMesh ComputeConvexHull(const std::vector<Eigen::Vector3d>& points);
 struct ConvexDecompositionOptions {
   int min_parts = 1;  ///< HACD's minimum cluster count
   /// Largest concavity left inside a part, as a fraction of the stone's size
-  /// (HACD normalises the mesh to 1000 units; 0.02 is 20 of those).
-  double max_concavity = 0.02;
+  /// (HACD normalises the mesh to 1000 units; 0.05 is 50 of those).
+  double max_concavity = 0.05;
   int max_vertices_per_part = 64;  ///< Bullet prefers small hulls
 };
 
