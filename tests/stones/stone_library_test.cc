@@ -76,6 +76,47 @@ TEST(StoneLibrary, RepairsHolesAndSaysSo) {
   EXPECT_TRUE(geometry::ValidateMesh(stone.simulation_mesh).IsClosedManifold());
 }
 
+TEST(StoneLibrary, RepairsOrientationAndDuplicateFaces) {
+  const TriangleMesh ellipsoid = geometry::MakeEllipsoid({0.09, 0.06, 0.04}, 12, 24);
+  TriangleMesh flipped = ellipsoid;
+  std::swap(flipped.faces[40][1], flipped.faces[40][2]);
+  Stone stone = BuildStone("flipped", "flipped.obj", flipped, ImportOptions{});
+  ASSERT_EQ(stone.status, StoneStatus::kRepaired) << stone.refusal;
+  EXPECT_EQ(stone.warnings.at(0),
+            "repaired: 3 edges with inconsistent orientation: made the orientation of 3 edges "
+            "consistent");
+  EXPECT_NEAR(stone.mass.volume / ellipsoid.SignedVolume(), 1.0, 1e-6);  // 1 µm file grid
+
+  TriangleMesh doubled = ellipsoid;
+  doubled.faces.push_back(doubled.faces[7]);
+  stone = BuildStone("doubled", "doubled.obj", doubled, ImportOptions{});
+  ASSERT_EQ(stone.status, StoneStatus::kRepaired) << stone.refusal;
+  EXPECT_EQ(stone.warnings.at(0).rfind(
+                "repaired: 3 non-manifold edges: removed 1 degenerate or duplicate faces", 0),
+            0u)
+      << stone.warnings.at(0);
+  EXPECT_NEAR(stone.mass.volume / ellipsoid.SignedVolume(), 1.0, 1e-6);  // 1 µm file grid
+
+  TriangleMesh inside_out = ellipsoid;
+  for (auto& f : inside_out.faces) std::swap(f[1], f[2]);
+  stone = BuildStone("inside_out", "inside_out.obj", inside_out, ImportOptions{});
+  EXPECT_EQ(stone.status, StoneStatus::kRepaired);
+  EXPECT_EQ(stone.warnings.at(0), "repaired: the faces pointed inward; reversed them");
+  EXPECT_NEAR(stone.mass.volume / ellipsoid.SignedVolume(), 1.0, 1e-6);  // 1 µm file grid
+}
+
+TEST(StoneLibrary, ImportsQuadMeshes) {
+  TempDir dir("quads");
+  WriteText(dir / "cube.obj",
+            "v 0 0 0\nv 10 0 0\nv 10 10 0\nv 0 10 0\nv 0 0 10\nv 10 0 10\nv 10 10 10\nv 0 10 10\n"
+            "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n");
+  const Stone stone = ImportStone(dir / "cube.obj", ImportOptions{});
+  ASSERT_EQ(stone.status, StoneStatus::kOk) << stone.refusal;
+  EXPECT_EQ(stone.mesh.faces.size(), 12u);
+  EXPECT_NEAR(stone.mass.volume, 0.001, 1e-12);
+  EXPECT_LT((stone.mass.center_of_mass - Eigen::Vector3d(0.05, 0.05, 0.05)).norm(), 1e-12);
+}
+
 TEST(StoneLibrary, RefusesWhatCannotBeRepairedNamingTheSource) {
   TriangleMesh sheet;
   sheet.vertices = {{0, 0, 0}, {0.1, 0, 0}, {0, 0.1, 0}};
