@@ -4,8 +4,10 @@
 // (re)write the references after a deliberate change; look at them first.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 
+#include "engine/core/atomic_file.h"
 #include "engine/project/project.h"
 #include "tests/studio/studio_process.h"
 #include "tests/studio/test_library.h"
@@ -33,6 +35,20 @@ TEST(StudioHeadless, ScriptedSessionMatchesTheReferenceScreenshots) {
   const project::Project saved = project::ReadProject(out / "golden.cairn");
   EXPECT_FALSE(saved.plan.placements.empty());
   EXPECT_TRUE(saved.plan.stability.evaluated);
+
+  // The exports: the merged stack as OBJ and glTF, and a picture of the view.
+  const std::string obj = ReadFile(out / "stack.obj");
+  EXPECT_NE(obj.find("\nf "), std::string::npos);
+  const nlohmann::json gltf = nlohmann::json::parse(ReadFile(out / "stack.gltf"));
+  EXPECT_EQ(gltf["asset"]["version"], "2.0");
+  // Both hold the same triangles: one OBJ face line per glTF index triple.
+  size_t obj_faces = 0;
+  for (size_t at = obj.find("\nf "); at != std::string::npos; at = obj.find("\nf ", at + 1)) {
+    ++obj_faces;
+  }
+  EXPECT_GT(obj_faces, 0u);
+  EXPECT_EQ(gltf["accessors"][1]["count"].get<size_t>(), 3 * obj_faces);
+  EXPECT_TRUE(render::HasContent(render::ReadPng((out / "view.png").string())));
 
   const bool update = std::getenv("CAIRN_UPDATE_GOLDEN") != nullptr;
   const fs::path golden = fs::path(CAIRN_SOURCE_DIR) / "tests/golden/studio";

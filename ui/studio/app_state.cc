@@ -1,5 +1,9 @@
 #include "ui/studio/app_state.h"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -27,6 +31,10 @@ void BackgroundJob::Start(const std::string& label, Work work) {
   auto shared = std::make_shared<Shared>();
   current_ = shared;
   thread_ = std::thread([shared, work = std::move(work)]() {
+    // Background work yields to the UI thread: on Linux a thread's nice value
+    // is its own (and passes to the threads it starts), so frames keep coming
+    // while the planner uses every core it is given.
+    setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
     try {
       shared->result = work(shared->control);
     } catch (const std::exception& error) {

@@ -18,12 +18,24 @@ constexpr double kPi = 3.14159265358979323846;
 
 // name -> number of arguments (-1: any).
 const std::map<std::string, int>& Arity() {
-  static const std::map<std::string, int> arity = {
-      {"load_library", 1}, {"press", 1},  {"wait_planner", 0}, {"set_count", 1},
-      {"select", 1},       {"move", 4},   {"rotate", 5},       {"toggle", 2},
-      {"run_sim", 1},      {"frames", 1}, {"camera", 3},       {"frame", 0},
-      {"screenshot", 1},   {"save", 1},   {"open", 1},         {"expect_placements", 1},
-      {"expect_stands", 1}};
+  static const std::map<std::string, int> arity = {{"load_library", 1},
+                                                   {"press", 1},
+                                                   {"wait_planner", 0},
+                                                   {"set_count", 1},
+                                                   {"select", 1},
+                                                   {"move", 4},
+                                                   {"rotate", 5},
+                                                   {"toggle", 2},
+                                                   {"run_sim", 1},
+                                                   {"frames", 1},
+                                                   {"camera", 3},
+                                                   {"frame", 0},
+                                                   {"screenshot", -1},
+                                                   {"save", 1},
+                                                   {"open", 1},
+                                                   {"export", 1},
+                                                   {"expect_placements", 1},
+                                                   {"expect_stands", 1}};
   return arity;
 }
 
@@ -122,6 +134,16 @@ void ScriptPlayer::CheckPress(StudioUi& ui) {
   }
 }
 
+void ScriptPlayer::Posterize(render::Image& image) const {
+  if (screenshot_bits_ >= 8) return;
+  // Keep the top bits of each channel, rounded: smaller files for documents.
+  const int step = 1 << (8 - screenshot_bits_);
+  for (std::uint8_t& value : image.rgba) {
+    const int rounded = ((value + step / 2) / step) * step;
+    value = static_cast<std::uint8_t>(std::min(255, rounded));
+  }
+}
+
 bool ScriptPlayer::BeforeFrame(AppState& state, StudioUi& ui) {
   if (in_progress_) {
     const ScriptCommand& command = commands_[next_ - 1];
@@ -209,12 +231,20 @@ bool ScriptPlayer::BeforeFrame(AppState& state, StudioUi& ui) {
     ui.camera.pitch = ParseNumber(a[1], where) * kPi / 180.0;
     ui.camera.distance = ParseNumber(a[2], where);
   } else if (name == "frame") {
-    ui.FrameSelection();
+    ui.FrameDesign();
   } else if (name == "screenshot") {
+    if (a.empty() || a.size() > 2) Fail("screenshot takes NAME [BITS]");
     pending_screenshot_ = Resolve(a[0] + ".png").string();
+    screenshot_bits_ = a.size() == 2 ? static_cast<int>(ParseNumber(a[1], where)) : 8;
+    if (screenshot_bits_ < 2 || screenshot_bits_ > 8) Fail("screenshot BITS must be in 2..8");
     in_progress_ = true;
   } else if (name == "save") {
     if (!state.Save(Resolve(a[0]))) Fail(state.log().back().text);
+  } else if (name == "export") {
+    const std::filesystem::path target = Resolve(a[0]);
+    const bool ok =
+        target.extension() == ".png" ? ui.ExportPng(target, 1280, 720) : ui.ExportStack(target);
+    if (!ok) Fail(state.log().back().text);
   } else if (name == "open") {
     if (!state.Open(Resolve(a[0]))) Fail(state.log().back().text);
   } else if (name == "expect_placements") {

@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "ui/render/image.h"
+
 namespace cairn::studio {
 
 class AppState;
@@ -30,9 +32,11 @@ struct ScriptCommand {
 ///   run_sim SECONDS            play the preview for SECONDS of simulated time
 ///   frames N                   draw N frames
 ///   camera YAW_DEG PITCH_DEG DISTANCE_M   place the camera (target unchanged)
-///   frame                      frame the selection (as the F key)
-///   screenshot NAME            write OUT/NAME.png of the whole window
+///   frame                      frame the whole design
+///   screenshot NAME [BITS]     write OUT/NAME.png of the whole window (BITS < 8
+///                              keeps that many bits per channel: smaller files)
 ///   save PATH / open PATH      project file (relative paths: inside OUT)
+///   export PATH                the stack as .obj/.ply/.stl/.gltf, or the view as .png
 ///   expect_placements N        fail unless the design has N placements
 ///   expect_stands true|false   fail unless the last drop test says so
 /// @throws InputError "FILE:LINE: ..." for an unknown command or wrong arguments.
@@ -49,12 +53,14 @@ class ScriptPlayer {
   /// @throws InputError "SOURCE:LINE: ..." when a command fails (a button that
   ///   is never shown enabled, an unknown stone, a failed expectation).
   bool BeforeFrame(AppState& state, StudioUi& ui);
-  /// Called after the frame was drawn; `screenshot` is asked for a picture
-  /// when a screenshot command is due and gets the file to write.
+  /// Called after the frame was drawn; `screenshot()` is asked for the
+  /// frame's picture when a screenshot command is due.
   template <typename Screenshot>
   void AfterFrame(StudioUi& ui, Screenshot&& screenshot) {
     if (!pending_screenshot_.empty()) {
-      screenshot(pending_screenshot_);
+      render::Image image = screenshot();
+      Posterize(image);
+      render::WritePng(image, pending_screenshot_);
       pending_screenshot_.clear();
       in_progress_ = false;
     }
@@ -66,6 +72,7 @@ class ScriptPlayer {
 
  private:
   void CheckPress(StudioUi& ui);
+  void Posterize(render::Image& image) const;
   [[noreturn]] void Fail(const std::string& message) const;
   std::filesystem::path Resolve(const std::string& path) const;
 
@@ -79,6 +86,7 @@ class ScriptPlayer {
   double sim_until_ = 0.0;
   std::string pending_screenshot_;
   int press_frames_ = 0;
+  int screenshot_bits_ = 8;
 };
 
 }  // namespace cairn::studio

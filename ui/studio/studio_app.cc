@@ -132,8 +132,7 @@ int RunHeadless(const StudioOptions& options) {
         ImGui_ImplOpenGL3_NewFrame();
         DrawFrame(ui, options.width, options.height);
         if (player) {
-          player->AfterFrame(
-              ui, [&](const std::string& file) { render::WritePng(target.Read(), file); });
+          player->AfterFrame(ui, [&]() { return target.Read(); });
         }
         ++frames;
         if (options.max_frames > 0 && frames >= options.max_frames) break;
@@ -207,9 +206,7 @@ int RunWindow(const StudioOptions& options) {
         glBindFramebuffer(GL_FRAMEBUFFER, 0);
         DrawFrame(ui, width, height);
         if (player) {
-          player->AfterFrame(ui, [&](const std::string& file) {
-            render::WritePng(ReadBackBuffer(width, height), file);
-          });
+          player->AfterFrame(ui, [&]() { return ReadBackBuffer(width, height); });
         }
         glfwSwapBuffers(window);
         if (now - last_autosave > std::chrono::seconds(60)) {
@@ -296,19 +293,24 @@ int RunStudioBenchmark(const StudioOptions& options) {
       DrawFrame(ui, options.width, options.height);
       glFinish();  // count the GPU's work too, not just command submission
     };
-    for (int i = 0; i < 10; ++i) frame(1.0 / 60.0);  // warm up: thumbnails, GPU buffers
-    std::vector<double> times;
-    for (int i = 0; i < 120; ++i) {
-      const Clock::time_point start = Clock::now();
-      frame(1.0 / 60.0);
-      times.push_back(std::chrono::duration<double, std::milli>(Clock::now() - start).count());
+    // Presentation quality (shadows, 4x MSAA) and draft quality (neither), as
+    // the Simulation panel's "draft rendering" switch picks.
+    for (const bool draft : {false, true}) {
+      ui.SetDraftRendering(draft);
+      for (int i = 0; i < 10; ++i) frame(1.0 / 60.0);  // warm up: thumbnails, GPU buffers
+      std::vector<double> times;
+      for (int i = 0; i < 60; ++i) {
+        const Clock::time_point start = Clock::now();
+        frame(1.0 / 60.0);
+        times.push_back(std::chrono::duration<double, std::milli>(Clock::now() - start).count());
+      }
+      std::sort(times.begin(), times.end());
+      std::cout << "studio frame time, " << kStones << " stones at " << options.width << "x"
+                << options.height << (draft ? ", draft" : ", presentation") << " quality: median "
+                << times[times.size() / 2] << " ms, p90 " << times[times.size() * 9 / 10] << " ms ("
+                << times.size() << " frames, " << context.driver().renderer << ")\n";
     }
-    std::sort(times.begin(), times.end());
-    const double median = times[times.size() / 2];
-    std::cout << "studio frame time, " << kStones << " stones at " << options.width << "x"
-              << options.height << ": median " << median << " ms, p90 "
-              << times[times.size() * 9 / 10] << " ms (" << times.size() << " frames)\n";
-
+    ui.SetDraftRendering(true);
     // Frames while the planner searches in the background.
     state.SetTowerCount(3);
     state.PlanTower();

@@ -193,6 +193,11 @@ StudioUi::~StudioUi() {
   ReleaseLibraryCaches();
 }
 
+void StudioUi::SetDraftRendering(bool draft) {
+  render_options.shadows = !draft;
+  render_options.msaa_samples = draft ? 1 : 4;
+}
+
 void StudioUi::ReleaseLibraryCaches() {
   for (auto& [id, texture] : thumbnails_) {
     GLuint name = texture;
@@ -310,7 +315,9 @@ void StudioUi::DrawPanels() {
   DrawToolbar();
   DrawLibrary();
   DrawViewport();
-  if (last_placement_count_ == 0 && !state_.placements().empty()) FrameDesign();
+  // Keep a growing design in view until the designer moves the camera.
+  if (state_.placements().empty()) camera_moved_by_user_ = false;
+  if (state_.placements().size() > last_placement_count_ && !camera_moved_by_user_) FrameDesign();
   last_placement_count_ = state_.placements().size();
   DrawStack();
   DrawInspector();
@@ -550,6 +557,7 @@ void StudioUi::DrawViewport() {
     }
   } else if (ImGui::IsItemActive()) {
     const ImVec2 delta = io.MouseDelta;
+    if (delta.x != 0 || delta.y != 0) camera_moved_by_user_ = true;
     if (ImGui::IsMouseDown(ImGuiMouseButton_Left)) {
       camera.Orbit(-delta.x * 0.008, delta.y * 0.008);
     } else if (ImGui::IsMouseDown(ImGuiMouseButton_Right) ||
@@ -557,7 +565,10 @@ void StudioUi::DrawViewport() {
       camera.Pan(delta.x, delta.y, static_cast<int>(viewport_height_));
     }
   }
-  if (hovered && io.MouseWheel != 0) camera.Zoom(std::pow(0.88, io.MouseWheel));
+  if (hovered && io.MouseWheel != 0) {
+    camera.Zoom(std::pow(0.88, io.MouseWheel));
+    camera_moved_by_user_ = true;
+  }
   if (hovered && ImGui::IsMouseReleased(ImGuiMouseButton_Left) && !dragging_stone_) {
     const ImVec2 drag = ImGui::GetMouseDragDelta(ImGuiMouseButton_Left, 0.0f);
     if (std::abs(drag.x) + std::abs(drag.y) < 3.0f) state_.Select(hovered_);
@@ -1030,6 +1041,10 @@ void StudioUi::DrawSimulation() {
   ImGui::SameLine();
   changed |= ImGui::Checkbox("ghosts", &toggles.ghosts);
   if (changed) state_.SetToggles(toggles);
+  ImGui::SameLine();
+  bool draft = draft_rendering();
+  if (ImGui::Checkbox("draft", &draft)) SetDraftRendering(draft);
+  Tooltip("draft rendering: no shadows or multisampling, for software OpenGL");
 
   ImGui::Separator();
   const bool busy = state_.job().running();
@@ -1210,7 +1225,10 @@ void StudioUi::HandleShortcuts() {
     state_.RequestSimulation(state_.simulation().playing ? SimulationRequest::kPause
                                                          : SimulationRequest::kPlay);
   }
-  if (!ctrl && ImGui::IsKeyPressed(GLFW_KEY_F, false)) FrameSelection();
+  if (!ctrl && ImGui::IsKeyPressed(GLFW_KEY_F, false)) {
+    FrameSelection();
+    camera_moved_by_user_ = true;
+  }
   if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Delete), false) && state_.selected() >= 0) {
     state_.Remove(state_.selected());
   }

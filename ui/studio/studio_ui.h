@@ -62,6 +62,10 @@ class StudioUi {
   /// Renders the viewport's view at `width` x `height` to a PNG file.
   bool ExportPng(const std::filesystem::path& path, int width, int height);
 
+  /// Draft rendering: no shadows, no multisampling (for slow, software GL).
+  void SetDraftRendering(bool draft);
+  bool draft_rendering() const { return render_options.msaa_samples == 1; }
+
   bool quit_requested() const { return quit_requested_; }
   UiAutomation automation;
   /// Hide wall-clock numbers (frame times, planner seconds) so screenshots
@@ -113,7 +117,9 @@ class StudioUi {
   int sort_column_ = 0;
   bool log_scroll_to_bottom_ = false;
   size_t log_size_seen_ = 0;
-  size_t last_placement_count_ = 0;  ///< to frame the design when it first gets stones
+  size_t last_placement_count_ = 0;
+  bool camera_moved_by_user_ = false;  ///< stops the automatic framing of a growing design  ///< to
+                                       ///< frame the design when it first gets stones
 };
 
 }  // namespace cairn::studio
