@@ -91,7 +91,7 @@ void Run(const BenchDetectArgs& args) {
     score.seconds = Seconds(start);
     cpu_seconds.push_back(cpu);
     ours.push_back(score);
-    std::printf("scene %2d (seed %llu, %d stones): cairn %d/%d found, %d FP, %.3f s (cpu %.3f s)", i, scene_options.seed,
+    std::printf("scene %2d (seed %llu, %d stones): cairn %d/%d found, %d FP, %.3f s (cpu %.3f s)", i, static_cast<unsigned long long>(scene_options.seed),
                 scene_options.stones, score.found, score.expected, score.false_positives, score.seconds, cpu);
 #if CAIRN_HAVE_OPEN3D
     if (baseline) {
@@ -151,6 +151,9 @@ const CommandRegistration kRegistration(900, [](CLI::App& root) {
   cmd->add_option("--keypoint-voxel", d.keypoint_voxel, "Scene keypoint spacing, m")->capture_default_str();
   cmd->add_option("--model-keypoint-voxel", d.model_keypoint_voxel, "Model keypoint spacing, m (0: all points)")->capture_default_str();
   cmd->add_option("--descriptor-radius", d.descriptor_radius, "Descriptor support radius, m")->capture_default_str();
+  cmd->add_option("--quick-icp-iterations", d.quick_icp_iterations, "ICP iterations per coarse hypothesis")->capture_default_str();
+  cmd->add_option("--icp-iterations", d.icp_iterations, "ICP iterations per refined hypothesis")->capture_default_str();
+  cmd->add_option("--icp-max-distance", d.icp_max_distance, "First ICP stage's correspondence distance, m")->capture_default_str();
   cmd->add_option("--gc-size", d.gc_size, "Geometric consistency tolerance, m")->capture_default_str();
   cmd->add_option("--min-inlier-ratio", d.min_inlier_ratio, "Verification threshold")->capture_default_str();
   cmd->callback([args] { Run(*args); });

@@ -431,9 +431,10 @@ struct Detector::Impl {
   }
 
   /// How many of `points` lie within inlier_distance of the model at `object_in_scene`.
-  int CountInliers(const std::vector<Eigen::Vector3f>& points, const Model& model, const Eigen::Isometry3d& object_in_scene) const {
+  int CountInliers(const std::vector<Eigen::Vector3f>& points, const Model& model, const Eigen::Isometry3d& object_in_scene,
+                   double distance) const {
     const Eigen::Isometry3d scene_to_model = object_in_scene.inverse();
-    const float inlier2 = static_cast<float>(options.inlier_distance * options.inlier_distance);
+    const float inlier2 = static_cast<float>(distance * distance);
     std::vector<int> nn(1);
     std::vector<float> d2(1);
     int inliers = 0;
@@ -571,10 +572,12 @@ struct Detector::Impl {
 
     // Geometric consistency grouping → transforms; rank them by how many of
     // the segment's points land near the model.
-    std::vector<Hypothesis> hypotheses;
-    for (const auto& vote : votes) {
+    std::vector<std::vector<Hypothesis>> per_vote(votes.size());
+#pragma omp parallel for num_threads(std::max(1, options.threads)) schedule(dynamic)
+    for (int vi = 0; vi < static_cast<int>(votes.size()); ++vi) {
+      const auto& vote = votes[vi];
       const Model& model = models[vote.second];
-      pcl::CorrespondencesPtr correspondences = per_model[vote.second];
+      pcl::CorrespondencesPtr correspondences = per_model.at(vote.second);
       if (static_cast<int>(correspondences->size()) > options.max_correspondences) {
         std::partial_sort(correspondences->begin(), correspondences->begin() + options.max_correspondences,
                           correspondences->end(),
@@ -596,10 +599,14 @@ struct Detector::Impl {
         h.model = vote.second;
         h.object_in_scene.matrix() = transforms[g].cast<double>();
         h.object_in_scene.linear() = Eigen::Quaterniond(h.object_in_scene.linear()).normalized().toRotationMatrix();
-        h.quick_score = CountInliers(few, model, h.object_in_scene);
-        hypotheses.push_back(h);
+        // (Judging raw transforms at a looser distance, ICP's capture range,
+        // ranked worse on the benchmark scenes than the inlier distance.)
+        h.quick_score = CountInliers(few, model, h.object_in_scene, options.inlier_distance);
+        per_vote[vi].push_back(h);
       }
     }
+    std::vector<Hypothesis> hypotheses;  // in vote order, whatever the threads did
+    for (const auto& list : per_vote) hypotheses.insert(hypotheses.end(), list.begin(), list.end());
     std::stable_sort(hypotheses.begin(), hypotheses.end(),
                      [](const Hypothesis& a, const Hypothesis& b) { return a.quick_score > b.quick_score; });
     if (static_cast<int>(hypotheses.size()) > options.coarse_hypotheses) hypotheses.resize(options.coarse_hypotheses);
@@ -610,8 +617,8 @@ struct Detector::Impl {
 #pragma omp parallel for num_threads(std::max(1, options.threads)) schedule(dynamic)
     for (int h = 0; h < static_cast<int>(hypotheses.size()); ++h) {
       const Model& model = models[hypotheses[h].model];
-      hypotheses[h].object_in_scene = Refine(few, model, hypotheses[h].object_in_scene, few.size(), 12);
-      hypotheses[h].quick_score = CountInliers(few, model, hypotheses[h].object_in_scene);
+      hypotheses[h].object_in_scene = Refine(few, model, hypotheses[h].object_in_scene, few.size(), options.quick_icp_iterations);
+      hypotheses[h].quick_score = CountInliers(few, model, hypotheses[h].object_in_scene, options.inlier_distance);
     }
     std::stable_sort(hypotheses.begin(), hypotheses.end(),
                      [](const Hypothesis& a, const Hypothesis& b) { return a.quick_score > b.quick_score; });

@@ -61,8 +61,9 @@ struct DetectorOptions {
   int coarse_hypotheses = 8;         ///< grouping's best transforms per segment given a quick ICP
   int hypotheses = 3;                ///< b: best of those refined with full ICP and verified
 
-  int icp_iterations = 30;
-  double icp_max_distance = 0.010;   ///< first ICP stage; the second halves it, m
+  int quick_icp_iterations = 24;     ///< per coarse hypothesis, on ~200 segment points
+  int icp_iterations = 45;           ///< per refined hypothesis, on ~400 segment points
+  double icp_max_distance = 0.015;   ///< first ICP stage; then half and 0.3 of it, m
   double inlier_distance = 0.004;    ///< a point is explained within this distance, m
   double min_inlier_ratio = 0.20;    ///< verification: share of model points explained (paper: 20 %)
   double min_fitness = 0.80;         ///< share of the scene points in the model's box it explains
