@@ -21,6 +21,7 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/garbage.pcd "this is not a point cloud\n"
 add_test(NAME perception.cli.detect_garbage_pcd_fails
   COMMAND cairn detect --scene ${CMAKE_CURRENT_BINARY_DIR}/garbage.pcd --library ${CAIRN_SHARED_DIR}/stones/scanned/clean)
 set_tests_properties(perception.cli.detect_garbage_pcd_fails PROPERTIES LABELS perception WILL_FAIL TRUE)
+# Exactly one line on stderr, and a non-zero exit.
 add_test(NAME perception.cli.detect_garbage_pcd_message
-  COMMAND sh -c "! '$<TARGET_FILE:cairn>' detect --scene '${CMAKE_CURRENT_BINARY_DIR}/garbage.pcd' --library '${CAIRN_SHARED_DIR}/stones/scanned/clean' 2>&1 >/dev/null | grep -c . | grep -qx 1 || exit 1")
+  COMMAND sh -c "out=$('$<TARGET_FILE:cairn>' detect --scene '${CMAKE_CURRENT_BINARY_DIR}/garbage.pcd' --library '${CAIRN_SHARED_DIR}/stones/scanned/clean' 2>&1 >/dev/null); rc=$?; echo \"$out\"; [ $rc -ne 0 ] && [ $(printf '%s\\n' \"$out\" | wc -l) -eq 1 ]")
 set_tests_properties(perception.cli.detect_garbage_pcd_message PROPERTIES LABELS perception)
