@@ -56,6 +56,7 @@ struct SimulateArgs {
   int threads = 0;
   std::string output;
   bool no_render = false;
+  bool no_verify = false;
   bool sweep = false;
   std::string sweep_positions = "0,2,5";
   std::string sweep_rotations = "0,1,3";
@@ -131,7 +132,8 @@ struct ProtocolResult {
 
 class ProtocolWriter {
  public:
-  ProtocolWriter(fs::path folder, json header) : folder_(std::move(folder)), header_(std::move(header)) {}
+  ProtocolWriter(fs::path folder, json header)
+      : folder_(std::move(folder)), header_(std::move(header)) {}
 
   // results.json with every run so far, the current one included: written
   // atomically after every step, so the folder is complete at any moment.
@@ -159,8 +161,8 @@ ProtocolResult RunProtocol(const SimulateArgs& args, const TwinSettings& setting
                            const json& header, TowerRenderer* towers, bool print) {
   fs::create_directories(folder);
   const ProtocolWriter writer(folder, header);
-  const auto subsets = execution::ProtocolSubsets(static_cast<int>(pool.size()), args.stones,
-                                                  args.runs, args.seed);
+  const auto subsets =
+      execution::ProtocolSubsets(static_cast<int>(pool.size()), args.stones, args.runs, args.seed);
   ProtocolResult result;
   std::vector<std::string> render_problems;
   writer.WriteResults(result.runs, std::nullopt, settings.count, args.runs);
@@ -169,7 +171,8 @@ ProtocolResult RunProtocol(const SimulateArgs& args, const TwinSettings& setting
   }
   for (int r = 0; r < args.runs; ++r) {
     std::vector<const stones::Stone*> run_stones;
-    for (int index : subsets[static_cast<size_t>(r)]) run_stones.push_back(pool[static_cast<size_t>(index)]);
+    for (int index : subsets[static_cast<size_t>(r)])
+      run_stones.push_back(pool[static_cast<size_t>(index)]);
     execution::TwinObservers observers;
     observers.progress = [&](const RunRecord& partial) {
       writer.WriteResults(result.runs, partial, settings.count, args.runs);
@@ -194,11 +197,11 @@ ProtocolResult RunProtocol(const SimulateArgs& args, const TwinSettings& setting
       }
     }
     result.summary = execution::Summarize(result.runs, settings.count);
-    render::WritePng(DrawCostPlot(result.runs, settings.count,
-                                  "COST OF EACH SELECTED POSE PER LEVEL, " +
-                                      std::to_string(result.runs.size()) + " RUNS, NOISE " +
-                                      execution::FormatPoseNoise(settings.placement.error)),
-                     (folder / "fig7-costs.png").string());
+    render::WritePng(
+        DrawCostPlot(result.runs, settings.count,
+                     "COST OF EACH SELECTED POSE PER LEVEL, " + std::to_string(result.runs.size()) +
+                         " RUNS, NOISE " + execution::FormatPoseNoise(settings.placement.error)),
+        (folder / "fig7-costs.png").string());
     const std::string tables = execution::FormatRunTable(result.runs, settings.count) + "\n" +
                                execution::FormatSummary(result.summary, settings.count) + "\n" +
                                execution::FormatTimingTable(result.summary);
@@ -237,6 +240,7 @@ void RunSimulate(const SimulateArgs& args) {
   settings.planner.Validate();
   settings.count = args.stones;
   settings.threads = args.threads;
+  settings.verify_placements = !args.no_verify;
   settings.placement.error = execution::ParsePoseNoise(args.noise);
   settings.placement.release_height = args.release_height;
   settings.placement.impact_force = args.impact_force;
@@ -274,7 +278,8 @@ void RunSimulate(const SimulateArgs& args) {
               {"runs_requested", args.runs},
               {"stones_per_run", args.stones},
               {"measurement", args.measure},
-              {"measurement_noise", args.measure == "truth" ? execution::FormatPoseNoise(measure_noise) : "detector"},
+              {"measurement_noise",
+               args.measure == "truth" ? execution::FormatPoseNoise(measure_noise) : "detector"},
               {"mismatch", args.mismatch}};
   json pool_ids = json::array();
   for (const auto* stone : pool) pool_ids.push_back(stone->id);
@@ -309,8 +314,8 @@ void RunSimulate(const SimulateArgs& args) {
       json cell_header = header;
       cell_header["settings"] = execution::SettingsToJson(cell);
       std::cerr << "cairn simulate: sweep " << name << "\n";
-      const ProtocolResult result = RunProtocol(sweep_args, cell, pool, *sensor, output / name,
-                                                cell_header, nullptr, false);
+      const ProtocolResult result =
+          RunProtocol(sweep_args, cell, pool, *sensor, output / name, cell_header, nullptr, false);
       const auto& s = result.summary;
       char entry[64];
       std::snprintf(entry, sizeof entry, "   %2d/%-2d (%.2f)", s.complete, s.runs, s.mean_stacked);
@@ -338,26 +343,37 @@ const CommandRegistration kSimulateCommand(50, [](CLI::App& root) {
       "simulate", "Digital twin: the closed stacking loop with a simulated robot and sensor");
   cmd->add_option("--library", args->library, "stone library folder (manifest or bare meshes)")
       ->required();
-  cmd->add_option("--unit", args->unit, "unit of bare mesh files: mm, cm or m")->capture_default_str();
-  cmd->add_option("--pool", args->pool, "stones drawn from the library by the seed")->capture_default_str();
+  cmd->add_option("--unit", args->unit, "unit of bare mesh files: mm, cm or m")
+      ->capture_default_str();
+  cmd->add_option("--pool", args->pool, "stones drawn from the library by the seed")
+      ->capture_default_str();
   cmd->add_option("--pool-ids", args->pool_ids, "the pool as id,id,… instead of drawing it");
-  cmd->add_option("--stones", args->stones, "stones per run (a subset of the pool)")->capture_default_str();
+  cmd->add_option("--stones", args->stones, "stones per run (a subset of the pool)")
+      ->capture_default_str();
   cmd->add_option("--runs", args->runs, "runs of the protocol")->capture_default_str();
   cmd->add_option("--seed", args->seed, "seed of everything random")->capture_default_str();
-  cmd->add_option("--noise", args->noise, "placement error, e.g. pos=2mm,rot=1deg")->capture_default_str();
-  cmd->add_option("--measure", args->measure, "detect (camera + detector) or truth (true pose + noise)")
+  cmd->add_option("--noise", args->noise, "placement error, e.g. pos=2mm,rot=1deg")
       ->capture_default_str();
-  cmd->add_option("--measure-noise", args->measure_noise, "error of --measure truth")->capture_default_str();
+  cmd->add_option("--measure", args->measure,
+                  "detect (camera + detector) or truth (true pose + noise)")
+      ->capture_default_str();
+  cmd->add_option("--measure-noise", args->measure_noise, "error of --measure truth")
+      ->capture_default_str();
   cmd->add_option("--mismatch", args->mismatch, "reality vs model, e.g. friction=0.2,mass=0.05")
       ->capture_default_str();
-  cmd->add_option("--preset", args->preset, "planner preset: default or paper")->capture_default_str();
+  cmd->add_option("--preset", args->preset, "planner preset: default or paper")
+      ->capture_default_str();
   cmd->add_option("--set", args->sets, "planner parameter KEY=VALUE (repeatable)");
   cmd->add_option("--release-height", args->release_height, "m above the target the gripper opens")
       ->capture_default_str();
   cmd->add_option("--impact-force", args->impact_force, "N, F/T threshold that stops the descent")
       ->capture_default_str();
-  cmd->add_option("--threads", args->threads, "pose-search threads (0: all cores)")->capture_default_str();
+  cmd->add_option("--threads", args->threads, "pose-search threads (0: all cores)")
+      ->capture_default_str();
   cmd->add_option("-o,--output", args->output, "output folder")->required();
+  cmd->add_flag(
+      "--no-verify", args->no_verify,
+      "execute the cheapest pose unchecked, as the paper did (default: verify in the model)");
   cmd->add_flag("--no-render", args->no_render, "skip the tower renders (no OpenGL needed)");
   cmd->add_flag("--sweep", args->sweep, "run the protocol for each placement noise of the grid");
   cmd->add_option("--sweep-pos", args->sweep_positions, "position sigmas of the sweep, mm")

@@ -25,11 +25,11 @@ MeasuredScene TruthMeasurement::Measure(const RealityWorld& reality,
     stone.id = reality.stone(i).id;
     stone.found = true;
     stone.score = 1.0;
-    stone.mesh_pose = PerturbPose(reality.TrueMeshPose(i), noise_, random);
+    stone.mesh_pose =
+        PerturbPose(reality.TrueMeshPose(i), noise_, random, reality.stone(i).mass.center_of_mass);
     scene.stones.push_back(stone);
   }
-  scene.time_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  scene.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return scene;
 }
 

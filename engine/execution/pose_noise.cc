@@ -34,8 +34,8 @@ double ParseQuantity(const std::string& whole, const std::string& key, const std
     known += known.empty() ? name : std::string(", ") + name;
   }
   if (factor == 0.0) {
-    throw InputError("--noise '" + whole + "': " + key + "=" + value + " needs a unit (" +
-                     known + ")");
+    throw InputError("--noise '" + whole + "': " + key + "=" + value + " needs a unit (" + known +
+                     ")");
   }
   if (!(number >= 0.0) || !std::isfinite(number)) {
     throw InputError("--noise '" + whole + "': " + key + "=" + value + " must be >= 0");
@@ -60,7 +60,8 @@ PoseNoise ParsePoseNoise(const std::string& text) {
     const std::string key = Trim(item.substr(0, equals));
     const std::string value = Trim(item.substr(equals + 1));
     if (key == "pos") {
-      noise.position_sigma = ParseQuantity(whole, key, value, {{"mm", 1e-3}, {"cm", 1e-2}, {"m", 1.0}});
+      noise.position_sigma =
+          ParseQuantity(whole, key, value, {{"mm", 1e-3}, {"cm", 1e-2}, {"m", 1.0}});
     } else if (key == "rot") {
       noise.rotation_sigma =
           ParseQuantity(whole, key, value, {{"deg", M_PI / 180.0}, {"rad", 1.0}});
@@ -87,18 +88,20 @@ double StandardNormal(planning::CandidateRandom& random) {
 }
 
 Eigen::Isometry3d PerturbPose(const Eigen::Isometry3d& pose, const PoseNoise& noise,
-                              planning::CandidateRandom& random) {
+                              planning::CandidateRandom& random, const Eigen::Vector3d& pivot) {
   if (noise.IsZero()) return pose;
   Eigen::Vector3d shift, rotation_vector;
   for (int k = 0; k < 3; ++k) shift[k] = noise.position_sigma * StandardNormal(random);
   for (int k = 0; k < 3; ++k) rotation_vector[k] = noise.rotation_sigma * StandardNormal(random);
-  Eigen::Isometry3d result = pose;
   const double angle = rotation_vector.norm();
-  if (angle > 0.0) {
-    result.linear() =
-        Eigen::AngleAxisd(angle, rotation_vector / angle).toRotationMatrix() * pose.linear();
-  }
-  result.translation() = pose.translation() + shift;
+  const Eigen::Matrix3d turn =
+      angle > 0.0 ? Eigen::AngleAxisd(angle, rotation_vector / angle).toRotationMatrix()
+                  : Eigen::Matrix3d::Identity();
+  const Eigen::Vector3d pivot_world = pose * pivot;
+  Eigen::Isometry3d result = pose;
+  result.linear() = turn * pose.linear();
+  // The pivot stays where it was, then everything moves by the shift.
+  result.translation() = pivot_world - result.linear() * pivot + shift;
   return result;
 }
 

@@ -60,6 +60,7 @@ struct RealityWorld::Impl {
   std::vector<const stones::Stone*> stones;
   std::vector<double> frictions;
   std::vector<double> masses;
+  std::vector<Eigen::Vector2d> slots;
   std::unique_ptr<World> world;
   double time_step = 1.0 / 240.0;
 
@@ -85,14 +86,13 @@ struct RealityWorld::Impl {
 };
 
 RealityWorld::RealityWorld(const std::vector<const stones::Stone*>& stones,
-                           const planning::PlannerParameters& model,
-                           const RealityOptions& options)
+                           const planning::PlannerParameters& model, const RealityOptions& options)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   const int columns = std::max(1, options.slot_columns);
   if (stones.size() > static_cast<size_t>(columns) * 3) {
-    throw InputError("reality: " + std::to_string(stones.size()) + " stones do not fit on the table (" +
-                     std::to_string(columns * 3) + " slots)");
+    throw InputError("reality: " + std::to_string(stones.size()) +
+                     " stones do not fit on the table (" + std::to_string(columns * 3) + " slots)");
   }
   planning::CandidateRandom random =
       planning::CandidateRandom::FromKeys({options.seed, 0x7AB1EULL});
@@ -107,7 +107,13 @@ RealityWorld::RealityWorld(const std::vector<const stones::Stone*>& stones,
   world_options.ground.restitution = model.restitution;
   m.world = std::make_unique<World>(world_options);
 
-  const int rows = (static_cast<int>(stones.size()) + columns - 1) / columns;
+  double largest = 0.0;
+  for (const stones::Stone* stone : stones) {
+    if (stone != nullptr) largest = std::max(largest, stone->mesh.Bounds().sizes().maxCoeff());
+  }
+  const double spacing = largest + options.slot_gap;
+  const Eigen::Vector2d first_row =
+      options.site + Eigen::Vector2d(0.0, options.site_clearance + largest);
   for (size_t i = 0; i < stones.size(); ++i) {
     const stones::Stone* stone = stones[i];
     if (stone == nullptr || stone->collision_parts.empty() || !(stone->mass.mass > 0.0)) {
@@ -133,8 +139,8 @@ RealityWorld::RealityWorld(const std::vector<const stones::Stone*>& stones,
     const int column = static_cast<int>(i) % columns;
     const int row = static_cast<int>(i) / columns;
     const Eigen::Vector2d slot =
-        options.table_centre +
-        options.slot_spacing * Eigen::Vector2d(column - 0.5 * (columns - 1), row - 0.5 * (rows - 1));
+        first_row + spacing * Eigen::Vector2d(column - 0.5 * (columns - 1), row);
+    m.slots.push_back(slot);
     const double yaw = random.Uniform(-M_PI, M_PI);
     Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
     // Bullet's body frame has the principal axes as columns in ascending
@@ -158,7 +164,9 @@ RealityWorld::RealityWorld(const std::vector<const stones::Stone*>& stones,
 
 RealityWorld::~RealityWorld() = default;
 
-int RealityWorld::stone_count() const { return static_cast<int>(impl_->stones.size()); }
+int RealityWorld::stone_count() const {
+  return static_cast<int>(impl_->stones.size());
+}
 
 const stones::Stone& RealityWorld::stone(int index) const {
   impl_->Check(index);
@@ -185,6 +193,11 @@ double RealityWorld::mass(int index) const {
   return impl_->masses[static_cast<size_t>(index)];
 }
 
+Eigen::Vector2d RealityWorld::TableSlot(int index) const {
+  impl_->Check(index);
+  return impl_->slots[static_cast<size_t>(index)];
+}
+
 double RealityWorld::TopHeight() const {
   double top = 0.0;
   for (BodyId id = 0; id < impl_->world->body_count(); ++id) {
@@ -201,7 +214,10 @@ PlacementExecution RealityWorld::Place(int index, const Eigen::Isometry3d& targe
   World& world = *m.world;
   PlacementExecution result;
   result.target = target_mesh_pose;
-  result.commanded = PerturbPose(target_mesh_pose, settings.error, random);
+  // The gripper's error turns the stone about its centre of mass (where it
+  // is held), not about the mesh file's origin.
+  result.commanded = PerturbPose(target_mesh_pose, settings.error, random,
+                                 m.stones[static_cast<size_t>(index)]->mass.center_of_mass);
   const long long steps_before = world.steps_taken();
 
   // Pick: the gripper holds the stone rigidly (immobile: moved by poses, not forces).
@@ -217,11 +233,10 @@ PlacementExecution RealityWorld::Place(int index, const Eigen::Isometry3d& targe
   }
   Eigen::Isometry3d approach = result.commanded;
   approach.translation().z() += settings.approach_height;
-  const double transfer_z = std::max(others_top, approach.translation().z()) +
-                            settings.transfer_clearance;
+  const double transfer_z =
+      std::max(others_top, approach.translation().z()) + settings.transfer_clearance;
   const double lift = std::max(0.0, transfer_z - pick.translation().z());
-  const double across =
-      (approach.translation().head<2>() - pick.translation().head<2>()).norm();
+  const double across = (approach.translation().head<2>() - pick.translation().head<2>()).norm();
   const double lower = std::max(0.0, transfer_z - approach.translation().z());
   result.robot_time = settings.grasp_time + (lift + across + lower) / settings.transfer_speed;
 
@@ -260,7 +275,9 @@ PlacementExecution RealityWorld::Place(int index, const Eigen::Isometry3d& targe
   return result;
 }
 
-void RealityWorld::Simulate(double seconds) { impl_->world->Step(impl_->Steps(seconds)); }
+void RealityWorld::Simulate(double seconds) {
+  impl_->world->Step(impl_->Steps(seconds));
+}
 
 std::vector<int> RealityWorld::Touching(int index) const {
   impl_->Check(index);
@@ -272,6 +289,8 @@ std::vector<int> RealityWorld::Touching(int index) const {
   return {touching.begin(), touching.end()};
 }
 
-double RealityWorld::KineticEnergy() const { return impl_->world->KineticEnergy(); }
+double RealityWorld::KineticEnergy() const {
+  return impl_->world->KineticEnergy();
+}
 
 }  // namespace cairn::execution

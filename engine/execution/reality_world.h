@@ -38,11 +38,13 @@ struct RealityOptions {
   /// Where the tower is built: the planner's origin (it plans the first stone
   /// at x = y = 0). The table stones lie elsewhere.
   Eigen::Vector2d site{0.0, 0.0};
-  /// Centre of the area the stones are dropped on, m, and the spacing of the
-  /// slots (a grid of `slot_columns` columns) they are dropped at.
-  Eigen::Vector2d table_centre{0.0, 0.34};
-  double slot_spacing = 0.19;
+  /// The stones are dropped on a grid of `slot_columns` columns beyond the
+  /// site along +y: slots `slot_gap` (m) wider than the largest stone, the
+  /// nearest row `site_clearance` (m) from the site plus that size, so no
+  /// stone lies within reach of the tower.
   int slot_columns = 3;
+  double slot_gap = 0.04;
+  double site_clearance = 0.15;
   double drop_height = 0.01;  ///< lowest point above the table when dropped, m
   double settle_time = 3.0;   ///< s of simulated time the dropped stones get to come to rest
   ModelMismatch mismatch;
@@ -79,10 +81,10 @@ struct PlacementExecution {
   Eigen::Isometry3d commanded = Eigen::Isometry3d::Identity();  ///< target with the placement error
   Eigen::Isometry3d released = Eigen::Isometry3d::Identity();   ///< where the gripper opened
   Eigen::Isometry3d settled = Eigen::Isometry3d::Identity();    ///< after settle_time
-  bool impact_detected = false;     ///< the F/T threshold stopped the descent early
-  double peak_contact_force = 0.0;  ///< N, largest contact force felt while descending
+  bool impact_detected = false;          ///< the F/T threshold stopped the descent early
+  double peak_contact_force = 0.0;       ///< N, largest contact force felt while descending
   double stopped_above_commanded = 0.0;  ///< m, release height over the commanded pose
-  double robot_time = 0.0;  ///< s of simulated robot motion (grasp, transfer, descent)
+  double robot_time = 0.0;               ///< s of simulated robot motion (grasp, transfer, descent)
   long long physics_steps = 0;
 };
 
@@ -115,6 +117,8 @@ class RealityWorld {
   double mass(int index) const;
   /// Highest collision point of all stones, m (0 for an empty world).
   double TopHeight() const;
+  /// Where stone `index` was dropped (the centre of its table slot), world xy.
+  Eigen::Vector2d TableSlot(int index) const;
 
   /// Picks stone `index` where it lies, carries it kinematically (immobile,
   /// nothing simulated in the air) to `approach_height` above the target with

@@ -84,7 +84,8 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
       belief[static_cast<size_t>(s.index)] = s.mesh_pose;
       known[static_cast<size_t>(s.index)] = true;
     }
-    for (BelievedStackStone& b : stack) b.measured_mesh_pose = belief[static_cast<size_t>(b.pool_index)];
+    for (BelievedStackStone& b : stack)
+      b.measured_mesh_pose = belief[static_cast<size_t>(b.pool_index)];
   };
 
   try {
@@ -101,27 +102,60 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
       s.step = step;
       std::vector<int> available;
       for (int i = 0; i < n; ++i) {
-        if (!placed[static_cast<size_t>(i)] && known[static_cast<size_t>(i)]) available.push_back(i);
+        if (!placed[static_cast<size_t>(i)] && known[static_cast<size_t>(i)])
+          available.push_back(i);
       }
       s.available = static_cast<int>(available.size());
 
-      // Plan on the measured stack.
+      // Plan on the measured stack. A search that finds no pose standing
+      // in the model is repeated with fresh random streams (new initial
+      // orientations) up to replan_rounds times.
       const planning::StackState planner_stack = BeliefStack(stack);
       if (observers.planner_input) observers.planner_input(step, planner_stack);
-      const planning::PlacementSearchResult search =
-          available.empty() ? planning::PlacementSearchResult{}
-                            : planning::SearchNextPlacement(context, planner_stack, available, step,
-                                                            planner_seed, settings.threads);
+      planning::PlacementSearchResult search;
+      planning::CandidateOutcome best;
+      bool have_candidate = false;
+      for (int round = 0; !available.empty() && round <= settings.replan_rounds; ++round) {
+        // The planner's draws depend on (seed, step, stone, restart): a new seed, new draws.
+        const unsigned long long round_seed =
+            round == 0
+                ? planner_seed
+                : planning::CandidateRandom::FromKeys({planner_seed, static_cast<uint64_t>(round)})
+                      .NextBits();
+        const planning::PlacementSearchResult attempt = planning::SearchNextPlacement(
+            context, planner_stack, available, step, round_seed, settings.threads);
+        ++s.search_rounds;
+        if (!attempt.found) {
+          if (!have_candidate) search = attempt;
+          continue;
+        }
+        if (!settings.verify_placements) {
+          search = attempt;
+          best = attempt.best;
+          have_candidate = true;
+          break;
+        }
+        const VerifiedChoice choice =
+            ChooseVerifiedPlacement(context, planner_stack, attempt, settings.verification);
+        s.verification_checked += choice.checked;
+        s.verification_rejected += choice.rejected;
+        if (!have_candidate || choice.verified) {  // the first found is the fallback
+          search = attempt;
+          best = choice.chosen;
+          have_candidate = true;
+          s.verified = choice.verified;
+        }
+        if (choice.verified) break;
+      }
       s.times.pose_search = Seconds(step_started);
       s.candidates = search.summary;
-      if (!search.found) {
+      if (!have_candidate) {
         s.failure = available.empty() ? "no stone detected on the table" : "no feasible pose";
-        s.times.other = Seconds(step_started) - s.times.pose_search;
+        s.times.other = 0.0;
         record.steps.push_back(s);
         record.outcome = "no feasible pose at step " + std::to_string(step);
         break;
       }
-      const planning::CandidateOutcome& best = search.best;
       const int chosen = best.stone_index;
       s.planned = true;
       s.stone_id = stones[static_cast<size_t>(chosen)]->id;
@@ -137,14 +171,14 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
         stack_pose_before.push_back(reality.TrueMeshPose(b.pool_index));
       }
       const auto manipulation_started = Clock::now();
-      planning::CandidateRandom placement_random(
-          StreamSeed(seed, run, kPlacementStream, step));
+      planning::CandidateRandom placement_random(StreamSeed(seed, run, kPlacementStream, step));
       s.execution = reality.Place(chosen, best.mesh_pose, settings.placement, placement_random);
       s.robot_time = s.execution.robot_time;
 
       // Judge: settled, then held for hold_time; the tower must stand.
       std::vector<Eigen::Vector3d> com_settled;
-      for (const BelievedStackStone& b : stack) com_settled.push_back(reality.TrueCenterOfMass(b.pool_index));
+      for (const BelievedStackStone& b : stack)
+        com_settled.push_back(reality.TrueCenterOfMass(b.pool_index));
       const Eigen::Vector3d placed_settled = reality.TrueCenterOfMass(chosen);
       reality.Simulate(settings.tolerance.hold_time);
       s.times.manipulation = Seconds(manipulation_started);
@@ -161,15 +195,25 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
         const int index = stack[k].pool_index;
         s.stack_displacement = std::max(
             s.stack_displacement, (reality.TrueCenterOfMass(index) - stack_com_before[k]).norm());
-        s.stack_rotation = std::max(
-            s.stack_rotation, RotationDifference(reality.TrueMeshPose(index), stack_pose_before[k]));
+        s.stack_rotation =
+            std::max(s.stack_rotation,
+                     RotationDifference(reality.TrueMeshPose(index), stack_pose_before[k]));
         s.creep = std::max(s.creep, (reality.TrueCenterOfMass(index) - com_settled[k]).norm());
       }
       const std::vector<int> touching = reality.Touching(chosen);
       const bool on_table =
           std::find(touching.begin(), touching.end(), physics::kGround) != touching.end();
+      bool touches_off_stack = false;
+      for (int other : touching) {
+        if (other < 0 || other == chosen) continue;
+        bool in_stack = false;
+        for (const BelievedStackStone& b : stack) in_stack = in_stack || b.pool_index == other;
+        touches_off_stack = touches_off_stack || !in_stack;
+      }
       char why[160] = "";
-      if (step > 0 && on_table) {
+      if (touches_off_stack) {
+        std::snprintf(why, sizeof why, "the stone rests against a stone off the stack");
+      } else if (step > 0 && on_table) {
         std::snprintf(why, sizeof why, "the stone fell to the table");
       } else if (s.stack_displacement > tol.stack_displacement ||
                  s.stack_rotation > tol.stack_rotation) {
@@ -180,8 +224,8 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
         std::snprintf(why, sizeof why, "the stone slid %.1f mm / turned %.1f deg from its target",
                       s.placed_displacement * 1e3, s.placed_rotation * 180.0 / M_PI);
       } else if (s.creep > tol.creep_displacement) {
-        std::snprintf(why, sizeof why, "the tower still moves (%.1f mm in %.1f s)",
-                      s.creep * 1e3, tol.hold_time);
+        std::snprintf(why, sizeof why, "the tower still moves (%.1f mm in %.1f s)", s.creep * 1e3,
+                      tol.hold_time);
       }
       s.failure = why;
       s.success = s.failure.empty();

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "engine/execution/measurement.h"
+#include "engine/execution/placement_check.h"
 #include "engine/execution/reality_world.h"
 #include "engine/planning/parameters.h"
 #include "engine/planning/plan.h"
@@ -47,6 +48,14 @@ struct TwinSettings {
   PlacementSettings placement;
   RealityOptions reality;  ///< its seed is replaced per run (see RunTwin)
   SuccessTolerance tolerance;
+  /// Check the planner's candidates in its own model before executing one
+  /// (placement_check.h); off, the cheapest is executed as in the paper.
+  bool verify_placements = true;
+  VerificationTolerance verification;
+  /// When no candidate of a search stands in the model, search again with a
+  /// fresh random stream (new initial orientations) up to this many more
+  /// times before executing the cheapest unverified one.
+  int replan_rounds = 3;
   int threads = 0;  ///< pose-search threads, 0: all cores
 };
 
@@ -68,7 +77,11 @@ struct StepRecord {
   planning::CostBreakdown cost;
   planning::CandidateSummary candidates;
   int restart = 0;
-  int available = 0;  ///< stones the planner could choose from
+  int available = 0;              ///< stones the planner could choose from
+  bool verified = false;          ///< the chosen pose stood in the planner's model
+  int verification_checked = 0;   ///< candidates checked
+  int verification_rejected = 0;  ///< of them, unstable in the planner's model
+  int search_rounds = 0;          ///< searches run (1 + replanning rounds used)
   Eigen::Isometry3d target = Eigen::Isometry3d::Identity();  ///< planned mesh pose
   PlacementExecution execution;
   Eigen::Isometry3d true_pose = Eigen::Isometry3d::Identity();      ///< after settling and hold
@@ -77,7 +90,7 @@ struct StepRecord {
   double measurement_position_error = 0.0;  ///< m, measured vs true, placed stone
   double measurement_rotation_error = 0.0;  ///< rad
   bool success = false;
-  std::string failure;  ///< why it failed, empty on success
+  std::string failure;               ///< why it failed, empty on success
   double placed_displacement = 0.0;  ///< m, CoM from the planned CoM
   double placed_rotation = 0.0;      ///< rad, from the planned orientation
   double stack_displacement = 0.0;   ///< m, largest of the stones below
@@ -146,13 +159,13 @@ struct TwinSummary {
   int runs = 0;
   int complete = 0;  ///< runs that stacked all requested stones
   double mean_stacked = 0.0;
-  std::vector<int> stacked_histogram;  ///< [k]: runs that stacked k stones
+  std::vector<int> stacked_histogram;   ///< [k]: runs that stacked k stones
   double mean_cost_success = 0.0;       ///< over every successful placement
   double mean_cost_last_success = 0.0;  ///< over each run's last successful placement
   double mean_cost_failure = 0.0;       ///< over the failed placements
   int successes = 0, failures = 0, no_pose = 0, errors = 0;
-  PhaseTimes mean_step_times;  ///< per placement step (steps with a placement)
-  PhaseTimes sd_step_times;    ///< standard deviation of each phase
+  PhaseTimes mean_step_times;    ///< per placement step (steps with a placement)
+  PhaseTimes sd_step_times;      ///< standard deviation of each phase
   double mean_robot_time = 0.0;  ///< s of simulated robot time per step
 };
 TwinSummary Summarize(const std::vector<RunRecord>& runs, int requested);

@@ -55,30 +55,34 @@ json StepToJson(const StepRecord& s) {
     return step;
   }
   const PlacementExecution& e = s.execution;
-  step.update(json{
-      {"stone", s.stone_id},
-      {"restart", s.restart},
-      {"cost", CostToJson(s.cost)},
-      {"success", s.success},
-      {"failure", s.failure},
-      {"target_pose", planning::PoseToJson(s.target)},
-      {"commanded_pose", planning::PoseToJson(e.commanded)},
-      {"released_pose", planning::PoseToJson(e.released)},
-      {"true_pose", planning::PoseToJson(s.true_pose)},
-      {"measured_pose", planning::PoseToJson(s.measured_pose)},
-      {"measured_found", s.measured_found},
-      {"measurement_error", {{"position_m", s.measurement_position_error},
-                             {"rotation_deg", s.measurement_rotation_error * kDeg}}},
-      {"impact_detected", e.impact_detected},
-      {"peak_contact_force_n", e.peak_contact_force},
-      {"released_above_commanded_m", e.stopped_above_commanded},
-      {"placed_displacement_m", s.placed_displacement},
-      {"placed_rotation_deg", s.placed_rotation * kDeg},
-      {"stack_displacement_m", s.stack_displacement},
-      {"stack_rotation_deg", s.stack_rotation * kDeg},
-      {"creep_m", s.creep},
-      {"robot_time_s", s.robot_time},
-      {"physics_steps", e.physics_steps}});
+  step.update(json{{"stone", s.stone_id},
+                   {"restart", s.restart},
+                   {"verified", s.verified},
+                   {"verification_checked", s.verification_checked},
+                   {"verification_rejected", s.verification_rejected},
+                   {"search_rounds", s.search_rounds},
+                   {"cost", CostToJson(s.cost)},
+                   {"success", s.success},
+                   {"failure", s.failure},
+                   {"target_pose", planning::PoseToJson(s.target)},
+                   {"commanded_pose", planning::PoseToJson(e.commanded)},
+                   {"released_pose", planning::PoseToJson(e.released)},
+                   {"true_pose", planning::PoseToJson(s.true_pose)},
+                   {"measured_pose", planning::PoseToJson(s.measured_pose)},
+                   {"measured_found", s.measured_found},
+                   {"measurement_error",
+                    {{"position_m", s.measurement_position_error},
+                     {"rotation_deg", s.measurement_rotation_error * kDeg}}},
+                   {"impact_detected", e.impact_detected},
+                   {"peak_contact_force_n", e.peak_contact_force},
+                   {"released_above_commanded_m", e.stopped_above_commanded},
+                   {"placed_displacement_m", s.placed_displacement},
+                   {"placed_rotation_deg", s.placed_rotation * kDeg},
+                   {"stack_displacement_m", s.stack_displacement},
+                   {"stack_rotation_deg", s.stack_rotation * kDeg},
+                   {"creep_m", s.creep},
+                   {"robot_time_s", s.robot_time},
+                   {"physics_steps", e.physics_steps}});
   return step;
 }
 
@@ -125,39 +129,50 @@ json SummaryToJson(const TwinSummary& s) {
               {"mean_step_times", PhaseTimesToJson(s.mean_step_times)},
               {"sd_step_times", PhaseTimesToJson(s.sd_step_times)},
               {"mean_robot_time_s", s.mean_robot_time},
-              {"paper", {{"complete", 2}, {"runs", 11}, {"mean_stacked", 2.9},
-                         {"mean_cost_success", 0.74}, {"mean_cost_failure", 1.80}}}};
+              {"paper",
+               {{"complete", 2},
+                {"runs", 11},
+                {"mean_stacked", 2.9},
+                {"mean_cost_success", 0.74},
+                {"mean_cost_failure", 1.80}}}};
 }
 
 json SettingsToJson(const TwinSettings& t) {
   const PlacementSettings& p = t.placement;
   const SuccessTolerance& s = t.tolerance;
   const RealityOptions& r = t.reality;
-  return json{
-      {"count", t.count},
-      {"threads", t.threads},
-      {"planner", planning::ParametersToJson(t.planner)},
-      {"placement",
-       {{"error", FormatPoseNoise(p.error)},
-        {"position_sigma_m", p.error.position_sigma},
-        {"rotation_sigma_deg", p.error.rotation_sigma * kDeg},
-        {"release_height_m", p.release_height},
-        {"approach_height_m", p.approach_height},
-        {"descent_step_m", p.descent_step},
-        {"impact_force_n", p.impact_force},
-        {"settle_time_s", p.settle_time}}},
-      {"reality",
-       {{"site", {r.site.x(), r.site.y()}},
-        {"table_centre", {r.table_centre.x(), r.table_centre.y()}},
-        {"friction_spread", r.mismatch.friction_spread},
-        {"mass_spread", r.mismatch.mass_spread}}},
-      {"success_tolerance",
-       {{"placed_displacement_m", s.placed_displacement},
-        {"placed_rotation_deg", s.placed_rotation * kDeg},
-        {"stack_displacement_m", s.stack_displacement},
-        {"stack_rotation_deg", s.stack_rotation * kDeg},
-        {"hold_time_s", s.hold_time},
-        {"creep_displacement_m", s.creep_displacement}}}};
+  return json{{"count", t.count},
+              {"threads", t.threads},
+              {"verify_placements", t.verify_placements},
+              {"verification",
+               {{"displacement_m", t.verification.displacement},
+                {"rotation_deg", t.verification.rotation * kDeg},
+                {"stack_displacement_m", t.verification.stack_displacement},
+                {"max_candidates", t.verification.max_candidates}}},
+              {"replan_rounds", t.replan_rounds},
+              {"planner", planning::ParametersToJson(t.planner)},
+              {"placement",
+               {{"error", FormatPoseNoise(p.error)},
+                {"position_sigma_m", p.error.position_sigma},
+                {"rotation_sigma_deg", p.error.rotation_sigma * kDeg},
+                {"release_height_m", p.release_height},
+                {"approach_height_m", p.approach_height},
+                {"descent_step_m", p.descent_step},
+                {"impact_force_n", p.impact_force},
+                {"settle_time_s", p.settle_time}}},
+              {"reality",
+               {{"site", {r.site.x(), r.site.y()}},
+                {"slot_columns", r.slot_columns},
+                {"site_clearance_m", r.site_clearance},
+                {"friction_spread", r.mismatch.friction_spread},
+                {"mass_spread", r.mismatch.mass_spread}}},
+              {"success_tolerance",
+               {{"placed_displacement_m", s.placed_displacement},
+                {"placed_rotation_deg", s.placed_rotation * kDeg},
+                {"stack_displacement_m", s.stack_displacement},
+                {"stack_rotation_deg", s.stack_rotation * kDeg},
+                {"hold_time_s", s.hold_time},
+                {"creep_displacement_m", s.creep_displacement}}}};
 }
 
 std::string FormatRunTable(const std::vector<RunRecord>& runs, int requested) {
@@ -191,8 +206,8 @@ std::string FormatSummary(const TwinSummary& s, int requested) {
       << Printf(", every success %.2f", s.mean_cost_success)
       << (s.failures > 0 ? Printf(", failures %.2f", s.mean_cost_failure) : ", failures -")
       << "   (paper: 0.74 vs 1.80)\n";
-  out << "placements: " << s.successes << " succeeded, " << s.failures << " failed; "
-      << s.no_pose << " steps found no feasible pose; " << s.errors << " runs ended in errors\n";
+  out << "placements: " << s.successes << " succeeded, " << s.failures << " failed; " << s.no_pose
+      << " steps found no feasible pose; " << s.errors << " runs ended in errors\n";
   return out.str();
 }
 
@@ -237,7 +252,8 @@ planning::Plan TowerPlan(const RunRecord& run, const std::vector<const stones::S
         p.settled_pose = run.final_true_poses[i];
       }
     }
-    p.status = s.success ? planning::PlacementStatus::kExecuted : planning::PlacementStatus::kFailed;
+    p.status =
+        s.success ? planning::PlacementStatus::kExecuted : planning::PlacementStatus::kFailed;
     p.supported_by = below;
     p.restart = s.restart;
     p.cost = s.cost;

@@ -50,10 +50,10 @@ TEST(PoseNoise, ParsesUnitsAndFormatsBack) {
   EXPECT_DOUBLE_EQ(ParsePoseNoise("pos=0.5cm").position_sigma, 0.005);
   EXPECT_DOUBLE_EQ(ParsePoseNoise("rot=0.1rad").rotation_sigma, 0.1);
   EXPECT_TRUE(ParsePoseNoise("none").IsZero());
-  EXPECT_THROW(ParsePoseNoise("pos=2"), InputError);         // no unit
-  EXPECT_THROW(ParsePoseNoise("pos=-2mm"), InputError);      // negative
-  EXPECT_THROW(ParsePoseNoise("angle=1deg"), InputError);    // unknown key
-  EXPECT_THROW(ParsePoseNoise("pos=abc mm"), InputError);    // not a number
+  EXPECT_THROW(ParsePoseNoise("pos=2"), InputError);       // no unit
+  EXPECT_THROW(ParsePoseNoise("pos=-2mm"), InputError);    // negative
+  EXPECT_THROW(ParsePoseNoise("angle=1deg"), InputError);  // unknown key
+  EXPECT_THROW(ParsePoseNoise("pos=abc mm"), InputError);  // not a number
 }
 
 TEST(PoseNoise, PerturbationHasTheRequestedSpreadAndIsSeeded) {
@@ -221,10 +221,11 @@ TEST(TwinLoop, PlannerUsesTheMeasuredPoseNotTheTruePose) {
   ASSERT_TRUE(clean.steps[0].success);
   const std::string first_id = clean.steps[0].stone_id;
 
-  const Eigen::Vector3d offset(0.012, -0.006, 0.008);
+  // Horizontal: the measured base still lies on the (flat) table, so the
+  // planner's whole problem is the clean one translated.
+  const Eigen::Vector3d offset(0.012, -0.006, 0.0);
   std::map<int, planning::StackState> offset_inputs;
-  OffsetMeasurement biased(std::make_unique<TruthMeasurement>(PoseNoise{}),
-                           {{first_id, offset}});
+  OffsetMeasurement biased(std::make_unique<TruthMeasurement>(PoseNoise{}), {{first_id, offset}});
   const RunRecord shifted =
       RunTwin(slabs.all(), settings, biased, 0, 21, record_inputs(offset_inputs));
   ASSERT_GE(shifted.steps.size(), 2u);

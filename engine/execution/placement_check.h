@@ -1,0 +1,46 @@
+#pragma once
+
+// Verified next-best placement: the planner's candidates, cheapest first,
+// each checked in the planner's own model of the measured stack before the
+// robot is sent — the stack with the candidate settled under gravity must
+// keep the candidate where it was planned and stand (the planner's
+// stability verdict). The paper executed the cheapest pose unchecked; its
+// failures were poses whose cost looked fine but that did not stand.
+//
+// Built on planning's public API (SettleStack, EvaluateStability) and given
+// the measured stack only, like the search itself.
+
+#include <vector>
+
+#include "engine/planning/pose_search.h"
+
+namespace cairn::execution {
+
+/// How far the planner's own settling may move a candidate before it is
+/// judged unstable (the model's version of the twin's success tolerance).
+struct VerificationTolerance {
+  double displacement = 0.005;            ///< m, CoM of the candidate after settling
+  double rotation = 0.05235987755982988;  ///< rad (3°)
+  double stack_displacement = 0.003;      ///< m, each stone below
+  int max_candidates = 60;                ///< candidates checked before giving up (cheapest first)
+};
+
+/// The choice among a search's candidates.
+struct VerifiedChoice {
+  bool found = false;     ///< some valid candidate exists
+  bool verified = false;  ///< the chosen one passed the check (else: the cheapest, unverified)
+  planning::CandidateOutcome chosen;
+  int checked = 0;   ///< candidates checked
+  int rejected = 0;  ///< of them, judged unstable
+};
+
+/// The cheapest valid candidate of `search` that stands in the planner's
+/// model on `stack`; when none of the first max_candidates does, the
+/// cheapest one, unverified. Deterministic (candidates in cost order, ties
+/// by index).
+VerifiedChoice ChooseVerifiedPlacement(const planning::PlanningContext& context,
+                                       const planning::StackState& stack,
+                                       const planning::PlacementSearchResult& search,
+                                       const VerificationTolerance& tolerance);
+
+}  // namespace cairn::execution
