@@ -220,5 +220,26 @@ TEST(AppState, ABadProjectFileLeavesTheCurrentWorkUntouched) {
               before[0].settled_pose.translation().x() - 0.02, 1e-12);
 }
 
+TEST(AppState, ImportedFilesJoinTheLibraryAndBadOnesAreRefusedWithAReason) {
+  AppState state(StateFolder());
+  ASSERT_TRUE(state.LoadLibrary(testing::TestLibraryFolder()));
+  const size_t before = state.stones().size();
+  const fs::path folder = fs::path(CAIRN_BINARY_DIR) / "test-output" / "studio" / "import";
+  fs::create_directories(folder);
+  // A copy of a library stone under a new name imports; a non-mesh is refused.
+  fs::copy_file(testing::TestLibraryFolder() / "limestone_000.obj", folder / "extra_stone.obj",
+                fs::copy_options::overwrite_existing);
+  WriteFileAtomically(folder / "broken.obj", "this is not a mesh\n");
+  EXPECT_EQ(state.ImportFiles({folder / "extra_stone.obj", folder / "broken.obj"}, "m"), 1);
+  EXPECT_EQ(state.stones().size(), before + 2);
+  const stones::Stone* extra = state.FindStone("extra_stone");
+  ASSERT_NE(extra, nullptr);
+  EXPECT_GT(extra->mass.mass, 0.0);
+  EXPECT_EQ(state.FindStone("broken")->status, stones::StoneStatus::kRefused);
+  // The same id again is refused, the library unchanged.
+  EXPECT_EQ(state.ImportFiles({folder / "extra_stone.obj"}, "m"), 0);
+  EXPECT_EQ(state.stones().size(), before + 2);
+}
+
 }  // namespace
 }  // namespace cairn::studio

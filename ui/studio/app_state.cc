@@ -232,6 +232,45 @@ bool AppState::LoadLibrary(const fs::path& folder, const std::string& unit) {
   }
 }
 
+int AppState::ImportFiles(const std::vector<fs::path>& files, const std::string& unit) {
+  if (files.empty()) return 0;
+  try {
+    stones::ImportOptions options;
+    options.unit = unit;
+    stones::ValidateImportOptions(options);
+    std::vector<stones::Stone> all = library_ ? library_->stones() : std::vector<stones::Stone>{};
+    int added = 0;
+    for (const fs::path& file : files) {
+      stones::Stone stone = stones::ImportStone(file, options);
+      const bool taken = std::any_of(all.begin(), all.end(),
+                                     [&](const stones::Stone& s) { return s.id == stone.id; });
+      if (taken) {
+        Error("Import " + file.string() + ": a stone '" + stone.id + "' is already in the library");
+        continue;
+      }
+      if (stone.status == stones::StoneStatus::kRefused) {
+        Warn("Import: " + stone.refusal);
+      } else {
+        ++added;
+      }
+      all.push_back(std::move(stone));
+    }
+    const fs::path root = library_ ? library_->root() : fs::path();
+    library_ =
+        std::make_shared<stones::StoneLibrary>(stones::StoneLibrary::FromStones(std::move(all)));
+    RebuildEffectiveStones();
+    Info("Imported " + std::to_string(added) + " of " + std::to_string(files.size()) +
+         " file(s) into the library, in memory only: to keep them with the project, add them to "
+         "the library folder (cairn stones import)" +
+         (root.empty() ? std::string() : " " + root.string()));
+    DesignChanged();
+    return added;
+  } catch (const std::exception& error) {
+    Error(std::string("Import failed: ") + error.what());
+    return 0;
+  }
+}
+
 bool AppState::Save(const fs::path& path) {
   const fs::path target = path.empty() ? project_path_ : path;
   if (target.empty()) {

@@ -128,6 +128,12 @@ class AppState {
   /// stones the new library lacks are kept but cannot be simulated (logged).
   /// Returns whether it loaded.
   bool LoadLibrary(const std::filesystem::path& folder, const std::string& unit = "cm");
+  /// Imports mesh files (declared unit `unit`) and adds them to the loaded
+  /// library, in memory: the project records only the library folder, so the
+  /// log says to save them into a library (cairn stones import) to keep them.
+  /// Unreadable files become refused stones (with the reason); an id already
+  /// in the library is refused with a message. Returns how many were added.
+  int ImportFiles(const std::vector<std::filesystem::path>& files, const std::string& unit = "cm");
   const stones::StoneLibrary* library() const { return library_.get(); }
   /// The stones as the planner and the preview use them: the library's, with
   /// the project's density and friction overrides applied.

@@ -426,6 +426,25 @@ void StudioUi::DrawLibrary() {
   ImGui::SameLine();
   if (Button("Load library") || enter) state_.LoadLibrary(library_path_);
 
+  ImGui::SetNextItemWidth(-90);
+  TextField("##import files", import_files_, sizeof(import_files_));
+  Tooltip("mesh files to add to the library, separated by ';' (in cm)");
+  ImGui::SameLine();
+  if (Button("Import files", import_files_[0] != 0,
+             "type one or more mesh file paths, separated by ';'")) {
+    std::vector<fs::path> files;
+    std::string list = import_files_;
+    for (size_t start = 0; start <= list.size();) {
+      size_t end = list.find(';', start);
+      if (end == std::string::npos) end = list.size();
+      std::string item = list.substr(start, end - start);
+      item.erase(0, item.find_first_not_of(' '));
+      item.erase(item.find_last_not_of(' ') + 1);
+      if (!item.empty()) files.emplace_back(item);
+      start = end + 1;
+    }
+    if (state_.ImportFiles(files) > 0) import_files_[0] = 0;
+  }
   if (!state_.library()) {
     ImGui::TextWrapped("No library loaded. Type a folder above and press Load library.");
     ImGui::End();

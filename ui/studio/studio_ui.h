@@ -114,6 +114,7 @@ class StudioUi {
   char project_path_[512] = "tower.cairn";
   char export_path_[512] = "tower.obj";
   char filter_[64] = "";
+  char import_files_[1024] = "";
   int sort_column_ = 0;
   bool log_scroll_to_bottom_ = false;
   size_t log_size_seen_ = 0;
