@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -189,13 +190,22 @@ void RunBench(const BenchArgs& args) {
   // Two warm-up frames: mesh upload, shadow map and target allocation.
   for (int i = 0; i < 2; ++i)
     RenderImage(*backend, renderer, scene, camera, width, height, options);
-  std::vector<double> frame_ms, readback_ms;
+  // Process CPU time counts llvmpipe's rasteriser threads too: on a shared
+  // machine it says what a frame costs when the wall clock cannot.
+  auto cpu_ms = [] {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return t.tv_sec * 1e3 + t.tv_nsec / 1e6;
+  };
+  std::vector<double> frame_ms, readback_ms, frame_cpu_ms;
   for (int i = 0; i < args.frames; ++i) {
     const Viewport viewport = backend->BeginFrame(width, height);
+    const double c0 = cpu_ms();
     const auto t0 = Clock::now();
     renderer.Render(scene, camera, viewport, options);
     glFinish();
     const auto t1 = Clock::now();
+    frame_cpu_ms.push_back(cpu_ms() - c0);
     const Image image = backend->ReadFrame();
     const auto t2 = Clock::now();
     frame_ms.push_back(ms(t0, t1));
@@ -213,6 +223,7 @@ void RunBench(const BenchArgs& args) {
       "frame (render + glFinish): median %.2f ms, min %.2f ms, max %.2f ms over %d frames\n",
       median(frame_ms), *std::min_element(frame_ms.begin(), frame_ms.end()),
       *std::max_element(frame_ms.begin(), frame_ms.end()), args.frames);
+  std::printf("frame CPU time (all threads): median %.2f ms\n", median(frame_cpu_ms));
   std::printf("read back to memory: median %.2f ms\n", median(readback_ms));
 }
 

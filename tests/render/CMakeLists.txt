@@ -59,3 +59,14 @@ set_tests_properties(cli.render_without_egl PROPERTIES
 add_test(NAME cli.render_bench COMMAND ${RUN_CAIRN} bench render --frames 3 --stones 4 --size 320x180)
 set_tests_properties(cli.render_bench PROPERTIES
   PASS_REGULAR_EXPRESSION "frame \\(render \\+ glFinish\\): median [0-9.]+ ms.*exit=0" LABELS render)
+
+# The GLFW window backend, under a virtual X server where one is installed.
+find_program(XVFB_RUN xvfb-run)
+if(XVFB_RUN)
+  add_test(NAME cli.render_window_backend COMMAND ${XVFB_RUN} -a ${RUN_CAIRN}
+           render ${RENDER_CLI_DIR}/plan.json -o ${RENDER_CLI_DIR}/window.png --backend window
+           --size 320x200)
+  set_tests_properties(cli.render_window_backend PROPERTIES
+    PASS_REGULAR_EXPRESSION "wrote .*window.png \\(320x200, 4 stones.*exit=0"
+    FIXTURES_REQUIRED render_cli LABELS render)
+endif()

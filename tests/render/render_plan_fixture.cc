@@ -38,14 +38,16 @@ int main(int argc, char** argv) {
     std::string below = "ground";
     int step = 0;
     for (const stones::Stone& stone : library.stones()) {
-      plan.stones.push_back({stone.id, stone.mesh_file, stone.unit_scale, stone.mass.mass, stone.friction});
+      plan.stones.push_back(
+          {stone.id, stone.mesh_file, stone.unit_scale, stone.mass.mass, stone.friction});
       const Eigen::Isometry3d yaw(Eigen::AngleAxisd(0.7 * step, Eigen::Vector3d::UnitZ()));
       Eigen::AlignedBox3d box;
       for (const Eigen::Vector3d& v : stone.mesh.vertices) box.extend(yaw * v);
       planning::Placement placement;
       placement.step = step;
       placement.stone_id = stone.id;
-      placement.pose = Eigen::Translation3d(0.004 * step, -0.003 * step, base - box.min().z()) * yaw;
+      placement.pose =
+          Eigen::Translation3d(0.004 * step, -0.003 * step, base - box.min().z()) * yaw;
       placement.supported_by = below;
       std::vector<Eigen::Vector3d> contacts;
       for (const Eigen::Vector3d& v : stone.mesh.vertices) {

@@ -575,7 +575,7 @@ void Renderer::Impl::Render(const Scene& scene, const Camera& camera, const View
     const double texel_world = std::max(hi.x() - lo.x(), hi.y() - lo.y()) / shadow_size;
     const double softness = std::clamp(radius * 0.03, 0.0015, 0.05);  // penumbra, m
     shadow_radius_texels = static_cast<float>(std::clamp(softness / texel_world, 1.0, 10.0));
-    normal_offset = static_cast<float>(texel_world * 1.5);
+    normal_offset = static_cast<float>(texel_world * 3.0);
 
     glBindFramebuffer(GL_FRAMEBUFFER, shadow_framebuffer);
     glViewport(0, 0, shadow_size, shadow_size);
@@ -585,7 +585,7 @@ void Renderer::Impl::Render(const Scene& scene, const Camera& camera, const View
     glDepthFunc(GL_LEQUAL);
     glDepthMask(GL_TRUE);
     glEnable(GL_POLYGON_OFFSET_FILL);
-    glPolygonOffset(1.5f, 3.0f);
+    glPolygonOffset(2.0f, 4.0f);
     shadow.Use();
     shadow.Set("u_light_view_proj", light_view_proj);
     for (const SceneMesh& item : scene.meshes) {

@@ -25,7 +25,7 @@ struct RenderOptions {
   int shadow_map_size = 2048;
   double grid_spacing = 0.0;  ///< minor grid step, m; 0 picks a round step from the scene size
   /// Opacity of the parts of overlays hidden behind stones (x-ray), 0..1.
-  float hidden_overlay_opacity = 0.45f;
+  float hidden_overlay_opacity = 0.35f;
   float exposure = 1.0f;
   /// Sky gradient behind the scene, linear RGB.
   Eigen::Vector3f background_top{0.47f, 0.55f, 0.66f};
