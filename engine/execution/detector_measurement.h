@@ -8,10 +8,13 @@
 // libcairn_perception (which depends on it). Include this only from targets
 // that link cairn_perception (the `cairn` tool, perception-linked tests).
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/execution/measurement.h"
@@ -25,18 +28,23 @@ namespace cairn::execution {
 
 struct DetectorMeasurementOptions {
   perception::DetectorOptions detector;
-  /// Intrinsics and depth noise of the camera (its pose is `camera_pose`).
+  /// Intrinsics and depth noise of the camera (its poses below).
   perception::SyntheticSceneOptions camera;
-  /// A fixed camera over the workspace, optical frame in the world: behind
-  /// the stacking site, seeing the site and the table stones.
-  Eigen::Isometry3d camera_pose =
-      perception::LookAt({0.0, -0.42, 0.78}, {0.0, 0.17, 0.08}, Eigen::Vector3d::UnitZ());
+  /// The arm-mounted camera's viewpoints (T_RT · T_TC of Eq. 1 for each,
+  /// optical frame in the world): one over the stacking site, and one over
+  /// each column of table slots (aimed at its middle from this far behind and
+  /// above it, m). Each view is detected on its own; a stone seen in several
+  /// keeps the detection with the best fitness.
+  Eigen::Isometry3d site_view =
+      perception::LookAt({0.0, -0.40, 0.62}, {0.0, 0.0, 0.06}, Eigen::Vector3d::UnitZ());
+  double table_view_back = 0.35;
+  double table_view_height = 0.70;
 };
 
 class DetectorMeasurement : public SceneMeasurement {
  public:
   /// Adds every stone of `models` (its full mesh) as a detector model and
-  /// prepares their descriptors once; they must outlive nothing (copied in).
+  /// prepares their descriptors once (the meshes are copied in).
   /// @throws std::invalid_argument for an empty list or a stone without mesh.
   DetectorMeasurement(const std::vector<const stones::Stone*>& models,
                       const DetectorMeasurementOptions& options = {})
@@ -66,11 +74,24 @@ class DetectorMeasurement : public SceneMeasurement {
       stones.push_back(&reality.stone(i));
       true_poses.push_back(reality.TrueMeshPose(i));
     }
-    perception::SyntheticSceneOptions camera = options_.camera;
-    camera.seed = seed;
-    const perception::SyntheticScene image =
-        perception::RenderScene(stones, true_poses, options_.camera_pose, camera);
-    const perception::DetectionResult result = detector_.Detect(image.cloud);
+    // One table view per column of slots (the stones lie in a grid beyond the site).
+    std::vector<Eigen::Isometry3d> views{options_.site_view};
+    std::vector<std::pair<double, std::vector<double>>> columns;  // x → slot ys
+    for (int i = 0; i < reality.stone_count(); ++i) {
+      const Eigen::Vector2d slot = reality.TableSlot(i);
+      auto column = std::find_if(columns.begin(), columns.end(), [&](const auto& c) {
+        return std::abs(c.first - slot.x()) < 0.02;
+      });
+      if (column == columns.end()) column = columns.insert(columns.end(), {slot.x(), {}});
+      column->second.push_back(slot.y());
+    }
+    for (const auto& [x, ys] : columns) {
+      const double y =
+          0.5 * (*std::min_element(ys.begin(), ys.end()) + *std::max_element(ys.begin(), ys.end()));
+      views.push_back(
+          perception::LookAt({x, y - options_.table_view_back, options_.table_view_height},
+                             {x, y, 0.0}, Eigen::Vector3d::UnitZ()));
+    }
 
     MeasuredScene scene;
     for (int i = 0; i < reality.stone_count(); ++i) {
@@ -78,15 +99,25 @@ class DetectorMeasurement : public SceneMeasurement {
       stone.index = i;
       stone.id = stones[static_cast<size_t>(i)]->id;
       stone.mesh_pose = priors[static_cast<size_t>(i)];
-      for (const perception::Detection& d : result.detections) {
-        if (d.stone_id != stone.id) continue;
-        stone.found = true;
-        stone.mesh_pose = options_.camera_pose * d.pose;  // T_WC · T_CO (Eq. 1, fixed camera)
-        stone.score = d.fitness;
-      }
-      if (!stone.found) ++scene.missed;
       scene.stones.push_back(stone);
     }
+    int view_index = 0;
+    for (const Eigen::Isometry3d& view : views) {
+      perception::SyntheticSceneOptions camera = options_.camera;
+      camera.seed = seed * 2 + static_cast<std::uint64_t>(view_index++);
+      const perception::SyntheticScene image =
+          perception::RenderScene(stones, true_poses, view, camera);
+      const perception::DetectionResult result = detector_.Detect(image.cloud);
+      for (const perception::Detection& d : result.detections) {
+        for (MeasuredStone& stone : scene.stones) {
+          if (d.stone_id != stone.id || (stone.found && stone.score >= d.fitness)) continue;
+          stone.found = true;
+          stone.mesh_pose = view * d.pose;  // T_WC · T_CO (Eq. 1)
+          stone.score = d.fitness;
+        }
+      }
+    }
+    for (const MeasuredStone& stone : scene.stones) scene.missed += stone.found ? 0 : 1;
     scene.time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     return scene;
