@@ -95,5 +95,26 @@ TEST(StudioHeadless, AFailingScriptCommandExitsNonZeroWithItsLine) {
   EXPECT_NE(log.find("No such button"), std::string::npos) << log;
 }
 
+TEST(StudioHeadless, OpeningOverUnsavedChangesAsksAndABadFileKeepsTheWork) {
+  const fs::path out = fs::path(CAIRN_BINARY_DIR) / "test-output" / "studio" / "headless-open";
+  fs::remove_all(out);
+  fs::create_directories(out);
+  // "Open" on a dirty design asks first; discarding and opening a file that
+  // does not exist fails with a message and leaves the one placement in place.
+  WriteFileAtomically(out / "open.txt", "load_library \"" + testing::TestLibraryFolder().string() +
+                                            "\"\npress \"Add\"\npress \"Open\"\n"
+                                            "press \"Discard and open\"\nframes 1\n"
+                                            "expect_placements 1\n");
+  std::string log;
+  const int status =
+      testing::RunLogged(std::string("cd '") + out.string() + "' && '" + CAIRN_STUDIO_EXE +
+                             "' --headless --width 1280 --height 720 --script '" +
+                             (out / "open.txt").string() + "' --out '" + out.string() + "'",
+                         out, &log);
+  ASSERT_EQ(status, 0) << log;
+  const project::Project final_project = project::ReadProject(out / "final.cairn");
+  EXPECT_EQ(final_project.plan.placements.size(), 1u);
+}
+
 }  // namespace
 }  // namespace cairn::studio

@@ -357,9 +357,9 @@ void StudioUi::DrawToolbar() {
                ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoScrollbar |
                    ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoResize);
   ImGui::SetNextItemWidth(220);
-  const bool enter = TextField("Project", project_path_, sizeof(project_path_));
+  TextField("Project", project_path_, sizeof(project_path_));
   ImGui::SameLine();
-  if (Button("Open") || (enter && fs::exists(project_path_))) state_.Open(project_path_);
+  bool open_requested = Button("Open");
   ImGui::SameLine();
   if (Button("Save")) state_.Save(project_path_);
   ImGui::SameLine();
@@ -368,10 +368,30 @@ void StudioUi::DrawToolbar() {
     for (const fs::path& file : state_.recent_files().entries()) {
       if (ImGui::Selectable(file.string().c_str())) {
         std::snprintf(project_path_, sizeof(project_path_), "%s", file.string().c_str());
-        state_.Open(file);
+        open_requested = true;
       }
     }
     ImGui::EndCombo();
+  }
+  // Opening replaces the design: with unsaved changes, ask first.
+  if (open_requested) {
+    if (state_.dirty()) {
+      ImGui::OpenPopup("Unsaved changes");
+    } else {
+      state_.Open(project_path_);
+    }
+  }
+  if (ImGui::BeginPopupModal("Unsaved changes", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
+    ImGui::Text("The design has unsaved changes. Open %s and discard them?", project_path_);
+    ImGui::TextDisabled("(the autosave keeps the last minute's state: %s)",
+                        state_.autosave_path().string().c_str());
+    if (Button("Discard and open")) {
+      state_.Open(project_path_);
+      ImGui::CloseCurrentPopup();
+    }
+    ImGui::SameLine();
+    if (Button("Keep working")) ImGui::CloseCurrentPopup();
+    ImGui::EndPopup();
   }
   ImGui::SameLine();
   ImGui::TextDisabled("|");
