@@ -22,7 +22,7 @@ build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
 run: build
-	$(BUILD)/bin/cairn --help
+	$(BUILD)/bin/cairn plan --library assets/stones/default --count 4 -o $(BUILD)/plan.json
 
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)

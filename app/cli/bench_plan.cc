@@ -130,7 +130,8 @@ const CommandRegistration kBenchPlan(90, [](CLI::App& root) {
       ->check(CLI::PositiveNumber);
   bench->add_option("--threads", args->threads, "Threads for the parallel runs (0: all cores)")
       ->check(CLI::NonNegativeNumber);
-  bench->add_option("--sizes", args->sizes, "Candidate stone counts to scale over");
+  bench->add_option("--sizes", args->sizes, "Candidate stone counts to scale over (e.g. 2,4,8,16)")
+      ->delimiter(',');
   bench->callback([args] { RunBench(*args); });
 });
 

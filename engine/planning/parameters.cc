@@ -27,6 +27,7 @@ const std::vector<Field>& Fields() {
       {"w_energy", "w2", &P::w_energy},
       {"w_distance", "w3", &P::w_distance},
       {"w_normal", "w4", &P::w_normal},
+      {"w_mass", nullptr, &P::w_mass},
       {"area_scale", nullptr, &P::area_scale},
       {"energy_scale", nullptr, &P::energy_scale},
       {"distance_scale", nullptr, &P::distance_scale},
@@ -91,6 +92,7 @@ PlannerParameters PlannerParameters::Paper() {
   p.initial_angle = M_PI / 4.0;
   p.friction = 0.1;
   p.stable_steps = 1;
+  p.w_mass = 0.0;
   return p;
 }
 
@@ -132,6 +134,7 @@ void PlannerParameters::Validate() const {
   require(w_energy >= 0, "w_energy", "must be >= 0");
   require(w_distance >= 0, "w_distance", "must be >= 0");
   require(w_normal >= 0, "w_normal", "must be >= 0");
+  require(w_mass >= 0, "w_mass", "must be >= 0");
   require(area_scale > 0, "area_scale", "must be > 0");
   require(energy_scale > 0, "energy_scale", "must be > 0");
   require(distance_scale > 0, "distance_scale", "must be > 0");

@@ -22,10 +22,13 @@ struct PlannerParameters {
   std::string preset = "default";  ///< name of the preset these values started from
 
   // ---- cost (Eq. 3) ----
-  double w_area = 0.179;         ///< w1, weight of the inverse support area
-  double w_energy = 0.472;       ///< w2, weight of the kinetic energy after 10 steps
-  double w_distance = 0.094;     ///< w3, weight of the distance between the CoMs
-  double w_normal = 0.255;       ///< w4, weight of the support normal's tilt from the thrust line
+  double w_area = 0.179;      ///< w1, weight of the inverse support area
+  double w_energy = 0.472;    ///< w2, weight of the kinetic energy after 10 steps
+  double w_distance = 0.094;  ///< w3, weight of the distance between the CoMs
+  double w_normal = 0.255;    ///< w4, weight of the support normal's tilt from the thrust line
+  /// Cairn's mass-order weight (0 in the paper preset): adds
+  /// w_mass * (1 - m_i / heaviest available mass) so heavy stones go low.
+  double w_mass = 0.5;
   double area_scale = 2.0e-3;    ///< m², area that gives an area term of 1
   double energy_scale = 1.0e-3;  ///< J, kinetic energy that gives an energy term of 1
   double distance_scale = 0.03;  ///< m, CoM distance that gives a distance term of 1
@@ -38,8 +41,9 @@ struct PlannerParameters {
   /// E_kin,stable, J: the stone must stay under this (stable_steps in a row,
   /// in contact) for its pose to be valid
   double stable_kinetic_energy = 1e-4;
-  double initial_angle =
-      0.7853981633974483;    ///< θ_init, rad: random tilt of the initial orientation
+  /// θ_init, rad: random tilt of the initial orientation (paper π/4; a stone
+  /// tilted 45° lands on an end and topples off a 5 cm top, so 0.3 here)
+  double initial_angle = 0.3;
   double friction = 0.6;     ///< μ stone–stone and stone–ground in the simulation
   double restitution = 0.0;  ///< stones barely bounce
   double clearance = 0.002;  ///< m, gap between the stack's top and the dropped stone's bottom

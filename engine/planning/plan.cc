@@ -68,7 +68,8 @@ json CostToJson(const CostBreakdown& c) {
                {{"area", c.area_term},
                 {"energy", c.energy_term},
                 {"distance", c.distance_term},
-                {"normal", c.normal_term}}},
+                {"normal", c.normal_term},
+                {"mass", c.mass_term}}},
               {"raw",
                {{"support_area_m2", c.support_area},
                 {"kinetic_energy_j", c.kinetic_energy},
@@ -85,6 +86,7 @@ CostBreakdown CostFromJson(const json& j, const std::string& where) {
   c.energy_term = Number(terms, "energy", tw);
   c.distance_term = Number(terms, "distance", tw);
   c.normal_term = Number(terms, "normal", tw);
+  c.mass_term = Number(terms, "mass", tw);
   const json& raw = Member(j, "raw", where);
   const std::string rw = where + ".raw";
   c.support_area = Number(raw, "support_area_m2", rw);

@@ -41,6 +41,7 @@ struct CostBreakdown {
   double energy_term = 0.0;     ///< E_kin / energy_scale
   double distance_term = 0.0;   ///< |r_PjPi| / distance_scale
   double normal_term = 0.0;     ///< tilt / angle_scale
+  double mass_term = 0.0;       ///< 1 - mass / heaviest available mass (Cairn's addition)
   double support_area = 0.0;    ///< A, m²
   double kinetic_energy = 0.0;  ///< J, whole stack after the cost steps
   double com_distance = 0.0;    ///< m, between this stone's CoM and the CoM below

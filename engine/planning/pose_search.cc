@@ -102,6 +102,27 @@ PlanningContext::PlanningContext(std::vector<const stones::Stone*> pool,
       throw InputError(std::string(error.what()));
     }
   }
+  // The "detected" orientation of each stone: how it lies at rest on flat
+  // ground, found by letting it settle there from its principal axes (the
+  // paper starts from the orientation the camera saw the stone lying in).
+  for (size_t i = 0; i < models_.size(); ++i) {
+    World world(world_options());
+    double lowest = 0.0;
+    for (const auto& b : models_[i]->body_points()) lowest = std::min(lowest, b.z());
+    Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
+    body.translation() = Eigen::Vector3d(0, 0, -lowest + 0.002);
+    const BodyId id =
+        world.AddStone(models_[i], body * models_[i]->mesh_from_body().inverse(), material());
+    int calm = 0;
+    for (int step = 0; step < 720 && calm < 24; ++step) {
+      world.Step(1);
+      calm = world.KineticEnergy(id) < 1e-6 ? calm + 1 : 0;
+    }
+    // Keep the tilt, drop the yaw the settling happened to add.
+    const Eigen::Matrix3d rest = world.Pose(id).rotation();
+    const double yaw = std::atan2(rest(1, 0), rest(0, 0));
+    resting_.push_back(Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * rest);
+  }
 }
 
 physics::WorldOptions PlanningContext::world_options() const {
@@ -240,10 +261,6 @@ struct PoseEvaluator::Impl {
         rejection = Rejection::kTouchesOther;
         break;
       }
-      if (!LoadsStayOnSupports()) {
-        rejection = Rejection::kComOutsideSupportBelow;
-        break;
-      }
       // Valid once it bears on the stone below with min_contacts points and
       // has (nearly) stopped: a stone still tipping over when its third
       // contact appears gets the chance to come to rest, or to fail.
@@ -252,7 +269,9 @@ struct PoseEvaluator::Impl {
       if (contacts_below >= p.min_contacts) {
         if (world.KineticEnergy(candidate) < p.stable_kinetic_energy) {
           if (++calm_steps >= p.stable_steps) {
-            rejection = Rejection::kNone;
+            // At rest on the immobile stack: would the stack hold it?
+            rejection =
+                LoadsStayOnSupports() ? Rejection::kNone : Rejection::kComOutsideSupportBelow;
             break;
           }
         } else {
@@ -404,12 +423,12 @@ Eigen::Isometry3d PoseEvaluator::InitialMeshPose(unsigned long long random_seed,
     yaw = 0.0;
     offset.setZero();
   }
-  // The "detected" orientation of a stone lying on the ground: its body
-  // frame (principal axes) level, the axis of largest inertia (its thinnest
-  // direction) vertical.
+  // From the "detected" orientation (how the stone lies at rest on flat
+  // ground), turned by the yaw and the random tilt.
   const Eigen::Matrix3d rotation =
       (Eigen::AngleAxisd(angle, axis) * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()))
-          .toRotationMatrix();
+          .toRotationMatrix() *
+      m.context.resting_rotation(m.stone_index);
   const Eigen::Vector3d point =
       m.base_point + m.p.placement_spread * Eigen::Vector3d(offset.x(), offset.y(), 0.0);
   const Eigen::Isometry3d body = m.DropPose(rotation, point);
@@ -468,6 +487,17 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
   } else {
     tbb::task_arena arena(concurrency);
     arena.execute([&] { tbb::parallel_for(0, count, 1, [&](int i) { task(i); }); });
+  }
+  // Cairn's mass-order term (0 in the paper preset): a stone lighter than
+  // the heaviest still available costs more, so big stones go low and light
+  // ones do not end up carrying heavy ones. Constant per stone, so it does
+  // not change the descent, only the choice between stones.
+  double heaviest = 0.0;
+  for (int index : available) heaviest = std::max(heaviest, context.stone(index).mass.mass);
+  for (CandidateOutcome& c : result.candidates) {
+    if (!c.valid || heaviest <= 0.0) continue;
+    c.cost.mass_term = 1.0 - context.stone(c.stone_index).mass.mass / heaviest;
+    c.cost.total += context.parameters().w_mass * c.cost.mass_term;
   }
   // Combine in index order: candidates sorted by cost, ties to the lower
   // index; the first that passes verification wins.
@@ -554,12 +584,32 @@ bool VerifyPlacement(const PlanningContext& context, const StackState& stack,
   long long taken = world.steps_taken();
   // 2. From the settled poses at rest (as a re-measurement gives them), the
   //    stability verdict's test: nothing moves past the limits.
-  if (stands && p.verify_duration > 0.0) {
+  //    Its first cost_steps also re-measure every stone's support polygon on
+  //    the stone below at the settled poses (what the next step checks).
+  if (stands) {
     World still(context.world_options());
     AddStack(still, context, result);
-    stands = StaysPut(still, BodyPoses(still),
-                      static_cast<int>(std::ceil(p.verify_duration / p.time_step)),
-                      p.verdict_max_displacement, p.verdict_max_rotation);
+    const std::vector<Eigen::Isometry3d> start = BodyPoses(still);
+    std::vector<std::vector<Eigen::Vector3d>> regions(result.stones.size());
+    for (int s = 0; s < p.cost_steps && stands; ++s) {
+      stands = StaysPut(still, start, 1, p.verdict_max_displacement, p.verdict_max_rotation);
+      for (size_t i = 0; i < result.stones.size(); ++i) {
+        const BodyId below = i == 0 ? physics::kGround : static_cast<BodyId>(i - 1);
+        const auto region = still.ContactRegion(static_cast<BodyId>(i), below, p.contact_band);
+        regions[i].insert(regions[i].end(), region.begin(), region.end());
+      }
+    }
+    for (size_t i = 0; i < result.stones.size(); ++i) {
+      const geometry::SupportPolygon measured =
+          geometry::ComputeSupportPolygon(regions[i], p.contact_merge_distance);
+      if (measured.area > 0.0) result.stones[i].support = measured;
+    }
+    const int remaining =
+        static_cast<int>(std::ceil(p.verify_duration / p.time_step)) - p.cost_steps;
+    if (stands && remaining > 0) {
+      stands =
+          StaysPut(still, start, remaining, p.verdict_max_displacement, p.verdict_max_rotation);
+    }
     taken += still.steps_taken();
   }
   if (settled != nullptr) *settled = result;

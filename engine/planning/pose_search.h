@@ -31,12 +31,18 @@ class PlanningContext {
   const std::shared_ptr<const physics::StoneBodyModel>& model(int index) const {
     return models_.at(static_cast<size_t>(index));
   }
+  /// Body-frame orientation in which the stone lies at rest on flat ground
+  /// (its "detected" orientation), yaw removed.
+  const Eigen::Matrix3d& resting_rotation(int index) const {
+    return resting_.at(static_cast<size_t>(index));
+  }
   physics::WorldOptions world_options() const;
   physics::Material material() const;
 
  private:
   std::vector<const stones::Stone*> pool_;
   std::vector<std::shared_ptr<const physics::StoneBodyModel>> models_;
+  std::vector<Eigen::Matrix3d> resting_;
   PlannerParameters parameters_;
 };
 

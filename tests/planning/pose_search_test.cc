@@ -82,8 +82,8 @@ TEST(PoseSearch, SphereOnBoxIsRejectedOrFarCostlierThanABox) {
 }
 
 TEST(PoseSearch, PoseWithCentreOfMassOutsideTheSupportBelowIsRefused) {
-  // A heavy cube over the edge of a light slab: the combined centre of mass
-  // of slab and cube leaves the slab's support polygon on the ground.
+  // A light slab that bears on the ground only under its left half (its
+  // measured support polygon spans x = -6..0 cm), and a heavy cube on it.
   const stones::Stone slab = testing::MakeBoxStone("slab", {0.12, 0.12, 0.02});
   const stones::Stone cube = testing::MakeBoxStone("cube", {0.1, 0.1, 0.1});
   const PlanningContext context({&slab, &cube}, PlannerParameters::Default());
@@ -91,14 +91,16 @@ TEST(PoseSearch, PoseWithCentreOfMassOutsideTheSupportBelowIsRefused) {
   stack.stones.push_back(StackStone{
       0, At(0, 0, 0.0105),
       geometry::ComputeSupportPolygon(
-          {{-0.06, -0.06, 0}, {0.06, -0.06, 0}, {0.06, 0.06, 0}, {-0.06, 0.06, 0}}, 0.002)});
+          {{-0.06, -0.06, 0}, {0.0, -0.06, 0}, {0.0, 0.06, 0}, {-0.06, 0.06, 0}}, 0.002)});
   PoseEvaluator evaluator(context, stack, 1);
-  // Cube CoM at x = 9 cm: (0.75 kg · 0 + 2.6 kg · 0.09) / 3.35 kg = 7 cm > 6 cm.
-  const CandidateOutcome outside = evaluator.Evaluate(At(0.09, 0.0, 0.075));
+  // The cube comes to rest on the slab with its CoM at x = 3 cm; slab and
+  // cube together: (0.75 kg · 0 + 2.6 kg · 0.03) / 3.35 kg = 2.3 cm > 0.
+  const CandidateOutcome outside = evaluator.Evaluate(At(0.03, 0.0, 0.075));
   EXPECT_FALSE(outside.valid);
   EXPECT_EQ(outside.rejection, Rejection::kComOutsideSupportBelow) << ToString(outside.rejection);
-  // Centred, the same cube is accepted.
-  EXPECT_TRUE(evaluator.Evaluate(At(0.0, 0.0, 0.075)).valid);
+  // At x = -3 cm the combined CoM is over the support, and it is accepted.
+  const CandidateOutcome inside = evaluator.Evaluate(At(-0.03, 0.0, 0.075));
+  EXPECT_TRUE(inside.valid) << ToString(inside.rejection);
 
   // A light box hanging over the edge of the base: its own CoM is beyond
   // what supports it, and it is refused (it tips onto the ground).

@@ -1,0 +1,94 @@
+// `cairn plan` as a user runs it: bad input gives one line and a non-zero exit.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int code = 0;
+  std::string output;
+};
+
+CliRun Cairn(const std::string& arguments) {
+  const std::string command = std::string(CAIRN_BINARY_DIR) + "/bin/cairn " + arguments + " 2>&1";
+  CliRun run;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return {-1, "popen failed"};
+  std::array<char, 4096> buffer{};
+  while (fgets(buffer.data(), buffer.size(), pipe) != nullptr) run.output += buffer.data();
+  const int status = pclose(pipe);
+  run.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return run;
+}
+
+const std::string kClean = std::string(CAIRN_SHARED_DIR) + "/stones/scanned/clean";
+
+fs::path Temp(const std::string& name) {
+  const fs::path dir = fs::path(CAIRN_BINARY_DIR) / "tests" / "planning" / "tmp";
+  fs::create_directories(dir);
+  return dir / name;
+}
+
+TEST(CairnPlan, MissingLibraryIsOneLineAndExitOne) {
+  const CliRun run =
+      Cairn("plan --library /no/such/library --count 2 -o " + Temp("never.json").string());
+  EXPECT_EQ(run.code, 1);
+  EXPECT_EQ(run.output, "cairn: library '/no/such/library': no such folder\n");
+}
+
+TEST(CairnPlan, UnknownStoneIdIsOneLineAndExitOne) {
+  const CliRun run =
+      Cairn("plan --library " + kClean + " --pool stone_000,stone_999 --count 1 -o " +
+            Temp("never.json").string());
+  EXPECT_EQ(run.code, 1);
+  EXPECT_EQ(run.output, "cairn: unknown stone id 'stone_999' in library " + kClean + "\n");
+}
+
+TEST(CairnPlan, CountLargerThanThePoolIsOneLineAndExitOne) {
+  const CliRun run =
+      Cairn("plan --library " + kClean + " --pool stone_000,stone_001 --count 3 -o " +
+            Temp("never.json").string());
+  EXPECT_EQ(run.code, 1);
+  EXPECT_EQ(run.output, "cairn: --count 3: larger than the pool of 2 stones\n");
+}
+
+TEST(CairnPlan, MalformedParameterFileIsOneLineAndExitOne) {
+  const fs::path params = Temp("malformed_params.json");
+  std::ofstream(params) << "{\"w1\": 0.2,,}";
+  const CliRun run = Cairn("plan --library " + kClean + " --pool stone_000 --count 1 --params " +
+                           params.string() + " -o " + Temp("never.json").string());
+  EXPECT_EQ(run.code, 1);
+  EXPECT_EQ(run.output.rfind("cairn: " + params.string() + ": malformed JSON (", 0), 0u)
+      << run.output;
+  EXPECT_EQ(run.output.find('\n'), run.output.size() - 1) << run.output;
+}
+
+TEST(CairnPlan, UnknownParameterIsOneLineAndExitOne) {
+  const CliRun run =
+      Cairn("plan --library " + kClean + " --pool stone_000 --count 1 --set w9=1 -o " +
+            Temp("never.json").string());
+  EXPECT_EQ(run.code, 1);
+  EXPECT_EQ(run.output, "cairn: parameter 'w9': unknown\n");
+}
+
+TEST(CairnPlan, PlansAndWritesThePlan) {
+  const fs::path out = Temp("cli_plan.json");
+  fs::remove(out);
+  const CliRun run =
+      Cairn("plan --library " + kClean + " --pool stone_012,stone_013 --count 1 -o " +
+            out.string() + " --no-timing --set restarts=2");
+  EXPECT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("Plan written to " + out.string()), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("Verdict: stands"), std::string::npos) << run.output;
+  EXPECT_TRUE(fs::exists(out));
+}
+
+}  // namespace
