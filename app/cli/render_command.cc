@@ -168,6 +168,7 @@ struct BenchArgs {
   std::string size = "1280x720";
   int samples = 4;
   std::string backend = "headless";
+  bool no_shadows = false, no_ground = false;
 };
 
 void RunBench(const BenchArgs& args) {
@@ -183,6 +184,8 @@ void RunBench(const BenchArgs& args) {
   camera.FitToPoints(scene.FramingPoints(), static_cast<double>(width) / height);
   RenderOptions options;
   options.msaa_samples = args.samples;
+  options.shadows = !args.no_shadows;
+  options.ground = !args.no_ground;
   using Clock = std::chrono::steady_clock;
   auto ms = [](Clock::time_point a, Clock::time_point b) {
     return std::chrono::duration<double, std::milli>(b - a).count();
@@ -236,6 +239,8 @@ void AddRenderBench(CLI::App& root) {
   bench->add_option("--size", args->size, "frame size WIDTHxHEIGHT")->capture_default_str();
   bench->add_option("--samples", args->samples, "multisampling")->capture_default_str();
   bench->add_option("--backend", args->backend, "auto, headless or window")->capture_default_str();
+  bench->add_flag("--no-shadows", args->no_shadows, "leave shadows out (to see their cost)");
+  bench->add_flag("--no-ground", args->no_ground, "leave the ground out (to see its cost)");
   bench->callback([args] { RunBench(*args); });
 }
 

@@ -40,6 +40,10 @@ struct GpuMesh {
   bool used = false;
 };
 
+/// The linear target. (Packed R11F_G11F_B10F measured no faster on llvmpipe
+/// and has less precision in the darks, so half floats it is.)
+constexpr GLenum kHdrFormat = GL_RGBA16F;
+
 constexpr int kMeshStride = 12;  // position, normal, smooth normal, colour
 
 void Upload(const geometry::TriangleMesh& mesh, GpuMesh* gpu) {
@@ -329,7 +333,7 @@ struct Renderer::Impl {
     glBindFramebuffer(GL_FRAMEBUFFER, hdr_framebuffer);
     glGenRenderbuffers(1, &hdr_color);
     glBindRenderbuffer(GL_RENDERBUFFER, hdr_color);
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples > 1 ? samples : 0, GL_RGBA16F, width,
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples > 1 ? samples : 0, kHdrFormat, width,
                                      height);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, hdr_color);
     glGenRenderbuffers(1, &hdr_depth);
@@ -341,7 +345,7 @@ struct Renderer::Impl {
     const bool complete = glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
     glGenTextures(1, &resolve_texture);
     glBindTexture(GL_TEXTURE_2D, resolve_texture);
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA16F, width, height, 0, GL_RGBA, GL_FLOAT, nullptr);
+    glTexImage2D(GL_TEXTURE_2D, 0, kHdrFormat, width, height, 0, GL_RGBA, GL_FLOAT, nullptr);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     glGenFramebuffers(1, &resolve_framebuffer);
@@ -622,14 +626,6 @@ void Renderer::Impl::Render(const Scene& scene, const Camera& camera, const View
   glBindTexture(GL_TEXTURE_2D, shadows ? shadow_texture : 0);
   glActiveTexture(GL_TEXTURE0);
 
-  // Background.
-  glDisable(GL_DEPTH_TEST);
-  glDepthMask(GL_FALSE);
-  background.Use();
-  SetLights(background, camera, key_dir, fill_dir, viewport, options, zero_origin);
-  glBindVertexArray(empty_vao);
-  glDrawArrays(GL_TRIANGLES, 0, 3);
-
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LEQUAL);
   glDepthMask(GL_TRUE);
@@ -679,6 +675,15 @@ void Renderer::Impl::Render(const Scene& scene, const Camera& camera, const View
     glBufferData(GL_ARRAY_BUFFER, sizeof quad, quad, GL_STREAM_DRAW);
     glDrawArrays(GL_TRIANGLES, 0, 6);
   }
+
+  // Background last among the opaque passes, at the far plane: the depth
+  // test leaves only the pixels nothing covered (a full-screen pass saved).
+  glDepthMask(GL_FALSE);
+  background.Use();
+  SetLights(background, camera, key_dir, fill_dir, viewport, options, zero_origin);
+  glBindVertexArray(empty_vao);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  glDepthMask(GL_TRUE);
 
   // Ghosts: each one's depth first, then its colour over itself only, so a
   // ghost shows its front surface once instead of a muddle of layers.
