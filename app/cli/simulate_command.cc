@@ -301,9 +301,9 @@ void RunSimulate(const SimulateArgs& args) {
   json cells = json::array();
   std::ostringstream table;
   table << "runs stacking all " << args.stones << " of " << sweep_args.runs
-        << " (mean stacked), by placement noise\n";
+        << ", mean stacked, placements that succeeded; by placement noise\n";
   table << "pos sigma \\ rot sigma";
-  for (double rot : rotations) table << "        " << Fixed(rot, 1) << " deg";
+  for (double rot : rotations) table << "          " << Fixed(rot, 1) << " deg  ";
   table << "\n";
   for (double pos : positions) {
     table << "      " << Fixed(pos, 1) << " mm      ";
@@ -317,8 +317,12 @@ void RunSimulate(const SimulateArgs& args) {
       const ProtocolResult result =
           RunProtocol(sweep_args, cell, pool, *sensor, output / name, cell_header, nullptr, false);
       const auto& s = result.summary;
-      char entry[64];
-      std::snprintf(entry, sizeof entry, "   %2d/%-2d (%.2f)", s.complete, s.runs, s.mean_stacked);
+      // Runs stacking all, mean stacked, and the share of placements that
+      // succeeded (what placement noise acts on directly).
+      const int attempts = s.successes + s.failures;
+      char entry[80];
+      std::snprintf(entry, sizeof entry, "   %2d/%-2d %.2f %3.0f%%", s.complete, s.runs,
+                    s.mean_stacked, attempts > 0 ? 100.0 * s.successes / attempts : 0.0);
       table << entry << std::flush;
       cells.push_back(json{{"position_sigma_mm", pos},
                            {"rotation_sigma_deg", rot},
