@@ -228,8 +228,24 @@ render::Image DrawCostPlot(const std::vector<execution::RunRecord>& runs, int re
     }
   }
 
+  // Steps where the planner found no feasible pose: grey rings at the bottom
+  // of the level it could not fill.
+  const Rgb grey{150, 152, 160};
+  for (size_t r = 0; r < runs.size(); ++r) {
+    const double spread = count > 1 ? 0.6 * (static_cast<double>(r) / (count - 1) - 0.5) : 0.0;
+    for (const auto& step : runs[r].steps) {
+      if (step.planned) continue;
+      const double x = px(step.step + 1 + spread), y = py(0.0) - 9.0;
+      canvas.Disc(x, y, 6.0, grey);
+      canvas.Disc(x, y, 3.5, Rgb{255, 255, 255});
+    }
+  }
+
   // Legend.
-  const int lx = right - 330, ly = 44;
+  const int lx = right - 480, ly = 44;
+  canvas.Disc(lx + 340, ly + 7, 6.0, grey);
+  canvas.Disc(lx + 340, ly + 7, 3.5, Rgb{255, 255, 255});
+  canvas.Text(lx + 352, ly, "NO POSE", 2, ink);
   canvas.Disc(lx, ly + 7, 6.0, ink);
   canvas.Disc(lx, ly + 7, 4.5, green);
   canvas.Text(lx + 12, ly, "SUCCESS", 2, ink);

@@ -18,7 +18,8 @@ namespace cairn::cli {
 
 /// The cost of each selected pose per level (x: stack level 1..requested,
 /// each run a little apart; y: cost), successes as green discs, failures as
-/// red crosses, each run's placements joined, the mean success and failure
+/// red crosses, steps with no feasible pose as grey rings at the bottom of
+/// their level, each run's placements joined, the mean success and failure
 /// costs as dashed lines. `width` × `height` ≥ 400 × 300.
 render::Image DrawCostPlot(const std::vector<execution::RunRecord>& runs, int requested,
                            const std::string& title, int width = 960, int height = 600);
