@@ -7,6 +7,28 @@
 
 namespace cairn::planning {
 
+Placement PlacementFromSearch(const PlacementSearchResult& result, const StackState& stack,
+                              const std::vector<const stones::Stone*>& pool, int step) {
+  const CandidateOutcome& best = result.best;
+  Placement placement;
+  placement.step = step;
+  placement.stone_id = pool[static_cast<size_t>(best.stone_index)]->id;
+  placement.pose = best.mesh_pose;
+  placement.status = PlacementStatus::kProposed;
+  placement.supported_by = stack.stones.empty()
+                               ? "ground"
+                               : pool[static_cast<size_t>(stack.stones.back().pool_index)]->id;
+  placement.restart = best.restart;
+  placement.cost = best.cost;
+  placement.support = best.support;
+  placement.center_of_mass = best.center_of_mass;
+  placement.contact_count = best.contact_count;
+  placement.candidates = result.summary;
+  placement.time_s = result.time_s;
+  placement.simulation_steps = result.simulation_steps;
+  return placement;
+}
+
 Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest& request,
                const PlacementObserver& observer) {
   if (request.count < 1) {
@@ -43,22 +65,7 @@ Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest
       break;
     }
     const CandidateOutcome& best = result.best;
-    Placement placement;
-    placement.step = step;
-    placement.stone_id = pool[static_cast<size_t>(best.stone_index)]->id;
-    placement.pose = best.mesh_pose;
-    placement.status = PlacementStatus::kProposed;
-    placement.supported_by = stack.stones.empty()
-                                 ? "ground"
-                                 : pool[static_cast<size_t>(stack.stones.back().pool_index)]->id;
-    placement.restart = best.restart;
-    placement.cost = best.cost;
-    placement.support = best.support;
-    placement.center_of_mass = best.center_of_mass;
-    placement.contact_count = best.contact_count;
-    placement.candidates = result.summary;
-    placement.time_s = result.time_s;
-    placement.simulation_steps = result.simulation_steps;
+    Placement placement = PlacementFromSearch(result, stack, pool, step);
     stack = result.settled;
     placement.settled_pose = stack.stones.back().mesh_pose;
     // Earlier stones may have shifted while settling: keep their records current.

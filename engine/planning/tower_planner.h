@@ -39,6 +39,14 @@ using PlacementObserver = std::function<void(const Placement&, const PlacementSe
 Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest& request,
                const PlacementObserver& observer = {});
 
+/// The plan record of a search's chosen candidate on `stack` (the stack it
+/// was searched on, before the new stone settles): step, stone id, target
+/// pose, cost and terms, support polygon, candidates tried, time. The caller
+/// fills `settled_pose` once it has settled the stack.
+/// Precondition: `result.found`, and `pool` is the pool the search ran on.
+Placement PlacementFromSearch(const PlacementSearchResult& result, const StackState& stack,
+                              const std::vector<const stones::Stone*>& pool, int step);
+
 /// The stack a plan describes (pool indices looked up by stone id in `pool`),
 /// with each placement at its settled pose.
 /// @throws InputError for a placement whose stone is not in `pool`.

@@ -10,6 +10,7 @@
 
 #include "engine/core/error.h"
 #include "engine/planning/pose_search.h"
+#include "engine/planning/tower_planner.h"
 
 namespace cairn::studio {
 
@@ -654,23 +655,7 @@ void AppState::StartPlanning(const std::string& label, int count) {
         break;
       }
       const planning::CandidateOutcome& best = result.best;
-      Placement placement;
-      placement.step = step;
-      placement.stone_id = input.pool[static_cast<size_t>(best.stone_index)]->id;
-      placement.pose = best.mesh_pose;
-      placement.status = PlacementStatus::kProposed;
-      placement.supported_by =
-          input.stack.stones.empty()
-              ? "ground"
-              : input.pool[static_cast<size_t>(input.stack.stones.back().pool_index)]->id;
-      placement.restart = best.restart;
-      placement.cost = best.cost;
-      placement.support = best.support;
-      placement.center_of_mass = best.center_of_mass;
-      placement.contact_count = best.contact_count;
-      placement.candidates = result.summary;
-      placement.time_s = result.time_s;
-      placement.simulation_steps = result.simulation_steps;
+      Placement placement = planning::PlacementFromSearch(result, input.stack, input.pool, step);
       input.stack = planning::SettleStack(context, input.stack, best.stone_index, best.mesh_pose,
                                           best.support);
       placement.settled_pose = input.stack.stones.back().mesh_pose;
