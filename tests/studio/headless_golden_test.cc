@@ -22,11 +22,15 @@ namespace fs = std::filesystem;
 TEST(StudioHeadless, ScriptedSessionMatchesTheReferenceScreenshots) {
   const fs::path out = fs::path(CAIRN_BINARY_DIR) / "test-output" / "studio" / "headless-golden";
   fs::remove_all(out);
-  const fs::path script =
-      testing::PrepareScript(fs::path(CAIRN_SOURCE_DIR) / "tests/studio/scripts/golden.txt",
-                             testing::TestLibraryFolder(), out);
+  // The studio shows the library's path on screen: run it from the library's
+  // parent and name the library relatively, so the pictures do not depend on
+  // where the checkout lives.
+  const fs::path library = testing::TestLibraryFolder();
+  const fs::path script = testing::PrepareScript(
+      fs::path(CAIRN_SOURCE_DIR) / "tests/studio/scripts/golden.txt", library.filename(), out);
   std::string log;
-  const int status = testing::RunLogged(std::string("'") + CAIRN_STUDIO_EXE +
+  const int status = testing::RunLogged("cd '" + library.parent_path().string() + "' && '" +
+                                            std::string(CAIRN_STUDIO_EXE) +
                                             "' --headless --width 1280 --height 720 --script '" +
                                             script.string() + "' --out '" + out.string() + "'",
                                         out, &log);
