@@ -1,8 +1,8 @@
 // `cairn bench detect`: the detector over seeded synthetic scenes of scanned
 // stones, beside Open3D's FPFH + RANSAC + ICP on the same scenes.
 #include <chrono>
-#include <ctime>
 #include <cstdio>
+#include <ctime>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -40,18 +40,23 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 }
 
 void PrintSummary(const perception::BenchmarkSummary& s) {
-  std::printf("%-28s recall %5.1f%% (%d/%d)  false positives %d  median rotation %.2f deg  median translation %.2f mm "
-              "(origin %.2f mm)  median time %.3f s/scene (max %.3f)  model preparation %.1f s\n",
-              s.method.c_str(), 100.0 * s.recall, s.found, s.expected, s.false_positives, s.median_rotation_deg,
-              1000.0 * s.median_translation_m, 1000.0 * s.median_origin_translation_m, s.median_seconds, s.max_seconds,
-              s.preparation_seconds);
+  std::printf(
+      "%-28s recall %5.1f%% (%d/%d)  false positives %d  median rotation %.2f deg  median "
+      "translation %.2f mm "
+      "(origin %.2f mm)  median time %.3f s/scene (max %.3f)  model preparation %.1f s\n",
+      s.method.c_str(), 100.0 * s.recall, s.found, s.expected, s.false_positives,
+      s.median_rotation_deg, 1000.0 * s.median_translation_m,
+      1000.0 * s.median_origin_translation_m, s.median_seconds, s.max_seconds,
+      s.preparation_seconds);
 }
 
 void Run(const BenchDetectArgs& args) {
-  if (args.min_stones < 1 || args.max_stones < args.min_stones) throw InputError("--min-stones/--max-stones: need 1 <= min <= max");
+  if (args.min_stones < 1 || args.max_stones < args.min_stones)
+    throw InputError("--min-stones/--max-stones: need 1 <= min <= max");
   const auto load_start = std::chrono::steady_clock::now();
   const stones::StoneLibrary library = perception::OpenStoneLibrary(args.library, args.unit);
-  std::printf("library %s: %zu stones (loaded in %.1f s)\n", args.library.c_str(), library.stones().size(), Seconds(load_start));
+  std::printf("library %s: %zu stones (loaded in %.1f s)\n", args.library.c_str(),
+              library.stones().size(), Seconds(load_start));
 
   perception::DetectorOptions options = args.detector;
   options.descriptor = perception::ParseDescriptorMethod(args.descriptor);
@@ -68,11 +73,13 @@ void Run(const BenchDetectArgs& args) {
   double baseline_preparation = 0.0;
   if (args.baseline) {
     start = std::chrono::steady_clock::now();
-    baseline = std::make_unique<perception::Open3dBaseline>(library, perception::Open3dBaselineOptions{});
+    baseline =
+        std::make_unique<perception::Open3dBaseline>(library, perception::Open3dBaselineOptions{});
     baseline_preparation = Seconds(start);
   }
 #else
-  if (args.baseline) std::printf("Open3D baseline: not built (Open3D was not found at configure time)\n");
+  if (args.baseline)
+    std::printf("Open3D baseline: not built (Open3D was not found at configure time)\n");
 #endif
 
   std::vector<perception::SceneScore> ours, theirs;
@@ -80,19 +87,24 @@ void Run(const BenchDetectArgs& args) {
   for (int i = 0; i < args.scenes; ++i) {
     perception::SyntheticSceneOptions scene_options;
     scene_options.seed = args.seed + static_cast<unsigned long long>(i);
-    scene_options.stones = args.min_stones + static_cast<int>(scene_options.seed % (args.max_stones - args.min_stones + 1));
-    const perception::SyntheticScene scene = perception::SynthesizeScene(library.stones(), scene_options);
+    scene_options.stones =
+        args.min_stones +
+        static_cast<int>(scene_options.seed % (args.max_stones - args.min_stones + 1));
+    const perception::SyntheticScene scene =
+        perception::SynthesizeScene(library.stones(), scene_options);
 
     start = std::chrono::steady_clock::now();
     const std::clock_t cpu_start = std::clock();
     const perception::DetectionResult result = detector.Detect(scene.cloud);
     const double cpu = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
-    perception::SceneScore score = perception::ScoreScene(scene, result.detections, library.stones());
+    perception::SceneScore score =
+        perception::ScoreScene(scene, result.detections, library.stones());
     score.seconds = Seconds(start);
     cpu_seconds.push_back(cpu);
     ours.push_back(score);
-    std::printf("scene %2d (seed %llu, %d stones): cairn %d/%d found, %d FP, %.3f s (cpu %.3f s)", i, static_cast<unsigned long long>(scene_options.seed),
-                scene_options.stones, score.found, score.expected, score.false_positives, score.seconds, cpu);
+    std::printf("scene %2d (seed %llu, %d stones): cairn %d/%d found, %d FP, %.3f s (cpu %.3f s)",
+                i, static_cast<unsigned long long>(scene_options.seed), scene_options.stones,
+                score.found, score.expected, score.false_positives, score.seconds, cpu);
 #if CAIRN_HAVE_OPEN3D
     if (baseline) {
       start = std::chrono::steady_clock::now();
@@ -100,41 +112,53 @@ void Run(const BenchDetectArgs& args) {
       perception::SceneScore base = perception::ScoreScene(scene, detections, library.stones());
       base.seconds = Seconds(start);
       theirs.push_back(base);
-      std::printf(" | open3d %d/%d found, %d FP, %.3f s", base.found, base.expected, base.false_positives, base.seconds);
+      std::printf(" | open3d %d/%d found, %d FP, %.3f s", base.found, base.expected,
+                  base.false_positives, base.seconds);
     }
 #endif
     std::printf("\n");
     if (args.verbose) {
       for (const auto& s : scene.stones) {
-        std::printf("    truth %s visible %.2f (%d px)\n", s.id.c_str(), s.visible_share, s.visible_pixels);
+        std::printf("    truth %s visible %.2f (%d px)\n", s.id.c_str(), s.visible_share,
+                    s.visible_pixels);
       }
       for (const auto& d : result.detections) {
-        std::printf("    found %s fitness %.3f rmse %.2f mm inlier ratio %.3f\n", d.stone_id.c_str(), d.fitness,
-                    1000 * d.inlier_rmse, d.inlier_ratio);
+        std::printf("    found %s fitness %.3f rmse %.2f mm inlier ratio %.3f\n",
+                    d.stone_id.c_str(), d.fitness, 1000 * d.inlier_rmse, d.inlier_ratio);
       }
-      std::printf("    timings: segmentation %.3f features %.3f matching %.3f refinement %.3f (segments %d)\n",
-                  result.timings.segmentation, result.timings.features, result.timings.matching,
-                  result.timings.refinement, result.segments);
+      std::printf(
+          "    timings: segmentation %.3f features %.3f matching %.3f refinement %.3f (segments "
+          "%d)\n",
+          result.timings.segmentation, result.timings.features, result.timings.matching,
+          result.timings.refinement, result.segments);
     }
     std::fflush(stdout);
   }
-  std::printf("\n%d scenes of %d-%d stones, library of %zu\n", args.scenes, args.min_stones, args.max_stones,
-              library.stones().size());
-  PrintSummary(perception::Summarize(std::string("cairn (") + args.keypoints + "+" + args.descriptor + ")", ours, preparation));
-  std::printf("%-28s median cpu time %.3f s/scene (all threads; wall time above depends on the machine's load)\n", "",
-              perception::Median(cpu_seconds));
+  std::printf("\n%d scenes of %d-%d stones, library of %zu\n", args.scenes, args.min_stones,
+              args.max_stones, library.stones().size());
+  PrintSummary(perception::Summarize(
+      std::string("cairn (") + args.keypoints + "+" + args.descriptor + ")", ours, preparation));
+  std::printf(
+      "%-28s median cpu time %.3f s/scene (all threads; wall time above depends on the machine's "
+      "load)\n",
+      "", perception::Median(cpu_seconds));
 #if CAIRN_HAVE_OPEN3D
-  if (baseline) PrintSummary(perception::Summarize("open3d fpfh+ransac+icp", theirs, baseline_preparation));
+  if (baseline)
+    PrintSummary(perception::Summarize("open3d fpfh+ransac+icp", theirs, baseline_preparation));
 #endif
 }
 
 const CommandRegistration kRegistration(900, [](CLI::App& root) {
   auto args = std::make_shared<BenchDetectArgs>();
-  CLI::App* cmd = BenchGroup(root).add_subcommand("detect", "Detection recall, accuracy and speed on synthetic scenes");
-  cmd->add_option("--library", args->library, "Stone library folder (manifest.json, or mesh files)")->capture_default_str();
-  cmd->add_option("--unit", args->unit, "Unit of the mesh files when DIR has no manifest")->capture_default_str();
+  CLI::App* cmd = BenchGroup(root).add_subcommand(
+      "detect", "Detection recall, accuracy and speed on synthetic scenes");
+  cmd->add_option("--library", args->library, "Stone library folder (manifest.json, or mesh files)")
+      ->capture_default_str();
+  cmd->add_option("--unit", args->unit, "Unit of the mesh files when DIR has no manifest")
+      ->capture_default_str();
   cmd->add_option("--scenes", args->scenes, "Number of scenes")->capture_default_str();
-  cmd->add_option("--min-stones", args->min_stones, "Fewest stones per scene")->capture_default_str();
+  cmd->add_option("--min-stones", args->min_stones, "Fewest stones per scene")
+      ->capture_default_str();
   cmd->add_option("--max-stones", args->max_stones, "Most stones per scene")->capture_default_str();
   cmd->add_option("--seed", args->seed, "Seed of the first scene")->capture_default_str();
   cmd->add_option("--descriptor", args->descriptor, "fpfh, shot or rops")->capture_default_str();
@@ -143,19 +167,36 @@ const CommandRegistration kRegistration(900, [](CLI::App& root) {
   cmd->add_flag("-v,--verbose", args->verbose, "Per-scene truth and detections");
   cmd->add_flag("--log", args->log, "The detector's per-segment diagnostics on stderr");
   auto& d = args->detector;
-  cmd->add_option("--neighbours", d.neighbours, "Descriptor-space neighbours per scene keypoint")->capture_default_str();
-  cmd->add_option("--candidates", d.candidate_models, "Models per segment given to grouping")->capture_default_str();
-  cmd->add_option("--coarse-hypotheses", d.coarse_hypotheses, "Transforms per segment given a quick ICP")->capture_default_str();
-  cmd->add_option("--hypotheses", d.hypotheses, "b: hypotheses per segment refined and verified")->capture_default_str();
-  cmd->add_option("--voxel", d.segmentation.voxel_size, "Working resolution, m")->capture_default_str();
-  cmd->add_option("--keypoint-voxel", d.keypoint_voxel, "Scene keypoint spacing, m")->capture_default_str();
-  cmd->add_option("--model-keypoint-voxel", d.model_keypoint_voxel, "Model keypoint spacing, m (0: all points)")->capture_default_str();
-  cmd->add_option("--descriptor-radius", d.descriptor_radius, "Descriptor support radius, m")->capture_default_str();
-  cmd->add_option("--quick-icp-iterations", d.quick_icp_iterations, "ICP iterations per coarse hypothesis")->capture_default_str();
-  cmd->add_option("--icp-iterations", d.icp_iterations, "ICP iterations per refined hypothesis")->capture_default_str();
-  cmd->add_option("--icp-max-distance", d.icp_max_distance, "First ICP stage's correspondence distance, m")->capture_default_str();
-  cmd->add_option("--gc-size", d.gc_size, "Geometric consistency tolerance, m")->capture_default_str();
-  cmd->add_option("--min-inlier-ratio", d.min_inlier_ratio, "Verification threshold")->capture_default_str();
+  cmd->add_option("--neighbours", d.neighbours, "Descriptor-space neighbours per scene keypoint")
+      ->capture_default_str();
+  cmd->add_option("--candidates", d.candidate_models, "Models per segment given to grouping")
+      ->capture_default_str();
+  cmd->add_option("--coarse-hypotheses", d.coarse_hypotheses,
+                  "Transforms per segment given a quick ICP")
+      ->capture_default_str();
+  cmd->add_option("--hypotheses", d.hypotheses, "b: hypotheses per segment refined and verified")
+      ->capture_default_str();
+  cmd->add_option("--voxel", d.segmentation.voxel_size, "Working resolution, m")
+      ->capture_default_str();
+  cmd->add_option("--keypoint-voxel", d.keypoint_voxel, "Scene keypoint spacing, m")
+      ->capture_default_str();
+  cmd->add_option("--model-keypoint-voxel", d.model_keypoint_voxel,
+                  "Model keypoint spacing, m (0: all points)")
+      ->capture_default_str();
+  cmd->add_option("--descriptor-radius", d.descriptor_radius, "Descriptor support radius, m")
+      ->capture_default_str();
+  cmd->add_option("--quick-icp-iterations", d.quick_icp_iterations,
+                  "ICP iterations per coarse hypothesis")
+      ->capture_default_str();
+  cmd->add_option("--icp-iterations", d.icp_iterations, "ICP iterations per refined hypothesis")
+      ->capture_default_str();
+  cmd->add_option("--icp-max-distance", d.icp_max_distance,
+                  "First ICP stage's correspondence distance, m")
+      ->capture_default_str();
+  cmd->add_option("--gc-size", d.gc_size, "Geometric consistency tolerance, m")
+      ->capture_default_str();
+  cmd->add_option("--min-inlier-ratio", d.min_inlier_ratio, "Verification threshold")
+      ->capture_default_str();
   cmd->callback([args] { Run(*args); });
 });
 

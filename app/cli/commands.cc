@@ -25,7 +25,8 @@ void AddRegisteredCommands(CLI::App& root) {
 }
 
 CLI::App& BenchGroup(CLI::App& root) {
-  for (CLI::App* existing : root.get_subcommands([](CLI::App* app) { return app->get_name() == "bench"; })) {
+  for (CLI::App* existing :
+       root.get_subcommands([](CLI::App* app) { return app->get_name() == "bench"; })) {
     return *existing;
   }
   CLI::App* bench = root.add_subcommand("bench", "Measure Cairn's speed and accuracy");

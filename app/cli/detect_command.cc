@@ -34,18 +34,23 @@ void Run(const DetectArgs& args) {
   options.descriptor = perception::ParseDescriptorMethod(args.descriptor);
   options.keypoints = perception::ParseKeypointMethod(args.keypoints);
   if (!(args.min_inlier_ratio >= 0.0 && args.min_inlier_ratio <= 1.0)) {
-    throw InputError("--min-inlier-ratio " + std::to_string(args.min_inlier_ratio) + " is not in [0, 1]");
+    throw InputError("--min-inlier-ratio " + std::to_string(args.min_inlier_ratio) +
+                     " is not in [0, 1]");
   }
   options.min_inlier_ratio = args.min_inlier_ratio;
   std::unique_ptr<perception::Calibration> calibration;
-  if (!args.calib.empty()) calibration = std::make_unique<perception::Calibration>(perception::LoadCalibration(args.calib));
+  if (!args.calib.empty())
+    calibration =
+        std::make_unique<perception::Calibration>(perception::LoadCalibration(args.calib));
 
   const stones::StoneLibrary library = perception::OpenStoneLibrary(args.library, args.unit);
   perception::Detector detector(options);
-  if (perception::AddLibraryModels(detector, library) == 0) throw InputError(args.library + ": no usable stones");
+  if (perception::AddLibraryModels(detector, library) == 0)
+    throw InputError(args.library + ": no usable stones");
   const auto start = std::chrono::steady_clock::now();
   detector.Prepare();
-  const double preparation = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double preparation =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const perception::DetectionResult result = detector.Detect(scene);
 
   nlohmann::json detections = nlohmann::json::array();
@@ -56,36 +61,46 @@ void Run(const DetectArgs& args) {
                           {"fitness", d.fitness},
                           {"inlier_rmse", d.inlier_rmse},
                           {"inlier_ratio", d.inlier_ratio}});
-    std::printf("%s  fitness %.3f  inlier RMSE %.2f mm  inlier ratio %.3f\n", d.stone_id.c_str(), d.fitness,
-                1000.0 * d.inlier_rmse, d.inlier_ratio);
+    std::printf("%s  fitness %.3f  inlier RMSE %.2f mm  inlier ratio %.3f\n", d.stone_id.c_str(),
+                d.fitness, 1000.0 * d.inlier_rmse, d.inlier_ratio);
   }
-  const nlohmann::json json = {
-      {"schema", "cairn.detections/1"},
-      {"scene", args.scene},
-      {"library", args.library},
-      {"frame", calibration ? "robot" : "camera"},
-      {"pose", "the stone's mesh-file frame, metres"},
-      {"keypoints", perception::ToString(options.keypoints)},
-      {"descriptor", perception::ToString(options.descriptor)},
-      {"min_inlier_ratio", options.min_inlier_ratio},
-      {"seconds", result.timings.total},
-      {"detections", detections}};
+  const nlohmann::json json = {{"schema", "cairn.detections/1"},
+                               {"scene", args.scene},
+                               {"library", args.library},
+                               {"frame", calibration ? "robot" : "camera"},
+                               {"pose", "the stone's mesh-file frame, metres"},
+                               {"keypoints", perception::ToString(options.keypoints)},
+                               {"descriptor", perception::ToString(options.descriptor)},
+                               {"min_inlier_ratio", options.min_inlier_ratio},
+                               {"seconds", result.timings.total},
+                               {"detections", detections}};
   if (!args.output.empty()) WriteFileAtomically(args.output, json.dump(2) + "\n");
-  std::printf("%zu stone%s found in %zu segment%s (%.3f s; library features %.1f s)\n", result.detections.size(),
-              result.detections.size() == 1 ? "" : "s", static_cast<std::size_t>(result.segments),
-              result.segments == 1 ? "" : "s", result.timings.total, preparation);
+  std::printf("%zu stone%s found in %zu segment%s (%.3f s; library features %.1f s)\n",
+              result.detections.size(), result.detections.size() == 1 ? "" : "s",
+              static_cast<std::size_t>(result.segments), result.segments == 1 ? "" : "s",
+              result.timings.total, preparation);
 }
 
 const CommandRegistration kRegistration(50, [](CLI::App& root) {
   auto args = std::make_shared<DetectArgs>();
-  CLI::App* cmd = root.add_subcommand("detect", "Find the library's stones in a point cloud (PCD or PLY)");
-  cmd->add_option("--scene", args->scene, "Point cloud of the workspace (.pcd or .ply), metres, camera frame")->required();
-  cmd->add_option("--library", args->library, "Stone library folder (manifest.json, or mesh files)")->required();
-  cmd->add_option("--unit", args->unit, "Unit of the mesh files when the folder has no manifest")->capture_default_str();
-  cmd->add_option("--calib", args->calib, "Calibration JSON {camera_to_tool, tool_pose}: report poses in the robot frame (Eq. 1)");
-  cmd->add_option("--descriptor", args->descriptor, "Local descriptor: fpfh, shot or rops")->capture_default_str();
+  CLI::App* cmd =
+      root.add_subcommand("detect", "Find the library's stones in a point cloud (PCD or PLY)");
+  cmd->add_option("--scene", args->scene,
+                  "Point cloud of the workspace (.pcd or .ply), metres, camera frame")
+      ->required();
+  cmd->add_option("--library", args->library, "Stone library folder (manifest.json, or mesh files)")
+      ->required();
+  cmd->add_option("--unit", args->unit, "Unit of the mesh files when the folder has no manifest")
+      ->capture_default_str();
+  cmd->add_option(
+      "--calib", args->calib,
+      "Calibration JSON {camera_to_tool, tool_pose}: report poses in the robot frame (Eq. 1)");
+  cmd->add_option("--descriptor", args->descriptor, "Local descriptor: fpfh, shot or rops")
+      ->capture_default_str();
   cmd->add_option("--keypoints", args->keypoints, "Keypoints: voxel or iss")->capture_default_str();
-  cmd->add_option("--min-inlier-ratio", args->min_inlier_ratio, "Share of a model the scene must show")->capture_default_str();
+  cmd->add_option("--min-inlier-ratio", args->min_inlier_ratio,
+                  "Share of a model the scene must show")
+      ->capture_default_str();
   cmd->add_option("-o,--output", args->output, "Write the detections as JSON");
   cmd->callback([args] { Run(*args); });
 });

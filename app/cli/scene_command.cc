@@ -27,7 +27,8 @@ struct SceneArgs {
 };
 
 void Synth(const SceneArgs& args) {
-  if (args.stones < 1) throw InputError("--stones " + std::to_string(args.stones) + " must be at least 1");
+  if (args.stones < 1)
+    throw InputError("--stones " + std::to_string(args.stones) + " must be at least 1");
   const stones::StoneLibrary library = perception::OpenStoneLibrary(args.library, args.unit);
   perception::SyntheticSceneOptions options;
   options.stones = args.stones;
@@ -49,9 +50,11 @@ void Synth(const SceneArgs& args) {
     calibration.tool_pose = scene.camera_pose;
     perception::SaveCalibration(args.calib_out, calibration);
   }
-  std::printf("%s: %dx%d organized cloud, %zu returns, %zu stones:", args.output.c_str(), scene.cloud.width,
-              scene.cloud.height, scene.cloud.CountFinite(), scene.stones.size());
-  for (const auto& s : scene.stones) std::printf(" %s (%.0f%% visible)", s.id.c_str(), 100.0 * s.visible_share);
+  std::printf("%s: %dx%d organized cloud, %zu returns, %zu stones:", args.output.c_str(),
+              scene.cloud.width, scene.cloud.height, scene.cloud.CountFinite(),
+              scene.stones.size());
+  for (const auto& s : scene.stones)
+    std::printf(" %s (%.0f%% visible)", s.id.c_str(), 100.0 * s.visible_share);
   std::printf("\n");
 }
 
@@ -59,14 +62,26 @@ const CommandRegistration kRegistration(51, [](CLI::App& root) {
   CLI::App* scene = root.add_subcommand("scene", "Synthetic scenes for detection");
   scene->require_subcommand(1);
   auto args = std::make_shared<SceneArgs>();
-  CLI::App* synth = scene->add_subcommand("synth", "Drop stones on a table (Bullet), image them with a virtual RGB-D camera");
-  synth->add_option("--library", args->library, "Stone library folder (manifest.json, or mesh files)")->required();
-  synth->add_option("--unit", args->unit, "Unit of the mesh files when the folder has no manifest")->capture_default_str();
-  synth->add_option("--stones", args->stones, "How many distinct stones to drop")->capture_default_str();
-  synth->add_option("--seed", args->seed, "Random seed (stones, drop poses, noise)")->capture_default_str();
-  synth->add_option("-o,--output", args->output, "Organized 640x480 cloud to write (.pcd or .ply), camera frame")->required();
-  synth->add_option("--truth", args->truth, "Ground truth JSON to write (camera pose, stone poses)");
-  synth->add_option("--calib-out", args->calib_out, "Calibration JSON to write (camera in the world) for `cairn detect --calib`");
+  CLI::App* synth = scene->add_subcommand(
+      "synth", "Drop stones on a table (Bullet), image them with a virtual RGB-D camera");
+  synth
+      ->add_option("--library", args->library,
+                   "Stone library folder (manifest.json, or mesh files)")
+      ->required();
+  synth->add_option("--unit", args->unit, "Unit of the mesh files when the folder has no manifest")
+      ->capture_default_str();
+  synth->add_option("--stones", args->stones, "How many distinct stones to drop")
+      ->capture_default_str();
+  synth->add_option("--seed", args->seed, "Random seed (stones, drop poses, noise)")
+      ->capture_default_str();
+  synth
+      ->add_option("-o,--output", args->output,
+                   "Organized 640x480 cloud to write (.pcd or .ply), camera frame")
+      ->required();
+  synth->add_option("--truth", args->truth,
+                    "Ground truth JSON to write (camera pose, stone poses)");
+  synth->add_option("--calib-out", args->calib_out,
+                    "Calibration JSON to write (camera in the world) for `cairn detect --calib`");
   synth->add_flag("!--no-physics", args->physics, "Lay stones on the table without settling them");
   synth->add_flag("!--no-noise", args->noise, "A perfect depth image");
   synth->callback([args] { Synth(*args); });

@@ -10,8 +10,8 @@ MassProperties ComputeMassProperties(const TriangleMesh& mesh, double density) {
   // Sum signed tetrahedra (origin, a, b, c). Each contributes its volume, first
   // moment and second-moment (covariance) matrix; the canonical tetrahedron's
   // covariance is [[2,1,1],[1,2,1],[1,1,2]] / 120 (Blow & Binstock, 2004).
-  const Eigen::Vector3d origin = mesh.vertices.empty() ? Eigen::Vector3d::Zero()
-                                                       : mesh.vertices.front();
+  const Eigen::Vector3d origin =
+      mesh.vertices.empty() ? Eigen::Vector3d::Zero() : mesh.vertices.front();
   Eigen::Matrix3d canonical;
   canonical << 2, 1, 1, 1, 2, 1, 1, 1, 2;
   canonical /= 120.0;
@@ -40,8 +40,7 @@ MassProperties ComputeMassProperties(const TriangleMesh& mesh, double density) {
   result.density = density;
   result.mass = density * volume;
   result.center_of_mass = origin + com_local;
-  result.inertia =
-      density * (central.trace() * Eigen::Matrix3d::Identity() - central);
+  result.inertia = density * (central.trace() * Eigen::Matrix3d::Identity() - central);
   result.inertia = 0.5 * (result.inertia + result.inertia.transpose());
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(result.inertia);
   result.principal_moments = solver.eigenvalues();

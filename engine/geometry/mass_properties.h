@@ -9,9 +9,9 @@ namespace cairn::geometry {
 /// Mass properties of a homogeneous solid, in the frame of the mesh it was
 /// computed from. SI units.
 struct MassProperties {
-  double volume = 0.0;                                      ///< m³
-  double mass = 0.0;                                        ///< kg
-  double density = 0.0;                                     ///< kg/m³ (mass / volume)
+  double volume = 0.0;                                       ///< m³
+  double mass = 0.0;                                         ///< kg
+  double density = 0.0;                                      ///< kg/m³ (mass / volume)
   Eigen::Vector3d center_of_mass = Eigen::Vector3d::Zero();  ///< m, mesh frame
   /// Inertia tensor about the centre of mass, axes of the mesh frame, kg·m².
   Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();

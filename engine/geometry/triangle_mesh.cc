@@ -25,8 +25,8 @@ double TriangleMesh::SignedVolume() const {
   const Eigen::Vector3d origin = vertices.empty() ? Eigen::Vector3d::Zero() : vertices.front();
   double six_volume = 0.0;
   for (const auto& f : faces) {
-    six_volume += (vertices[f[0]] - origin)
-                      .dot((vertices[f[1]] - origin).cross(vertices[f[2]] - origin));
+    six_volume +=
+        (vertices[f[0]] - origin).dot((vertices[f[1]] - origin).cross(vertices[f[2]] - origin));
   }
   return six_volume / 6.0;
 }
@@ -79,7 +79,8 @@ TriangleMesh MakeEllipsoid(const Eigen::Vector3d& radii, int rings, int segments
   mesh.vertices.emplace_back(0, 0, -radii.z());  // south pole
   const int south = static_cast<int>(mesh.vertices.size()) - 1;
   auto ring_vertex = [segments](int r, int s) { return 1 + (r - 1) * segments + (s % segments); };
-  for (int s = 0; s < segments; ++s) mesh.faces.emplace_back(0, ring_vertex(1, s), ring_vertex(1, s + 1));
+  for (int s = 0; s < segments; ++s)
+    mesh.faces.emplace_back(0, ring_vertex(1, s), ring_vertex(1, s + 1));
   for (int r = 1; r < rings - 1; ++r) {
     for (int s = 0; s < segments; ++s) {
       const int a = ring_vertex(r, s), b = ring_vertex(r, s + 1);

@@ -7,6 +7,7 @@
 #include <pcl/io/ply_io.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
@@ -17,7 +18,6 @@
 #include <sstream>
 #include <string>
 #include <system_error>
-#include <unistd.h>
 
 #include "engine/core/error.h"
 #include "engine/perception/point_cloud.h"
@@ -28,7 +28,8 @@ namespace {
 
 std::string LowerExtension(const std::filesystem::path& path) {
   std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   return ext;
 }
 
@@ -42,25 +43,75 @@ const pcl::PCLPointField* FindField(const pcl::PCLPointCloud2& blob, const char*
 // Reads one scalar of any PCL datatype as float; false for an unknown type.
 bool ReadScalar(const std::uint8_t* data, std::uint8_t datatype, float* value) {
   switch (datatype) {
-    case pcl::PCLPointField::FLOAT32: { float v; std::memcpy(&v, data, 4); *value = v; return true; }
-    case pcl::PCLPointField::FLOAT64: { double v; std::memcpy(&v, data, 8); *value = static_cast<float>(v); return true; }
-    case pcl::PCLPointField::INT8: { std::int8_t v; std::memcpy(&v, data, 1); *value = v; return true; }
-    case pcl::PCLPointField::UINT8: { std::uint8_t v; std::memcpy(&v, data, 1); *value = v; return true; }
-    case pcl::PCLPointField::INT16: { std::int16_t v; std::memcpy(&v, data, 2); *value = v; return true; }
-    case pcl::PCLPointField::UINT16: { std::uint16_t v; std::memcpy(&v, data, 2); *value = v; return true; }
-    case pcl::PCLPointField::INT32: { std::int32_t v; std::memcpy(&v, data, 4); *value = static_cast<float>(v); return true; }
-    case pcl::PCLPointField::UINT32: { std::uint32_t v; std::memcpy(&v, data, 4); *value = static_cast<float>(v); return true; }
-    default: return false;
+    case pcl::PCLPointField::FLOAT32: {
+      float v;
+      std::memcpy(&v, data, 4);
+      *value = v;
+      return true;
+    }
+    case pcl::PCLPointField::FLOAT64: {
+      double v;
+      std::memcpy(&v, data, 8);
+      *value = static_cast<float>(v);
+      return true;
+    }
+    case pcl::PCLPointField::INT8: {
+      std::int8_t v;
+      std::memcpy(&v, data, 1);
+      *value = v;
+      return true;
+    }
+    case pcl::PCLPointField::UINT8: {
+      std::uint8_t v;
+      std::memcpy(&v, data, 1);
+      *value = v;
+      return true;
+    }
+    case pcl::PCLPointField::INT16: {
+      std::int16_t v;
+      std::memcpy(&v, data, 2);
+      *value = v;
+      return true;
+    }
+    case pcl::PCLPointField::UINT16: {
+      std::uint16_t v;
+      std::memcpy(&v, data, 2);
+      *value = v;
+      return true;
+    }
+    case pcl::PCLPointField::INT32: {
+      std::int32_t v;
+      std::memcpy(&v, data, 4);
+      *value = static_cast<float>(v);
+      return true;
+    }
+    case pcl::PCLPointField::UINT32: {
+      std::uint32_t v;
+      std::memcpy(&v, data, 4);
+      *value = static_cast<float>(v);
+      return true;
+    }
+    default:
+      return false;
   }
 }
 
 std::size_t DatatypeSize(std::uint8_t datatype) {
   switch (datatype) {
-    case pcl::PCLPointField::INT8: case pcl::PCLPointField::UINT8: return 1;
-    case pcl::PCLPointField::INT16: case pcl::PCLPointField::UINT16: return 2;
-    case pcl::PCLPointField::INT32: case pcl::PCLPointField::UINT32: case pcl::PCLPointField::FLOAT32: return 4;
-    case pcl::PCLPointField::FLOAT64: return 8;
-    default: return 0;
+    case pcl::PCLPointField::INT8:
+    case pcl::PCLPointField::UINT8:
+      return 1;
+    case pcl::PCLPointField::INT16:
+    case pcl::PCLPointField::UINT16:
+      return 2;
+    case pcl::PCLPointField::INT32:
+    case pcl::PCLPointField::UINT32:
+    case pcl::PCLPointField::FLOAT32:
+      return 4;
+    case pcl::PCLPointField::FLOAT64:
+      return 8;
+    default:
+      return 0;
   }
 }
 
@@ -72,7 +123,8 @@ void WriteTyped(const std::string& file, pcl::PointCloud<PointT>& cloud, CloudFi
     rc = writer.write(file, cloud, /*binary=*/true, /*use_camera=*/false);
   } else {
     pcl::PCDWriter writer;
-    rc = format == CloudFileFormat::kPcdAscii ? writer.writeASCII(file, cloud, 8) : writer.writeBinary(file, cloud);
+    rc = format == CloudFileFormat::kPcdAscii ? writer.writeASCII(file, cloud, 8)
+                                              : writer.writeBinary(file, cloud);
   }
   if (rc < 0) throw InputError(file + ": cannot write the point cloud");
 }
@@ -81,7 +133,9 @@ void WriteTyped(const std::string& file, pcl::PointCloud<PointT>& cloud, CloudFi
 // PCDReader::read in PCL 1.13), so headers are checked here first.
 void CheckPcdHeader(const std::filesystem::path& path, std::uintmax_t file_size) {
   const std::string name = path.string();
-  auto bad = [&](const std::string& why) { return InputError(name + ": not a readable PCD file (" + why + ")"); };
+  auto bad = [&](const std::string& why) {
+    return InputError(name + ": not a readable PCD file (" + why + ")");
+  };
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(name + ": cannot be opened");
   std::map<std::string, std::vector<std::string>> header;
@@ -97,10 +151,14 @@ void CheckPcdHeader(const std::filesystem::path& path, std::uintmax_t file_size)
     words >> key;
     std::vector<std::string> values;
     for (std::string w; words >> w;) values.push_back(w);
-    static const std::set<std::string> kKeys = {"VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
+    static const std::set<std::string> kKeys = {"VERSION", "FIELDS", "SIZE",      "TYPE",   "COUNT",
+                                                "WIDTH",   "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
     if (!kKeys.count(key)) throw bad("unexpected header line '" + line.substr(0, 40) + "'");
     header[key] = values;
-    if (key == "DATA") { data = true; break; }
+    if (key == "DATA") {
+      data = true;
+      break;
+    }
   }
   if (!data) throw bad("no DATA line in the header");
   for (const char* key : {"FIELDS", "SIZE", "TYPE", "WIDTH", "HEIGHT", "DATA"}) {
@@ -125,19 +183,23 @@ void CheckPcdHeader(const std::filesystem::path& path, std::uintmax_t file_size)
   for (std::size_t f = 0; f < fields; ++f) {
     const std::uintmax_t size = number(header["SIZE"][f], "SIZE");
     const std::string& type = header["TYPE"][f];
-    if ((size != 1 && size != 2 && size != 4 && size != 8) || (type != "F" && type != "I" && type != "U")) {
+    if ((size != 1 && size != 2 && size != 4 && size != 8) ||
+        (type != "F" && type != "I" && type != "U")) {
       throw bad("bad SIZE/TYPE of field '" + header["FIELDS"][f] + "'");
     }
     const std::uintmax_t count = header.count("COUNT") ? number(header["COUNT"][f], "COUNT") : 1;
     point_bytes += size * count;
   }
-  const std::uintmax_t points = number(header["WIDTH"][0], "WIDTH") * number(header["HEIGHT"][0], "HEIGHT");
-  if (header.count("POINTS") && !header["POINTS"].empty() && number(header["POINTS"][0], "POINTS") != points) {
+  const std::uintmax_t points =
+      number(header["WIDTH"][0], "WIDTH") * number(header["HEIGHT"][0], "HEIGHT");
+  if (header.count("POINTS") && !header["POINTS"].empty() &&
+      number(header["POINTS"][0], "POINTS") != points) {
     throw bad("POINTS disagrees with WIDTH x HEIGHT");
   }
   const std::string& kind = header["DATA"][0];
   if (kind == "binary") {
-    if (file_size < header_bytes + points * point_bytes) throw InputError(name + ": truncated (fewer bytes than its header declares)");
+    if (file_size < header_bytes + points * point_bytes)
+      throw InputError(name + ": truncated (fewer bytes than its header declares)");
   } else if (kind == "binary_compressed") {
     if (file_size < header_bytes + 8) throw InputError(name + ": truncated (no compressed data)");
   } else if (kind == "ascii") {
@@ -145,7 +207,9 @@ void CheckPcdHeader(const std::filesystem::path& path, std::uintmax_t file_size)
     while (std::getline(in, line)) {
       if (line.find_first_not_of(" \t\r") != std::string::npos) ++rows;
     }
-    if (rows < points) throw InputError(name + ": truncated (" + std::to_string(rows) + " of " + std::to_string(points) + " points)");
+    if (rows < points)
+      throw InputError(name + ": truncated (" + std::to_string(rows) + " of " +
+                       std::to_string(points) + " points)");
   } else {
     throw bad("unknown DATA kind '" + kind + "'");
   }
@@ -155,7 +219,8 @@ void CheckPlyHeader(const std::filesystem::path& path) {
   const std::string name = path.string();
   std::ifstream in(path, std::ios::binary);
   std::string line;
-  if (!std::getline(in, line) || line.rfind("ply", 0) != 0) throw InputError(name + ": not a readable PLY file (no 'ply' magic)");
+  if (!std::getline(in, line) || line.rfind("ply", 0) != 0)
+    throw InputError(name + ": not a readable PLY file (no 'ply' magic)");
   bool vertex = false;
   for (int lines = 0; lines < 256 && std::getline(in, line); ++lines) {
     if (line.rfind("element vertex", 0) == 0) vertex = true;
@@ -173,13 +238,17 @@ PointCloud ReadPointCloud(const std::filesystem::path& path) {
   const std::string name = path.string();
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw InputError(name + ": no such file");
-  if (std::filesystem::is_directory(path, ec)) throw InputError(name + ": is a folder, not a point cloud file");
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(name + ": is a folder, not a point cloud file");
   if (std::filesystem::file_size(path, ec) == 0) throw InputError(name + ": empty file");
   const std::string ext = LowerExtension(path);
-  if (ext != ".pcd" && ext != ".ply") throw InputError(name + ": unknown point cloud format '" + ext + "' (expected .pcd or .ply)");
+  if (ext != ".pcd" && ext != ".ply")
+    throw InputError(name + ": unknown point cloud format '" + ext + "' (expected .pcd or .ply)");
 
-  if (ext == ".pcd") CheckPcdHeader(path, std::filesystem::file_size(path, ec));
-  else CheckPlyHeader(path);
+  if (ext == ".pcd")
+    CheckPcdHeader(path, std::filesystem::file_size(path, ec));
+  else
+    CheckPlyHeader(path);
   // PCL prints its own diagnostics to the console; we report one line instead.
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   pcl::PCLPointCloud2 blob;
@@ -199,7 +268,9 @@ PointCloud ReadPointCloud(const std::filesystem::path& path) {
   } catch (const std::exception& error) {
     throw InputError(name + ": not a readable " + kind + " file (" + error.what() + ")");
   }
-  if (rc < 0) throw InputError(name + ": not a readable " + kind + " file (malformed header or truncated data)");
+  if (rc < 0)
+    throw InputError(name + ": not a readable " + kind +
+                     " file (malformed header or truncated data)");
 
   const pcl::PCLPointField* fx = FindField(blob, "x");
   const pcl::PCLPointField* fy = FindField(blob, "y");
@@ -207,13 +278,19 @@ PointCloud ReadPointCloud(const std::filesystem::path& path) {
   if (!fx || !fy || !fz) throw InputError(name + ": has no x, y, z fields");
   const std::size_t count = static_cast<std::size_t>(blob.width) * blob.height;
   if (count == 0) throw InputError(name + ": contains no points");
-  if (blob.data.size() < count * blob.point_step) throw InputError(name + ": truncated (fewer bytes than its header declares)");
-  const pcl::PCLPointField* fields[6] = {fx, fy, fz, FindField(blob, "normal_x"), FindField(blob, "normal_y"),
+  if (blob.data.size() < count * blob.point_step)
+    throw InputError(name + ": truncated (fewer bytes than its header declares)");
+  const pcl::PCLPointField* fields[6] = {fx,
+                                         fy,
+                                         fz,
+                                         FindField(blob, "normal_x"),
+                                         FindField(blob, "normal_y"),
                                          FindField(blob, "normal_z")};
   const bool has_normals = fields[3] && fields[4] && fields[5];
   for (int k = 0; k < (has_normals ? 6 : 3); ++k) {
     const std::size_t size = DatatypeSize(fields[k]->datatype);
-    if (size == 0 || fields[k]->offset + size > blob.point_step) throw InputError(name + ": field '" + fields[k]->name + "' has an unsupported layout");
+    if (size == 0 || fields[k]->offset + size > blob.point_step)
+      throw InputError(name + ": field '" + fields[k]->name + "' has an unsupported layout");
   }
 
   PointCloud cloud;
@@ -224,7 +301,8 @@ PointCloud ReadPointCloud(const std::filesystem::path& path) {
   for (std::size_t i = 0; i < count; ++i) {
     const std::uint8_t* base = blob.data.data() + i * blob.point_step;
     float v[6] = {0, 0, 0, 0, 0, 0};
-    for (int k = 0; k < (has_normals ? 6 : 3); ++k) ReadScalar(base + fields[k]->offset, fields[k]->datatype, &v[k]);
+    for (int k = 0; k < (has_normals ? 6 : 3); ++k)
+      ReadScalar(base + fields[k]->offset, fields[k]->datatype, &v[k]);
     cloud.points[i] = {v[0], v[1], v[2]};
     if (has_normals) cloud.normals[i] = {v[3], v[4], v[5]};
   }
@@ -236,18 +314,23 @@ PointCloud ReadPointCloud(const std::filesystem::path& path) {
   return cloud;
 }
 
-void WritePointCloud(const std::filesystem::path& path, const PointCloud& cloud, CloudFileFormat format) {
+void WritePointCloud(const std::filesystem::path& path, const PointCloud& cloud,
+                     CloudFileFormat format) {
   const std::string name = path.string();
   if (format == CloudFileFormat::kAuto) {
     const std::string ext = LowerExtension(path);
-    if (ext == ".pcd") format = CloudFileFormat::kPcdBinary;
-    else if (ext == ".ply") format = CloudFileFormat::kPly;
-    else throw InputError(name + ": unknown point cloud format '" + ext + "' (expected .pcd or .ply)");
+    if (ext == ".pcd")
+      format = CloudFileFormat::kPcdBinary;
+    else if (ext == ".ply")
+      format = CloudFileFormat::kPly;
+    else
+      throw InputError(name + ": unknown point cloud format '" + ext + "' (expected .pcd or .ply)");
   }
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   // Write beside the target, then rename: a reader never sees half a file.
   const std::filesystem::path temp = path.string() + ".tmp" + std::to_string(::getpid());
-  const bool organized = cloud.organized() && static_cast<std::size_t>(cloud.width) * cloud.height == cloud.size();
+  const bool organized =
+      cloud.organized() && static_cast<std::size_t>(cloud.width) * cloud.height == cloud.size();
   auto shape = [&](auto& pcl_cloud) {
     pcl_cloud.width = organized ? cloud.width : static_cast<std::uint32_t>(cloud.size());
     pcl_cloud.height = organized ? cloud.height : 1;

@@ -27,7 +27,9 @@ SceneScore ScoreScene(const SyntheticScene& scene, const std::vector<Detection>&
   }
   SceneScore score;
   for (const auto& truth : scene.stones) {
-    if (truth.visible_share >= options.min_visible_share && truth.visible_pixels >= options.min_visible_pixels) ++score.expected;
+    if (truth.visible_share >= options.min_visible_share &&
+        truth.visible_pixels >= options.min_visible_pixels)
+      ++score.expected;
   }
   for (const auto& detection : detections) {
     const SceneStone* truth = nullptr;
@@ -39,14 +41,20 @@ SceneScore ScoreScene(const SyntheticScene& scene, const std::vector<Detection>&
       continue;
     }
     const auto c = centroids.find(truth->id);
-    const PoseError error = ComparePoses(detection.pose, truth->pose_camera,
-                                         c == centroids.end() ? Eigen::Vector3d::Zero() : c->second);
-    if (error.translation_m > options.max_translation || error.rotation_deg > options.max_rotation_deg) {
+    const PoseError error =
+        ComparePoses(detection.pose, truth->pose_camera,
+                     c == centroids.end() ? Eigen::Vector3d::Zero() : c->second);
+    if (error.translation_m > options.max_translation ||
+        error.rotation_deg > options.max_rotation_deg) {
       ++score.false_positives;
       continue;
     }
-    const bool expected = truth->visible_share >= options.min_visible_share && truth->visible_pixels >= options.min_visible_pixels;
-    if (expected) ++score.found; else ++score.unexpected_found;
+    const bool expected = truth->visible_share >= options.min_visible_share &&
+                          truth->visible_pixels >= options.min_visible_pixels;
+    if (expected)
+      ++score.found;
+    else
+      ++score.unexpected_found;
     score.errors.push_back(error);
   }
   return score;
@@ -78,7 +86,8 @@ BenchmarkSummary Summarize(const std::string& method, const std::vector<SceneSco
       origin.push_back(e.origin_translation_m);
     }
   }
-  summary.recall = summary.expected > 0 ? static_cast<double>(summary.found) / summary.expected : 1.0;
+  summary.recall =
+      summary.expected > 0 ? static_cast<double>(summary.found) / summary.expected : 1.0;
   summary.median_rotation_deg = Median(rotation);
   summary.median_translation_m = Median(translation);
   summary.median_origin_translation_m = Median(origin);

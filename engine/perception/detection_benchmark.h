@@ -15,7 +15,7 @@ namespace cairn::perception {
 
 /// Error of an estimated pose of a stone's mesh-file frame against the truth.
 struct PoseError {
-  double rotation_deg = 0.0;   ///< angle of R_estimateᵀ·R_truth
+  double rotation_deg = 0.0;  ///< angle of R_estimateᵀ·R_truth
   /// Distance between where the two poses put the stone's centroid, m. The
   /// scanned meshes' file origins lie up to ~0.7 m from the stones, where a
   /// rotation error of 0.1° already moves the origin by 1 mm; the centroid is
@@ -29,10 +29,10 @@ PoseError ComparePoses(const Eigen::Isometry3d& estimate, const Eigen::Isometry3
 
 /// Which detections match which stones of one scene.
 struct SceneScore {
-  int expected = 0;         ///< stones of the truth that count (visible enough)
-  int found = 0;            ///< expected stones detected with the right id and a pose within tolerance
-  int false_positives = 0;  ///< detections with an id not in the scene, or a pose out of tolerance
-  int unexpected_found = 0; ///< correct detections of stones too hidden to be expected
+  int expected = 0;  ///< stones of the truth that count (visible enough)
+  int found = 0;     ///< expected stones detected with the right id and a pose within tolerance
+  int false_positives = 0;   ///< detections with an id not in the scene, or a pose out of tolerance
+  int unexpected_found = 0;  ///< correct detections of stones too hidden to be expected
   std::vector<PoseError> errors;  ///< of the correct detections
   double seconds = 0.0;
 };
@@ -40,7 +40,7 @@ struct SceneScore {
 struct ScoreOptions {
   double min_visible_share = 0.25;  ///< a stone counts when at least this share of it is in view
   int min_visible_pixels = 400;
-  double max_translation = 0.02;    ///< a detection within these bounds is correct, m
+  double max_translation = 0.02;  ///< a detection within these bounds is correct, m
   double max_rotation_deg = 15.0;
 };
 

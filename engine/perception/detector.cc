@@ -2,7 +2,7 @@
 // with PCL's feature, keypoint, recognition and surface headers.
 #include "engine/perception/detector.h"
 
-#include <flann/flann.hpp>
+#include <pcl/console/print.h>
 #include <pcl/correspondence.h>
 #include <pcl/features/fpfh_omp.h>
 #include <pcl/features/normal_3d_omp.h>
@@ -15,12 +15,12 @@
 #include <pcl/recognition/cg/geometric_consistency.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/surface/gp3.h>
-#include <pcl/console/print.h>
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
+#include <flann/flann.hpp>
 #include <map>
 #include <numeric>
 #include <set>
@@ -44,20 +44,27 @@ DescriptorMethod ParseDescriptorMethod(const std::string& name) {
   throw InputError("descriptor '" + name + "' is not one of fpfh, shot, rops");
 }
 
-const char* ToString(KeypointMethod method) { return method == KeypointMethod::kIss ? "iss" : "voxel"; }
+const char* ToString(KeypointMethod method) {
+  return method == KeypointMethod::kIss ? "iss" : "voxel";
+}
 
 const char* ToString(DescriptorMethod method) {
   switch (method) {
-    case DescriptorMethod::kShot: return "shot";
-    case DescriptorMethod::kRops: return "rops";
-    default: return "fpfh";
+    case DescriptorMethod::kShot:
+      return "shot";
+    case DescriptorMethod::kRops:
+      return "rops";
+    default:
+      return "fpfh";
   }
 }
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
 
 using XyzCloud = pcl::PointCloud<pcl::PointXYZ>;
 using NormalCloud = pcl::PointCloud<pcl::Normal>;
@@ -83,7 +90,8 @@ struct Descriptors {
 /// PCA normals at `radius`, turned towards `viewpoint`, or to agree with
 /// `reference` normals where those are given.
 NormalCloud::Ptr EstimateNormals(const XyzCloud::Ptr& cloud, double radius, int threads,
-                                 const Eigen::Vector3f& viewpoint, const std::vector<Eigen::Vector3f>* reference) {
+                                 const Eigen::Vector3f& viewpoint,
+                                 const std::vector<Eigen::Vector3f>* reference) {
   pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> estimation(threads);
   estimation.setInputCloud(cloud);
   estimation.setRadiusSearch(radius);
@@ -94,7 +102,8 @@ NormalCloud::Ptr EstimateNormals(const XyzCloud::Ptr& cloud, double radius, int 
     auto n = (*normals)[i].getNormalVector3fMap();
     if (!std::isfinite(n.x()) || !std::isfinite(n.y()) || !std::isfinite(n.z())) {
       // Too few neighbours: fall back to the reference or to the view ray.
-      Eigen::Vector3f fallback = reference ? (*reference)[i] : Eigen::Vector3f(viewpoint - (*cloud)[i].getVector3fMap());
+      Eigen::Vector3f fallback =
+          reference ? (*reference)[i] : Eigen::Vector3f(viewpoint - (*cloud)[i].getVector3fMap());
       if (fallback.norm() < 1e-9f) fallback = Eigen::Vector3f::UnitZ();
       n = fallback.normalized();
       (*normals)[i].curvature = 0.0f;
@@ -106,7 +115,8 @@ NormalCloud::Ptr EstimateNormals(const XyzCloud::Ptr& cloud, double radius, int 
 }
 
 /// Keypoints as indices into `cloud`.
-std::vector<int> ComputeKeypoints(const XyzCloud::Ptr& cloud, const pcl::KdTreeFLANN<pcl::PointXYZ>& tree,
+std::vector<int> ComputeKeypoints(const XyzCloud::Ptr& cloud,
+                                  const pcl::KdTreeFLANN<pcl::PointXYZ>& tree,
                                   const DetectorOptions& options) {
   std::vector<int> indices;
   if (cloud->empty()) return indices;
@@ -146,7 +156,8 @@ std::vector<int> ComputeKeypoints(const XyzCloud::Ptr& cloud, const pcl::KdTreeF
   return indices;
 }
 
-std::vector<pcl::Vertices> Triangulate(const XyzCloud::Ptr& cloud, const NormalCloud::Ptr& normals, double voxel) {
+std::vector<pcl::Vertices> Triangulate(const XyzCloud::Ptr& cloud, const NormalCloud::Ptr& normals,
+                                       double voxel) {
   pcl::PointCloud<pcl::PointNormal>::Ptr with_normals(new pcl::PointCloud<pcl::PointNormal>);
   with_normals->resize(cloud->size());
   for (std::size_t i = 0; i < cloud->size(); ++i) {
@@ -198,7 +209,8 @@ Descriptors ComputeDescriptors(const XyzCloud::Ptr& surface, const NormalCloud::
   };
   switch (options.descriptor) {
     case DescriptorMethod::kFpfh: {
-      pcl::FPFHEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::FPFHSignature33> estimation(options.threads);
+      pcl::FPFHEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::FPFHSignature33> estimation(
+          options.threads);
       estimation.setInputCloud(surface);
       estimation.setIndices(indices);
       estimation.setInputNormals(normals);
@@ -223,7 +235,8 @@ Descriptors ComputeDescriptors(const XyzCloud::Ptr& surface, const NormalCloud::
       break;
     }
     case DescriptorMethod::kRops: {
-      const std::vector<pcl::Vertices> triangles = Triangulate(surface, normals, options.segmentation.voxel_size);
+      const std::vector<pcl::Vertices> triangles =
+          Triangulate(surface, normals, options.segmentation.voxel_size);
       if (triangles.empty()) return out;
       pcl::ROPSEstimation<pcl::PointXYZ, pcl::Histogram<135>> estimation;
       estimation.setInputCloud(surface);
@@ -287,7 +300,8 @@ struct Detector::Impl {
   DetectorOptions options;
   std::vector<Model> models;
   bool prepared = false;
-  // The descriptor database of all models: row r belongs to model owner[r].first, keypoint owner[r].second.
+  // The descriptor database of all models: row r belongs to model owner[r].first, keypoint
+  // owner[r].second.
   std::vector<std::pair<int, int>> owner;
   std::vector<float> database;
   std::unique_ptr<flann::Index<flann::L2<float>>> index;
@@ -312,13 +326,15 @@ struct Detector::Impl {
       for (const auto& p : coarse.points) reference.push_back((p - centroid).normalized());
     }
     // A viewpoint far away is never used where a reference exists.
-    model.normals = EstimateNormals(model.cloud, options.normal_radius, options.threads, centroid, &reference);
+    model.normals =
+        EstimateNormals(model.cloud, options.normal_radius, options.threads, centroid, &reference);
     if (dense.has_normals()) {
       model.dense_normals = dense.normals;
     } else {
       std::vector<Eigen::Vector3f> dense_reference;
       for (const auto& p : dense.points) dense_reference.push_back((p - centroid).normalized());
-      NormalCloud::Ptr n = EstimateNormals(model.dense, options.normal_radius, options.threads, centroid, &dense_reference);
+      NormalCloud::Ptr n = EstimateNormals(model.dense, options.normal_radius, options.threads,
+                                           centroid, &dense_reference);
       model.dense_normals.clear();
       for (const auto& q : *n) model.dense_normals.push_back(q.getNormalVector3fMap());
     }
@@ -333,11 +349,13 @@ struct Detector::Impl {
       std::iota(keypoints.begin(), keypoints.end(), 0);
     } else {
       DetectorOptions model_options = options;
-      if (options.model_keypoint_voxel > 0.0) model_options.keypoint_voxel = options.model_keypoint_voxel;
+      if (options.model_keypoint_voxel > 0.0)
+        model_options.keypoint_voxel = options.model_keypoint_voxel;
       keypoints = ComputeKeypoints(model.cloud, tree, model_options);
     }
     std::vector<bool> valid;
-    const Descriptors all = ComputeDescriptors(model.cloud, model.normals, keypoints, options, &valid);
+    const Descriptors all =
+        ComputeDescriptors(model.cloud, model.normals, keypoints, options, &valid);
     model.keypoints.reset(new XyzCloud);
     model.descriptors.dim = all.dim;
     for (std::size_t i = 0; i < keypoints.size(); ++i) {
@@ -360,7 +378,8 @@ struct Detector::Impl {
       const Descriptors& d = models[m].descriptors;
       if (d.rows() == 0) continue;
       dim = d.dim;
-      for (std::size_t r = 0; r < d.rows(); ++r) owner.emplace_back(static_cast<int>(m), static_cast<int>(r));
+      for (std::size_t r = 0; r < d.rows(); ++r)
+        owner.emplace_back(static_cast<int>(m), static_cast<int>(r));
       database.insert(database.end(), d.data.begin(), d.data.end());
     }
     index.reset();
@@ -386,12 +405,15 @@ struct Detector::Impl {
   /// stages of shrinking correspondence distance; returns T_CO. Uses at most
   /// `max_points` of them, spread evenly.
   Eigen::Isometry3d Refine(const std::vector<Eigen::Vector3f>& all_points, const Model& model,
-                           Eigen::Isometry3d object_in_scene, std::size_t max_points, int iterations) const {
-    const std::size_t stride = std::max<std::size_t>(1, all_points.size() / std::max<std::size_t>(1, max_points));
+                           Eigen::Isometry3d object_in_scene, std::size_t max_points,
+                           int iterations) const {
+    const std::size_t stride =
+        std::max<std::size_t>(1, all_points.size() / std::max<std::size_t>(1, max_points));
     Eigen::Isometry3d scene_to_model = object_in_scene.inverse();
     std::vector<int> nn(1);
     std::vector<float> d2(1);
-    const double stages[3] = {options.icp_max_distance, options.icp_max_distance * 0.5, options.icp_max_distance * 0.3};
+    const double stages[3] = {options.icp_max_distance, options.icp_max_distance * 0.5,
+                              options.icp_max_distance * 0.3};
     const int per_stage = std::max(1, iterations / 3);
     for (double max_distance : stages) {
       const float max_d2 = static_cast<float>(max_distance * max_distance);
@@ -419,7 +441,8 @@ struct Detector::Impl {
         if (!x.allFinite()) return scene_to_model.inverse();
         Eigen::Isometry3d delta = Eigen::Isometry3d::Identity();
         const double angle = x.head<3>().norm();
-        if (angle > 1e-12) delta.linear() = Eigen::AngleAxisd(angle, x.head<3>() / angle).toRotationMatrix();
+        if (angle > 1e-12)
+          delta.linear() = Eigen::AngleAxisd(angle, x.head<3>() / angle).toRotationMatrix();
         delta.translation() = x.tail<3>();
         scene_to_model = delta * scene_to_model;
         if (angle < 1e-5 && x.tail<3>().norm() < 1e-6) break;
@@ -431,8 +454,8 @@ struct Detector::Impl {
   }
 
   /// How many of `points` lie within inlier_distance of the model at `object_in_scene`.
-  int CountInliers(const std::vector<Eigen::Vector3f>& points, const Model& model, const Eigen::Isometry3d& object_in_scene,
-                   double distance) const {
+  int CountInliers(const std::vector<Eigen::Vector3f>& points, const Model& model,
+                   const Eigen::Isometry3d& object_in_scene, double distance) const {
     const Eigen::Isometry3d scene_to_model = object_in_scene.inverse();
     const float inlier2 = static_cast<float>(distance * distance);
     std::vector<int> nn(1);
@@ -447,7 +470,8 @@ struct Detector::Impl {
   }
 
   /// Fitness, RMSE and inlier ratio of the model at `object_in_scene` for the segment.
-  Verified Evaluate(const std::vector<Eigen::Vector3f>& points, int model_index, const Eigen::Isometry3d& object_in_scene) const {
+  Verified Evaluate(const std::vector<Eigen::Vector3f>& points, int model_index,
+                    const Eigen::Isometry3d& object_in_scene) const {
     const Model& model = models[model_index];
     Verified v;
     v.model = model_index;
@@ -491,18 +515,22 @@ struct Detector::Impl {
       const Eigen::Vector3f n = (*objects_normals)[nn[0]].getNormalVector3fMap();
       if (std::abs(n.dot(query.getVector3fMap() - objects.points[nn[0]])) <= inlier) ++explained;
     }
-    v.detection.inlier_ratio = model.sparse->empty() ? 0.0 : static_cast<double>(explained) / model.sparse->size();
+    v.detection.inlier_ratio =
+        model.sparse->empty() ? 0.0 : static_cast<double>(explained) / model.sparse->size();
     return v;
   }
 
   bool Accept(const Verified& v) const {
-    return v.detection.inlier_ratio >= options.min_inlier_ratio && v.detection.fitness >= options.min_fitness &&
-           v.detection.inlier_rmse <= options.max_rmse && v.inliers >= options.segmentation.min_cluster_points;
+    return v.detection.inlier_ratio >= options.min_inlier_ratio &&
+           v.detection.fitness >= options.min_fitness &&
+           v.detection.inlier_rmse <= options.max_rmse &&
+           v.inliers >= options.segmentation.min_cluster_points;
   }
 
   /// Matching, grouping, ICP and verification of one segment against the
   /// models not yet found.
-  void EvaluateSegment(Segment& segment, const std::vector<bool>& used, DetectionTimings& timings) const {
+  void EvaluateSegment(Segment& segment, const std::vector<bool>& used,
+                       DetectionTimings& timings) const {
     segment.evaluated = true;
     segment.candidates.clear();
     if (!index || segment.keypoints.empty()) return;
@@ -552,20 +580,24 @@ struct Detector::Impl {
     // segment): z = (votes - expected) / sqrt(expected).
     std::vector<std::pair<double, int>> votes;  // (z, model)
     for (const auto& entry : vote_count) {
-      const double share = static_cast<double>(models[entry.first].descriptors.rows()) / owner.size();
-      const double expected = std::max(1e-9, query_keypoint.size() * (1.0 - std::pow(1.0 - share, k)));
+      const double share =
+          static_cast<double>(models[entry.first].descriptors.rows()) / owner.size();
+      const double expected =
+          std::max(1e-9, query_keypoint.size() * (1.0 - std::pow(1.0 - share, k)));
       votes.emplace_back((entry.second - expected) / std::sqrt(expected), entry.first);
     }
     std::sort(votes.begin(), votes.end(), [](const auto& a, const auto& b) {
       return a.first != b.first ? a.first > b.first : a.second < b.second;
     });
-    if (static_cast<int>(votes.size()) > options.candidate_models) votes.resize(options.candidate_models);
+    if (static_cast<int>(votes.size()) > options.candidate_models)
+      votes.resize(options.candidate_models);
 
     // Segment points for refinement and scoring, at most a few hundred.
     std::vector<Eigen::Vector3f> points, few;
     {
       const std::size_t stride = std::max<std::size_t>(1, segment.points.size() / 1500);
-      for (std::size_t i = 0; i < segment.points.size(); i += stride) points.push_back(objects.points[segment.points[i]]);
+      for (std::size_t i = 0; i < segment.points.size(); i += stride)
+        points.push_back(objects.points[segment.points[i]]);
       const std::size_t few_stride = std::max<std::size_t>(1, points.size() / 200);
       for (std::size_t i = 0; i < points.size(); i += few_stride) few.push_back(points[i]);
     }
@@ -579,9 +611,11 @@ struct Detector::Impl {
       const Model& model = models[vote.second];
       pcl::CorrespondencesPtr correspondences = per_model.at(vote.second);
       if (static_cast<int>(correspondences->size()) > options.max_correspondences) {
-        std::partial_sort(correspondences->begin(), correspondences->begin() + options.max_correspondences,
-                          correspondences->end(),
-                          [](const pcl::Correspondence& a, const pcl::Correspondence& b) { return a.distance < b.distance; });
+        std::partial_sort(
+            correspondences->begin(), correspondences->begin() + options.max_correspondences,
+            correspondences->end(), [](const pcl::Correspondence& a, const pcl::Correspondence& b) {
+              return a.distance < b.distance;
+            });
         correspondences->resize(options.max_correspondences);
       }
       pcl::GeometricConsistencyGrouping<pcl::PointXYZ, pcl::PointXYZ> grouping;
@@ -598,7 +632,8 @@ struct Detector::Impl {
         Hypothesis h;
         h.model = vote.second;
         h.object_in_scene.matrix() = transforms[g].cast<double>();
-        h.object_in_scene.linear() = Eigen::Quaterniond(h.object_in_scene.linear()).normalized().toRotationMatrix();
+        h.object_in_scene.linear() =
+            Eigen::Quaterniond(h.object_in_scene.linear()).normalized().toRotationMatrix();
         // (Judging raw transforms at a looser distance, ICP's capture range,
         // ranked worse on the benchmark scenes than the inlier distance.)
         h.quick_score = CountInliers(few, model, h.object_in_scene, options.inlier_distance);
@@ -607,9 +642,11 @@ struct Detector::Impl {
     }
     std::vector<Hypothesis> hypotheses;  // in vote order, whatever the threads did
     for (const auto& list : per_vote) hypotheses.insert(hypotheses.end(), list.begin(), list.end());
-    std::stable_sort(hypotheses.begin(), hypotheses.end(),
-                     [](const Hypothesis& a, const Hypothesis& b) { return a.quick_score > b.quick_score; });
-    if (static_cast<int>(hypotheses.size()) > options.coarse_hypotheses) hypotheses.resize(options.coarse_hypotheses);
+    std::stable_sort(
+        hypotheses.begin(), hypotheses.end(),
+        [](const Hypothesis& a, const Hypothesis& b) { return a.quick_score > b.quick_score; });
+    if (static_cast<int>(hypotheses.size()) > options.coarse_hypotheses)
+      hypotheses.resize(options.coarse_hypotheses);
     timings.matching += Seconds(start);
 
     // A quick ICP of each on a few points, then the b best: full ICP and verification.
@@ -617,42 +654,54 @@ struct Detector::Impl {
 #pragma omp parallel for num_threads(std::max(1, options.threads)) schedule(dynamic)
     for (int h = 0; h < static_cast<int>(hypotheses.size()); ++h) {
       const Model& model = models[hypotheses[h].model];
-      hypotheses[h].object_in_scene = Refine(few, model, hypotheses[h].object_in_scene, few.size(), options.quick_icp_iterations);
-      hypotheses[h].quick_score = CountInliers(few, model, hypotheses[h].object_in_scene, options.inlier_distance);
+      hypotheses[h].object_in_scene = Refine(few, model, hypotheses[h].object_in_scene, few.size(),
+                                             options.quick_icp_iterations);
+      hypotheses[h].quick_score =
+          CountInliers(few, model, hypotheses[h].object_in_scene, options.inlier_distance);
     }
-    std::stable_sort(hypotheses.begin(), hypotheses.end(),
-                     [](const Hypothesis& a, const Hypothesis& b) { return a.quick_score > b.quick_score; });
+    std::stable_sort(
+        hypotheses.begin(), hypotheses.end(),
+        [](const Hypothesis& a, const Hypothesis& b) { return a.quick_score > b.quick_score; });
     // One per model and pose: drop near-duplicates before the expensive stage.
     std::vector<Hypothesis> best;
     for (const Hypothesis& h : hypotheses) {
       bool duplicate = false;
       for (const Hypothesis& kept : best) {
-        duplicate = duplicate || (kept.model == h.model &&
-                                  (kept.object_in_scene.translation() - h.object_in_scene.translation()).norm() < 0.005 &&
-                                  Eigen::AngleAxisd(kept.object_in_scene.linear().transpose() * h.object_in_scene.linear()).angle() < 0.05);
+        duplicate = duplicate ||
+                    (kept.model == h.model &&
+                     (kept.object_in_scene.translation() - h.object_in_scene.translation()).norm() <
+                         0.005 &&
+                     Eigen::AngleAxisd(kept.object_in_scene.linear().transpose() *
+                                       h.object_in_scene.linear())
+                             .angle() < 0.05);
       }
       if (!duplicate) best.push_back(h);
       if (static_cast<int>(best.size()) >= options.hypotheses) break;
     }
     if (options.log) {
-      std::fprintf(stderr, "segment: %zu points, %zu keypoints; votes:", segment.points.size(), query_keypoint.size());
-      for (const auto& vote : votes) std::fprintf(stderr, " %s:%.1f", models[vote.second].id.c_str(), vote.first);
+      std::fprintf(stderr, "segment: %zu points, %zu keypoints; votes:", segment.points.size(),
+                   query_keypoint.size());
+      for (const auto& vote : votes)
+        std::fprintf(stderr, " %s:%.1f", models[vote.second].id.c_str(), vote.first);
       std::fprintf(stderr, "\n  hypotheses after quick icp:");
-      for (const auto& h : hypotheses) std::fprintf(stderr, " %s:%.0f", models[h.model].id.c_str(), h.quick_score);
+      for (const auto& h : hypotheses)
+        std::fprintf(stderr, " %s:%.0f", models[h.model].id.c_str(), h.quick_score);
       std::fprintf(stderr, " (of %zu points)\n", few.size());
     }
     std::vector<Verified> verified(best.size());
 #pragma omp parallel for num_threads(std::max(1, options.threads)) schedule(dynamic)
     for (int h = 0; h < static_cast<int>(best.size()); ++h) {
       const Model& model = models[best[h].model];
-      const Eigen::Isometry3d refined = Refine(points, model, best[h].object_in_scene, 400, options.icp_iterations);
+      const Eigen::Isometry3d refined =
+          Refine(points, model, best[h].object_in_scene, 400, options.icp_iterations);
       verified[h] = Evaluate(points, best[h].model, refined);
     }
     for (const Verified& v : verified) {
       if (options.log) {
         std::fprintf(stderr, "  icp %s: fitness %.3f rmse %.2f mm inlier ratio %.3f inliers %d%s\n",
-                     models[v.model].id.c_str(), v.detection.fitness, 1000 * v.detection.inlier_rmse,
-                     v.detection.inlier_ratio, v.inliers, Accept(v) ? " accepted" : "");
+                     models[v.model].id.c_str(), v.detection.fitness,
+                     1000 * v.detection.inlier_rmse, v.detection.inlier_ratio, v.inliers,
+                     Accept(v) ? " accepted" : "");
       }
       if (Accept(v)) segment.candidates.push_back(v);
     }
@@ -682,8 +731,10 @@ struct Detector::Impl {
     objects_normals = EstimateNormals(objects_xyz, options.normal_radius, options.threads,
                                       scene.sensor_pose.translation().cast<float>(), nullptr);
     scene_keypoints = ComputeKeypoints(objects_xyz, objects_tree, options);
-    scene_descriptors = ComputeDescriptors(objects_xyz, objects_normals, scene_keypoints, options, &scene_valid);
-    if (scene_descriptors.rows() > 0 && scene_descriptors.dim != dim) scene_valid.assign(scene_keypoints.size(), false);
+    scene_descriptors =
+        ComputeDescriptors(objects_xyz, objects_normals, scene_keypoints, options, &scene_valid);
+    if (scene_descriptors.rows() > 0 && scene_descriptors.dim != dim)
+      scene_valid.assign(scene_keypoints.size(), false);
     result.timings.features = Seconds(stage);
 
     // Segments and their keypoints.
@@ -698,7 +749,8 @@ struct Detector::Impl {
       if (c >= 0) segments[c].keypoints.push_back(static_cast<int>(kp));
     }
     std::vector<int> keypoint_at(objects.size(), -1);
-    for (std::size_t kp = 0; kp < scene_keypoints.size(); ++kp) keypoint_at[scene_keypoints[kp]] = static_cast<int>(kp);
+    for (std::size_t kp = 0; kp < scene_keypoints.size(); ++kp)
+      keypoint_at[scene_keypoints[kp]] = static_cast<int>(kp);
 
     std::vector<bool> used(models.size(), false);
     std::vector<std::pair<int, int>> nn_found;
@@ -710,7 +762,8 @@ struct Detector::Impl {
       int best_segment = -1;
       for (std::size_t s = 0; s < segments.size(); ++s) {
         if (segments[s].candidates.empty()) continue;
-        if (best_segment < 0 || segments[s].candidates[0].inliers > segments[best_segment].candidates[0].inliers) {
+        if (best_segment < 0 ||
+            segments[s].candidates[0].inliers > segments[best_segment].candidates[0].inliers) {
           best_segment = static_cast<int>(s);
         }
       }
@@ -732,7 +785,8 @@ struct Detector::Impl {
       std::vector<int> rest_index;
       for (int index : segments[best_segment].points) {
         pcl::PointXYZ query;
-        query.getVector3fMap() = (scene_to_model * objects.points[index].cast<double>()).cast<float>();
+        query.getVector3fMap() =
+            (scene_to_model * objects.points[index].cast<double>()).cast<float>();
         if (model.dense_tree.nearestKSearch(query, 1, nn, d2) == 1 && d2[0] <= remove2) continue;
         rest.points.push_back(objects.points[index]);
         rest_index.push_back(index);
@@ -755,9 +809,10 @@ struct Detector::Impl {
       for (Segment& segment : segments) {
         if (!segment.evaluated || segment.candidates.empty()) continue;
         const std::size_t before = segment.candidates.size();
-        segment.candidates.erase(std::remove_if(segment.candidates.begin(), segment.candidates.end(),
-                                                [&](const Verified& v) { return used[v.model]; }),
-                                 segment.candidates.end());
+        segment.candidates.erase(
+            std::remove_if(segment.candidates.begin(), segment.candidates.end(),
+                           [&](const Verified& v) { return used[v.model]; }),
+            segment.candidates.end());
         if (segment.candidates.empty() && before > 0) segment.evaluated = false;
       }
       result.timings.refinement += Seconds(refine_start);
@@ -777,9 +832,11 @@ Detector& Detector::operator=(Detector&&) noexcept = default;
 
 void Detector::AddModel(const std::string& id, const PointCloud& surface_points) {
   const PointCloud finite = RemoveNonFinite(surface_points);
-  if (finite.empty()) throw std::invalid_argument("Detector::AddModel: model '" + id + "' has no points");
+  if (finite.empty())
+    throw std::invalid_argument("Detector::AddModel: model '" + id + "' has no points");
   for (const Model& m : impl_->models) {
-    if (m.id == id) throw std::invalid_argument("Detector::AddModel: model '" + id + "' added twice");
+    if (m.id == id)
+      throw std::invalid_argument("Detector::AddModel: model '" + id + "' added twice");
   }
   Model model;
   model.id = id;
@@ -790,12 +847,21 @@ void Detector::AddModel(const std::string& id, const PointCloud& surface_points)
 
 void Detector::AddModel(const std::string& id, const geometry::TriangleMesh& mesh) {
   // Dense enough that the working-resolution voxels are all filled.
-  AddModel(id, SampleSurfaceWithSpacing(mesh, impl_->options.segmentation.voxel_size * 0.3, impl_->options.seed));
+  AddModel(id, SampleSurfaceWithSpacing(mesh, impl_->options.segmentation.voxel_size * 0.3,
+                                        impl_->options.seed));
 }
 
-void Detector::Prepare() { impl_->Prepare(); }
-std::size_t Detector::model_count() const { return impl_->models.size(); }
-const DetectorOptions& Detector::options() const { return impl_->options; }
-DetectionResult Detector::Detect(const PointCloud& scene) { return impl_->Detect(scene); }
+void Detector::Prepare() {
+  impl_->Prepare();
+}
+std::size_t Detector::model_count() const {
+  return impl_->models.size();
+}
+const DetectorOptions& Detector::options() const {
+  return impl_->options;
+}
+DetectionResult Detector::Detect(const PointCloud& scene) {
+  return impl_->Detect(scene);
+}
 
 }  // namespace cairn::perception

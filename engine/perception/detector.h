@@ -41,37 +41,38 @@ const char* ToString(DescriptorMethod method);
 struct DetectorOptions {
   KeypointMethod keypoints = KeypointMethod::kVoxel;
   DescriptorMethod descriptor = DescriptorMethod::kFpfh;
-  SegmentationOptions segmentation;  ///< its voxel_size is the working resolution of scene and models
+  SegmentationOptions
+      segmentation;  ///< its voxel_size is the working resolution of scene and models
 
-  double normal_radius = 0.012;      ///< normal estimation, m
-  double keypoint_voxel = 0.010;     ///< kVoxel: scene keypoint spacing, m
+  double normal_radius = 0.012;   ///< normal estimation, m
+  double keypoint_voxel = 0.010;  ///< kVoxel: scene keypoint spacing, m
   /// kVoxel: model keypoint spacing, m; 0 = every point at the working
   /// resolution. Dense model keypoints put a model keypoint within half a
   /// voxel of wherever a scene keypoint falls, which descriptors need.
   double model_keypoint_voxel = 0.0;
-  double iss_salient_radius = 0.025; ///< kIss, m (≈ 5 voxels)
-  double iss_non_max_radius = 0.015; ///< kIss, m
-  double descriptor_radius = 0.025;  ///< support of FPFH / SHOT / RoPS, m
-  int neighbours = 12;               ///< descriptor-space nearest neighbours per scene keypoint
-  int candidate_models = 24;         ///< models per segment that go on to grouping, by descriptor votes
-  int max_correspondences = 200;     ///< per model and segment, the closest in descriptor space
+  double iss_salient_radius = 0.025;  ///< kIss, m (≈ 5 voxels)
+  double iss_non_max_radius = 0.015;  ///< kIss, m
+  double descriptor_radius = 0.025;   ///< support of FPFH / SHOT / RoPS, m
+  int neighbours = 12;                ///< descriptor-space nearest neighbours per scene keypoint
+  int candidate_models = 24;  ///< models per segment that go on to grouping, by descriptor votes
+  int max_correspondences = 200;  ///< per model and segment, the closest in descriptor space
 
-  double gc_size = 0.008;            ///< geometric-consistency tolerance, m
-  int gc_threshold = 5;              ///< minimum correspondences of a consistent group
-  int coarse_hypotheses = 8;         ///< grouping's best transforms per segment given a quick ICP
-  int hypotheses = 3;                ///< b: best of those refined with full ICP and verified
+  double gc_size = 0.008;     ///< geometric-consistency tolerance, m
+  int gc_threshold = 5;       ///< minimum correspondences of a consistent group
+  int coarse_hypotheses = 8;  ///< grouping's best transforms per segment given a quick ICP
+  int hypotheses = 3;         ///< b: best of those refined with full ICP and verified
 
-  int quick_icp_iterations = 24;     ///< per coarse hypothesis, on ~200 segment points
-  int icp_iterations = 45;           ///< per refined hypothesis, on ~400 segment points
-  double icp_max_distance = 0.015;   ///< first ICP stage; then half and 0.3 of it, m
-  double inlier_distance = 0.004;    ///< a point is explained within this distance, m
-  double min_inlier_ratio = 0.20;    ///< verification: share of model points explained (paper: 20 %)
-  double min_fitness = 0.80;         ///< share of the scene points in the model's box it explains
-  double max_rmse = 0.0020;          ///< inlier RMSE above this rejects a hypothesis, m
+  int quick_icp_iterations = 24;    ///< per coarse hypothesis, on ~200 segment points
+  int icp_iterations = 45;          ///< per refined hypothesis, on ~400 segment points
+  double icp_max_distance = 0.015;  ///< first ICP stage; then half and 0.3 of it, m
+  double inlier_distance = 0.004;   ///< a point is explained within this distance, m
+  double min_inlier_ratio = 0.20;   ///< verification: share of model points explained (paper: 20 %)
+  double min_fitness = 0.80;        ///< share of the scene points in the model's box it explains
+  double max_rmse = 0.0020;         ///< inlier RMSE above this rejects a hypothesis, m
 
-  int threads = 2;                   ///< OpenMP threads for normals and descriptors
+  int threads = 2;  ///< OpenMP threads for normals and descriptors
   std::uint64_t seed = 1;
-  bool log = false;                  ///< print each stage's candidates to stderr (diagnostics)
+  bool log = false;  ///< print each stage's candidates to stderr (diagnostics)
 };
 
 /// One detected stone, Open3D's registration-result style.
@@ -89,8 +90,8 @@ struct Detection {
 struct DetectionTimings {
   double segmentation = 0.0;
   double features = 0.0;
-  double matching = 0.0;   ///< descriptor matching + geometric consistency
-  double refinement = 0.0; ///< ICP + verification
+  double matching = 0.0;    ///< descriptor matching + geometric consistency
+  double refinement = 0.0;  ///< ICP + verification
   double total = 0.0;
 };
 

@@ -17,12 +17,15 @@ nlohmann::json PoseToJson(const Eigen::Isometry3d& pose) {
 
 Eigen::Isometry3d PoseFromJson(const nlohmann::json& json, const std::string& what) {
   auto numbers = [&](const char* key, std::size_t n) {
-    if (!json.is_object() || !json.contains(key) || !json[key].is_array() || json[key].size() != n) {
-      throw InputError(what + ": '" + key + "' must be an array of " + std::to_string(n) + " numbers");
+    if (!json.is_object() || !json.contains(key) || !json[key].is_array() ||
+        json[key].size() != n) {
+      throw InputError(what + ": '" + key + "' must be an array of " + std::to_string(n) +
+                       " numbers");
     }
     std::vector<double> values;
     for (const auto& v : json[key]) {
-      if (!v.is_number() || !std::isfinite(v.get<double>())) throw InputError(what + ": '" + key + "' holds a non-number");
+      if (!v.is_number() || !std::isfinite(v.get<double>()))
+        throw InputError(what + ": '" + key + "' holds a non-number");
       values.push_back(v.get<double>());
     }
     return values;

@@ -34,7 +34,8 @@ struct Calibration {
     return CameraInRobot() * object_in_camera;
   }
   /// Eq. 1 for a point: P_R = T_RT · T_TC · T_CO · P_O.
-  Eigen::Vector3d PointInRobot(const Eigen::Isometry3d& object_in_camera, const Eigen::Vector3d& p_object) const {
+  Eigen::Vector3d PointInRobot(const Eigen::Isometry3d& object_in_camera,
+                               const Eigen::Vector3d& p_object) const {
     return ObjectInRobot(object_in_camera) * p_object;
   }
 };

@@ -17,14 +17,15 @@ PointCloud SampleSurface(const geometry::TriangleMesh& mesh, int count, std::uin
 
 /// As SampleSurface with the count chosen for about one point per
 /// `spacing`² of surface (spacing in metres, > 0).
-PointCloud SampleSurfaceWithSpacing(const geometry::TriangleMesh& mesh, double spacing, std::uint64_t seed);
+PointCloud SampleSurfaceWithSpacing(const geometry::TriangleMesh& mesh, double spacing,
+                                    std::uint64_t seed);
 
 /// The model cloud a detector matches a stone by, in the stone's mesh-file
 /// frame (metres): the stone's own model point cloud when the library gives
 /// one (`model_cloud_file`, relative to `library_dir`, read as PCD/PLY in
 /// metres), otherwise its full mesh sampled at `spacing`.
 /// @throws cairn::InputError when the stone's model cloud file is unreadable.
-PointCloud StoneModelCloud(const stones::Stone& stone, const std::filesystem::path& library_dir, double spacing,
-                           std::uint64_t seed = 1);
+PointCloud StoneModelCloud(const stones::Stone& stone, const std::filesystem::path& library_dir,
+                           double spacing, std::uint64_t seed = 1);
 
 }  // namespace cairn::perception

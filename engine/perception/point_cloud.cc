@@ -9,7 +9,9 @@
 namespace cairn::perception {
 
 namespace {
-bool IsFinite(const Eigen::Vector3f& p) { return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()); }
+bool IsFinite(const Eigen::Vector3f& p) {
+  return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z());
+}
 }  // namespace
 
 std::size_t PointCloud::CountFinite() const {
@@ -75,7 +77,11 @@ PointCloud VoxelDownsample(const PointCloud& cloud, double leaf) {
   const bool normals = cloud.has_normals();
   // 21 bits per axis: ±1 M voxels, i.e. ±4 km at 4 mm.
   auto key_of = [leaf](const Eigen::Vector3f& p) {
-    auto axis = [leaf](float v) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / leaf)) + (1 << 20)) & 0x1FFFFF; };
+    auto axis = [leaf](float v) {
+      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / leaf)) +
+                                        (1 << 20)) &
+             0x1FFFFF;
+    };
     return (axis(p.x()) << 42) | (axis(p.y()) << 21) | axis(p.z());
   };
   std::unordered_map<std::uint64_t, Cell> cells;
@@ -100,7 +106,8 @@ PointCloud VoxelDownsample(const PointCloud& cloud, double leaf) {
     out.points.push_back((cell.sum / cell.count).cast<float>());
     if (normals) {
       const double norm = cell.normal.norm();
-      out.normals.push_back(norm > 0 ? Eigen::Vector3f((cell.normal / norm).cast<float>()) : Eigen::Vector3f::UnitZ());
+      out.normals.push_back(norm > 0 ? Eigen::Vector3f((cell.normal / norm).cast<float>())
+                                     : Eigen::Vector3f::UnitZ());
     }
   }
   out.MarkUnorganized();

@@ -47,7 +47,8 @@ PlaneFit FitDominantPlane(const PointCloud& cloud, double distance, int iteratio
   pcl::PointIndices inliers;
   pcl::ModelCoefficients coefficients;
   sac.segment(inliers, coefficients);
-  if (static_cast<int>(inliers.indices.size()) < min_inliers || coefficients.values.size() != 4) return fit;
+  if (static_cast<int>(inliers.indices.size()) < min_inliers || coefficients.values.size() != 4)
+    return fit;
   Eigen::Vector3d n(coefficients.values[0], coefficients.values[1], coefficients.values[2]);
   double d = coefficients.values[3];
   const double norm = n.norm();
@@ -65,8 +66,8 @@ PlaneFit FitDominantPlane(const PointCloud& cloud, double distance, int iteratio
   return fit;
 }
 
-std::vector<std::vector<int>> EuclideanClusters(const PointCloud& cloud, double tolerance, int min_points,
-                                                int max_points) {
+std::vector<std::vector<int>> EuclideanClusters(const PointCloud& cloud, double tolerance,
+                                                int min_points, int max_points) {
   std::vector<std::vector<int>> clusters;
   if (cloud.empty()) return clusters;
   auto pcl_cloud = ToPcl(cloud);
@@ -90,7 +91,8 @@ std::vector<std::vector<int>> EuclideanClusters(const PointCloud& cloud, double 
   return clusters;
 }
 
-SceneSegments SegmentScene(const PointCloud& scene, const SegmentationOptions& options, std::uint64_t seed) {
+SceneSegments SegmentScene(const PointCloud& scene, const SegmentationOptions& options,
+                           std::uint64_t seed) {
   SceneSegments segments;
   const Eigen::Vector3f sensor = scene.sensor_pose.translation().cast<float>();
   PointCloud in_range;
@@ -111,11 +113,13 @@ SceneSegments SegmentScene(const PointCloud& scene, const SegmentationOptions& o
   }
   segments.objects.sensor_pose = scene.sensor_pose;
   for (const auto& p : sub.points) {
-    if (segments.table.found && segments.table.plane.SignedDistance(p) < options.above_plane) continue;
+    if (segments.table.found && segments.table.plane.SignedDistance(p) < options.above_plane)
+      continue;
     segments.objects.points.push_back(p);
   }
   segments.objects.MarkUnorganized();
-  segments.clusters = EuclideanClusters(segments.objects, options.cluster_tolerance, options.min_cluster_points);
+  segments.clusters =
+      EuclideanClusters(segments.objects, options.cluster_tolerance, options.min_cluster_points);
   return segments;
 }
 

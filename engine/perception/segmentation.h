@@ -28,24 +28,26 @@ struct PlaneFit {
 /// SACSegmentation, `iterations` tries, deterministic for a given `seed`).
 /// The normal is turned towards `viewpoint` (the sensor, in the cloud's frame).
 /// found is false when fewer than `min_inliers` points lie on the best plane.
-PlaneFit FitDominantPlane(const PointCloud& cloud, double distance, int iterations = 200, int min_inliers = 100,
-                          const Eigen::Vector3d& viewpoint = Eigen::Vector3d::Zero(), std::uint64_t seed = 1);
+PlaneFit FitDominantPlane(const PointCloud& cloud, double distance, int iterations = 200,
+                          int min_inliers = 100,
+                          const Eigen::Vector3d& viewpoint = Eigen::Vector3d::Zero(),
+                          std::uint64_t seed = 1);
 
 /// Euclidean clusters (PCL's EuclideanClusterExtraction): points closer than
 /// `tolerance` metres are connected; clusters of fewer than `min_points` or
 /// more than `max_points` are dropped. Largest cluster first; indices into
 /// `cloud`, each sorted.
-std::vector<std::vector<int>> EuclideanClusters(const PointCloud& cloud, double tolerance, int min_points,
-                                                int max_points = 1 << 30);
+std::vector<std::vector<int>> EuclideanClusters(const PointCloud& cloud, double tolerance,
+                                                int min_points, int max_points = 1 << 30);
 
 struct SegmentationOptions {
-  double voxel_size = 0.005;            ///< scene subsampling before everything else, m
-  double plane_distance = 0.006;        ///< RANSAC inlier band of the table, m
-  double above_plane = 0.008;           ///< object points lie at least this far above the table, m
+  double voxel_size = 0.005;      ///< scene subsampling before everything else, m
+  double plane_distance = 0.006;  ///< RANSAC inlier band of the table, m
+  double above_plane = 0.008;     ///< object points lie at least this far above the table, m
   int plane_iterations = 300;
-  double cluster_tolerance = 0.011;     ///< m; ~2 voxels
+  double cluster_tolerance = 0.011;  ///< m; ~2 voxels
   int min_cluster_points = 40;
-  double max_range = 2.0;               ///< drop points farther than this from the sensor, m
+  double max_range = 2.0;  ///< drop points farther than this from the sensor, m
   bool remove_plane = true;
 };
 
@@ -59,6 +61,7 @@ struct SceneSegments {
 };
 
 /// Segments `scene` (in the sensor's frame, sensor at `scene.sensor_pose`).
-SceneSegments SegmentScene(const PointCloud& scene, const SegmentationOptions& options, std::uint64_t seed = 1);
+SceneSegments SegmentScene(const PointCloud& scene, const SegmentationOptions& options,
+                           std::uint64_t seed = 1);
 
 }  // namespace cairn::perception

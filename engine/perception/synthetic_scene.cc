@@ -18,8 +18,8 @@ Eigen::Quaterniond RandomRotation(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const double u1 = u(rng), u2 = u(rng), u3 = u(rng);
   const double a = std::sqrt(1 - u1), b = std::sqrt(u1);
-  return Eigen::Quaterniond(a * std::sin(2 * M_PI * u2), a * std::cos(2 * M_PI * u2), b * std::sin(2 * M_PI * u3),
-                            b * std::cos(2 * M_PI * u3))
+  return Eigen::Quaterniond(a * std::sin(2 * M_PI * u2), a * std::cos(2 * M_PI * u2),
+                            b * std::sin(2 * M_PI * u3), b * std::cos(2 * M_PI * u3))
       .normalized();
 }
 
@@ -32,22 +32,27 @@ double LowestZ(const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& pose
 }  // namespace
 
 Eigen::Isometry3d DefaultCameraPose(const SyntheticSceneOptions& options) {
-  return LookAt({0.0, -options.camera_back, options.camera_height}, {0.0, 0.0, 0.0}, Eigen::Vector3d::UnitZ());
+  return LookAt({0.0, -options.camera_back, options.camera_height}, {0.0, 0.0, 0.0},
+                Eigen::Vector3d::UnitZ());
 }
 
 SyntheticScene RenderScene(const std::vector<const stones::Stone*>& stones,
-                           const std::vector<Eigen::Isometry3d>& world_poses, const Eigen::Isometry3d& camera_pose,
+                           const std::vector<Eigen::Isometry3d>& world_poses,
+                           const Eigen::Isometry3d& camera_pose,
                            const SyntheticSceneOptions& options) {
-  if (stones.size() != world_poses.size()) throw std::invalid_argument("RenderScene: one pose per stone");
+  if (stones.size() != world_poses.size())
+    throw std::invalid_argument("RenderScene: one pose per stone");
   SyntheticScene scene;
   scene.camera_pose = camera_pose;
   scene.intrinsics = options.intrinsics;
   const VirtualCamera camera(options.intrinsics, camera_pose);
-  geometry::TriangleMesh table = geometry::MakeBox({options.table_size.x(), options.table_size.y(), 0.02});
+  geometry::TriangleMesh table =
+      geometry::MakeBox({options.table_size.x(), options.table_size.y(), 0.02});
   Eigen::Isometry3d table_pose = Eigen::Isometry3d::Identity();
   table_pose.translation() = Eigen::Vector3d(0, 0, -0.01);  // top face at z = 0
   std::vector<PlacedMesh> placed{{&table, table_pose, -1}};
-  for (std::size_t i = 0; i < stones.size(); ++i) placed.push_back({&stones[i]->mesh, world_poses[i], static_cast<int>(i) + 1});
+  for (std::size_t i = 0; i < stones.size(); ++i)
+    placed.push_back({&stones[i]->mesh, world_poses[i], static_cast<int>(i) + 1});
   const DepthImage image = camera.Render(placed);
   scene.cloud = camera.ToCloud(image, options.noise, options.seed * 7919 + 17);
   for (std::size_t i = 0; i < stones.size(); ++i) {
@@ -55,24 +60,29 @@ SyntheticScene RenderScene(const std::vector<const stones::Stone*>& stones,
     stone.id = stones[i]->id;
     stone.pose_world = world_poses[i];
     stone.pose_camera = camera_pose.inverse() * world_poses[i];
-    stone.visible_pixels = static_cast<int>(std::count(image.label.begin(), image.label.end(), static_cast<int>(i) + 1));
+    stone.visible_pixels = static_cast<int>(
+        std::count(image.label.begin(), image.label.end(), static_cast<int>(i) + 1));
     const DepthImage alone = camera.Render({{&stones[i]->mesh, world_poses[i], 1}});
     const auto alone_pixels = std::count(alone.label.begin(), alone.label.end(), 1);
-    stone.visible_share = alone_pixels > 0 ? static_cast<double>(stone.visible_pixels) / alone_pixels : 0.0;
+    stone.visible_share =
+        alone_pixels > 0 ? static_cast<double>(stone.visible_pixels) / alone_pixels : 0.0;
     scene.stones.push_back(stone);
   }
   return scene;
 }
 
-SyntheticScene SynthesizeScene(const std::vector<stones::Stone>& library, const SyntheticSceneOptions& options) {
+SyntheticScene SynthesizeScene(const std::vector<stones::Stone>& library,
+                               const SyntheticSceneOptions& options) {
   if (options.stones < 0) throw std::invalid_argument("SynthesizeScene: negative stone count");
   std::vector<const stones::Stone*> usable;
   for (const auto& stone : library) {
-    if (stone.status != stones::StoneStatus::kRefused && !stone.mesh.empty()) usable.push_back(&stone);
+    if (stone.status != stones::StoneStatus::kRefused && !stone.mesh.empty())
+      usable.push_back(&stone);
   }
   if (static_cast<int>(usable.size()) < options.stones) {
-    throw std::invalid_argument("SynthesizeScene: the library has " + std::to_string(usable.size()) +
-                                " usable stones, fewer than the " + std::to_string(options.stones) + " asked for");
+    throw std::invalid_argument("SynthesizeScene: the library has " +
+                                std::to_string(usable.size()) + " usable stones, fewer than the " +
+                                std::to_string(options.stones) + " asked for");
   }
   std::mt19937_64 rng(options.seed);
   std::shuffle(usable.begin(), usable.end(), rng);
@@ -88,7 +98,9 @@ SyntheticScene SynthesizeScene(const std::vector<stones::Stone>& library, const 
     bool placed = false;
     for (int attempt = 0; attempt < 200 && !placed; ++attempt) {
       const Eigen::Vector2d candidate(ux(rng), uy(rng));
-      placed = std::all_of(xy.begin(), xy.end(), [&](const Eigen::Vector2d& o) { return (o - candidate).norm() >= separation; });
+      placed = std::all_of(xy.begin(), xy.end(), [&](const Eigen::Vector2d& o) {
+        return (o - candidate).norm() >= separation;
+      });
       if (placed) xy.push_back(candidate);
     }
     if (!placed) separation *= 0.9;
@@ -104,7 +116,8 @@ SyntheticScene SynthesizeScene(const std::vector<stones::Stone>& library, const 
     for (const auto& v : stone.mesh.vertices) centroid += v;
     centroid /= static_cast<double>(stone.mesh.vertices.size());
     pose.translation() = Eigen::Vector3d(xy[i].x(), xy[i].y(), 0.0) - pose.linear() * centroid;
-    pose.translation().z() += (options.settle ? options.drop_height : 0.0) - LowestZ(stone.mesh, pose);
+    pose.translation().z() +=
+        (options.settle ? options.drop_height : 0.0) - LowestZ(stone.mesh, pose);
     poses.push_back(pose);
   }
 
@@ -140,12 +153,19 @@ std::string SceneTruthToJson(const SyntheticScene& scene) {
                       {"visible_share", s.visible_share}});
   }
   const auto& k = scene.intrinsics;
-  const nlohmann::json json = {
-      {"schema", "cairn.scene_truth/1"},
-      {"frame", "poses of each stone's mesh-file frame, metres; camera: optical frame (x right, y down, z forward)"},
-      {"camera_pose", PoseToJson(scene.camera_pose)},
-      {"intrinsics", {{"width", k.width}, {"height", k.height}, {"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy}}},
-      {"stones", stones}};
+  const nlohmann::json json = {{"schema", "cairn.scene_truth/1"},
+                               {"frame",
+                                "poses of each stone's mesh-file frame, metres; camera: optical "
+                                "frame (x right, y down, z forward)"},
+                               {"camera_pose", PoseToJson(scene.camera_pose)},
+                               {"intrinsics",
+                                {{"width", k.width},
+                                 {"height", k.height},
+                                 {"fx", k.fx},
+                                 {"fy", k.fy},
+                                 {"cx", k.cx},
+                                 {"cy", k.cy}}},
+                               {"stones", stones}};
   return json.dump(2) + "\n";
 }
 

@@ -15,16 +15,16 @@
 namespace cairn::perception {
 
 struct SyntheticSceneOptions {
-  int stones = 5;                 ///< how many distinct stones of the library to drop
+  int stones = 5;  ///< how many distinct stones of the library to drop
   std::uint64_t seed = 1;
   /// Stones are dropped over this rectangle of the table (centred at the
   /// world origin, metres), at least `min_separation` apart (centre to centre
   /// in xy, relaxed when they do not fit).
   Eigen::Vector2d drop_area{0.40, 0.30};
   double min_separation = 0.16;
-  double drop_height = 0.03;      ///< lowest point above the table (or the stones dropped before), m
-  double settle_seconds = 3.0;    ///< simulated time allowed to come to rest
-  bool settle = true;             ///< false: lay each stone's lowest point on the table, no physics
+  double drop_height = 0.03;    ///< lowest point above the table (or the stones dropped before), m
+  double settle_seconds = 3.0;  ///< simulated time allowed to come to rest
+  bool settle = true;           ///< false: lay each stone's lowest point on the table, no physics
   /// Camera: RealSense-like, `camera_height` above the table, looking at the
   /// table centre from `camera_back` behind it (≈ 60° down from horizontal).
   CameraIntrinsics intrinsics = CameraIntrinsics::RealSenseD435();
@@ -37,15 +37,17 @@ struct SyntheticSceneOptions {
 /// Where one stone of the scene came to rest.
 struct SceneStone {
   std::string id;
-  Eigen::Isometry3d pose_world = Eigen::Isometry3d::Identity();   ///< mesh-file frame in the world
-  Eigen::Isometry3d pose_camera = Eigen::Isometry3d::Identity();  ///< the same in the camera frame (T_CO)
-  int visible_pixels = 0;      ///< pixels of the noiseless depth image showing this stone
+  Eigen::Isometry3d pose_world = Eigen::Isometry3d::Identity();  ///< mesh-file frame in the world
+  Eigen::Isometry3d pose_camera =
+      Eigen::Isometry3d::Identity();  ///< the same in the camera frame (T_CO)
+  int visible_pixels = 0;             ///< pixels of the noiseless depth image showing this stone
   double visible_share = 0.0;  ///< visible_pixels / pixels it would cover alone in the same view
 };
 
 struct SyntheticScene {
   PointCloud cloud;  ///< organized, camera frame, NaN where no return
-  Eigen::Isometry3d camera_pose = Eigen::Isometry3d::Identity();  ///< camera optical frame in the world
+  Eigen::Isometry3d camera_pose =
+      Eigen::Isometry3d::Identity();  ///< camera optical frame in the world
   CameraIntrinsics intrinsics;
   std::vector<SceneStone> stones;
 };
@@ -55,12 +57,14 @@ struct SyntheticScene {
 /// Refused stones are never chosen.
 /// @throws std::invalid_argument when the library has fewer usable stones
 ///         than asked for, or options are out of range.
-SyntheticScene SynthesizeScene(const std::vector<stones::Stone>& library, const SyntheticSceneOptions& options);
+SyntheticScene SynthesizeScene(const std::vector<stones::Stone>& library,
+                               const SyntheticSceneOptions& options);
 
 /// Renders given stones at given world poses from `camera_pose` with a table
 /// at z = 0 (no physics). Used by SynthesizeScene and by tests with exact poses.
 SyntheticScene RenderScene(const std::vector<const stones::Stone*>& stones,
-                           const std::vector<Eigen::Isometry3d>& world_poses, const Eigen::Isometry3d& camera_pose,
+                           const std::vector<Eigen::Isometry3d>& world_poses,
+                           const Eigen::Isometry3d& camera_pose,
                            const SyntheticSceneOptions& options);
 
 /// The default camera of SynthesizeScene.

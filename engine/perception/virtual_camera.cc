@@ -8,7 +8,8 @@
 
 namespace cairn::perception {
 
-Eigen::Isometry3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Eigen::Vector3d& up) {
+Eigen::Isometry3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
+                         const Eigen::Vector3d& up) {
   const Eigen::Vector3d forward = target - eye;
   if (forward.norm() < 1e-12) throw std::invalid_argument("LookAt: eye and target coincide");
   const Eigen::Vector3d z = forward.normalized();
@@ -26,7 +27,8 @@ Eigen::Isometry3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& targ
 
 VirtualCamera::VirtualCamera(const CameraIntrinsics& intrinsics, const Eigen::Isometry3d& pose)
     : intrinsics_(intrinsics), pose_(pose) {
-  if (intrinsics.width <= 0 || intrinsics.height <= 0 || !(intrinsics.fx > 0) || !(intrinsics.fy > 0)) {
+  if (intrinsics.width <= 0 || intrinsics.height <= 0 || !(intrinsics.fx > 0) ||
+      !(intrinsics.fy > 0)) {
     throw std::invalid_argument("VirtualCamera: image size and focal lengths must be positive");
   }
 }
@@ -61,13 +63,17 @@ DepthImage VirtualCamera::Render(const std::vector<PlacedMesh>& meshes) const {
       // Triangles crossing the near plane are skipped: the scenes keep
       // everything well in front of the camera.
       if (a.z() < near || b.z() < near || c.z() < near) continue;
-      const Eigen::Vector2d pa = intrinsics_.Project(a), pb = intrinsics_.Project(b), pc = intrinsics_.Project(c);
+      const Eigen::Vector2d pa = intrinsics_.Project(a), pb = intrinsics_.Project(b),
+                            pc = intrinsics_.Project(c);
       const int u0 = std::max(0, static_cast<int>(std::floor(std::min({pa.x(), pb.x(), pc.x()}))));
-      const int u1 = std::min(w - 1, static_cast<int>(std::ceil(std::max({pa.x(), pb.x(), pc.x()}))));
+      const int u1 =
+          std::min(w - 1, static_cast<int>(std::ceil(std::max({pa.x(), pb.x(), pc.x()}))));
       const int v0 = std::max(0, static_cast<int>(std::floor(std::min({pa.y(), pb.y(), pc.y()}))));
-      const int v1 = std::min(h - 1, static_cast<int>(std::ceil(std::max({pa.y(), pb.y(), pc.y()}))));
+      const int v1 =
+          std::min(h - 1, static_cast<int>(std::ceil(std::max({pa.y(), pb.y(), pc.y()}))));
       if (u0 > u1 || v0 > v1) continue;
-      const double area = (pb.x() - pa.x()) * (pc.y() - pa.y()) - (pb.y() - pa.y()) * (pc.x() - pa.x());
+      const double area =
+          (pb.x() - pa.x()) * (pc.y() - pa.y()) - (pb.y() - pa.y()) * (pc.x() - pa.x());
       if (std::abs(area) < 1e-12) continue;
       for (int v = v0; v <= v1; ++v) {
         for (int u = u0; u <= u1; ++u) {
@@ -76,7 +82,11 @@ DepthImage VirtualCamera::Render(const std::vector<PlacedMesh>& meshes) const {
           double w0 = (pb.x() - px) * (pc.y() - py) - (pb.y() - py) * (pc.x() - px);
           double w1 = (pc.x() - px) * (pa.y() - py) - (pc.y() - py) * (pa.x() - px);
           double w2 = (pa.x() - px) * (pb.y() - py) - (pa.y() - py) * (pb.x() - px);
-          if (area < 0) { w0 = -w0; w1 = -w1; w2 = -w2; }
+          if (area < 0) {
+            w0 = -w0;
+            w1 = -w1;
+            w2 = -w2;
+          }
           if (w0 < 0 || w1 < 0 || w2 < 0) continue;
           // Exact depth: intersect the pixel's ray with the triangle's plane.
           const Eigen::Vector3d ray = intrinsics_.Ray(px, py);
@@ -98,7 +108,8 @@ DepthImage VirtualCamera::Render(const std::vector<PlacedMesh>& meshes) const {
   return image;
 }
 
-PointCloud VirtualCamera::ToCloud(const DepthImage& image, const DepthNoiseModel& noise, std::uint64_t seed) const {
+PointCloud VirtualCamera::ToCloud(const DepthImage& image, const DepthNoiseModel& noise,
+                                  std::uint64_t seed) const {
   const int w = image.width, h = image.height;
   PointCloud cloud;
   cloud.width = w;
@@ -117,7 +128,8 @@ PointCloud VirtualCamera::ToCloud(const DepthImage& image, const DepthNoiseModel
       double z = image.depth[idx];
       // Draw every random number for every pixel, so one pixel's outcome does
       // not shift the stream of the others (stable noise under small edits).
-      const double r_drop = uniform(rng), r_edge = uniform(rng), r_graze = uniform(rng), r_noise = gauss(rng);
+      const double r_drop = uniform(rng), r_edge = uniform(rng), r_graze = uniform(rng),
+                   r_noise = gauss(rng);
       if (!(z > 0.0)) continue;
       if (noise.enabled) {
         if (z < noise.min_range || z > noise.max_range) continue;
@@ -126,11 +138,15 @@ PointCloud VirtualCamera::ToCloud(const DepthImage& image, const DepthNoiseModel
         if (c <= cos_end) continue;
         if (c < cos_start && r_graze < (cos_start - c) / (cos_start - cos_end)) continue;
         bool edge = false;
-        for (const auto& d : {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}}) {
+        for (const auto& d :
+             {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}}) {
           const int uu = u + d.first, vv = v + d.second;
           if (uu < 0 || vv < 0 || uu >= w || vv >= h) continue;
           const double zz = depth_at(uu, vv);
-          if (!(zz > 0.0) || std::abs(zz - z) > noise.edge_jump) { edge = true; break; }
+          if (!(zz > 0.0) || std::abs(zz - z) > noise.edge_jump) {
+            edge = true;
+            break;
+          }
         }
         if (edge && r_edge < noise.edge_dropout) continue;
         z += noise.depth_sigma_per_m2 * z * z * r_noise;

@@ -52,8 +52,8 @@ struct PlacedMesh {
 struct DepthImage {
   int width = 0;
   int height = 0;
-  std::vector<float> depth;       ///< z along the optical axis, metres; 0 = no return
-  std::vector<int> label;         ///< PlacedMesh::label of the visible surface, 0 = none
+  std::vector<float> depth;          ///< z along the optical axis, metres; 0 = no return
+  std::vector<int> label;            ///< PlacedMesh::label of the visible surface, 0 = none
   std::vector<float> cos_incidence;  ///< |cos| of the angle between ray and surface normal
 };
 
@@ -77,10 +77,12 @@ class VirtualCamera {
 
   /// `image` degraded by `noise` (seeded), as an organized width × height
   /// cloud in the camera frame with NaN for missing returns.
-  PointCloud ToCloud(const DepthImage& image, const DepthNoiseModel& noise, std::uint64_t seed) const;
+  PointCloud ToCloud(const DepthImage& image, const DepthNoiseModel& noise,
+                     std::uint64_t seed) const;
 
   /// Render + ToCloud.
-  PointCloud Capture(const std::vector<PlacedMesh>& meshes, const DepthNoiseModel& noise, std::uint64_t seed) const {
+  PointCloud Capture(const std::vector<PlacedMesh>& meshes, const DepthNoiseModel& noise,
+                     std::uint64_t seed) const {
     return ToCloud(Render(meshes), noise, seed);
   }
 

@@ -24,7 +24,9 @@ PointCloud OrganizedCloud() {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int v = 0; v < 3; ++v) {
     for (int u = 0; u < 4; ++u) {
-      cloud.points.push_back((u + v) % 5 == 0 ? Eigen::Vector3f(nan, nan, nan) : Eigen::Vector3f(0.01f * u, 0.02f * v, 0.7f + 0.001f * u));
+      cloud.points.push_back((u + v) % 5 == 0
+                                 ? Eigen::Vector3f(nan, nan, nan)
+                                 : Eigen::Vector3f(0.01f * u, 0.02f * v, 0.7f + 0.001f * u));
     }
   }
   cloud.sensor_pose.translation() = Eigen::Vector3d(0.1, -0.2, 0.3);
@@ -57,11 +59,15 @@ TEST(CloudIo, OrganizedPcdBinaryRoundTripKeepsShapeNanAndViewpoint) {
 
 TEST(CloudIo, AsciiPcdAndPlyRoundTripWithNormals) {
   PointCloud cloud;
-  for (int i = 0; i < 50; ++i) cloud.Add(Eigen::Vector3f(0.001f * i, -0.002f * i, 0.5f), Eigen::Vector3f(0, 0, 1));
+  for (int i = 0; i < 50; ++i)
+    cloud.Add(Eigen::Vector3f(0.001f * i, -0.002f * i, 0.5f), Eigen::Vector3f(0, 0, 1));
   ASSERT_TRUE(cloud.has_normals());
   for (const char* name : {"ascii.pcd", "cloud.ply"}) {
     const auto path = TempPath(name);
-    WritePointCloud(path, cloud, std::string(name).find(".ply") != std::string::npos ? CloudFileFormat::kPly : CloudFileFormat::kPcdAscii);
+    WritePointCloud(path, cloud,
+                    std::string(name).find(".ply") != std::string::npos
+                        ? CloudFileFormat::kPly
+                        : CloudFileFormat::kPcdAscii);
     const PointCloud back = ReadPointCloud(path);
     ExpectSameCloud(cloud, back);
     ASSERT_TRUE(back.has_normals()) << name;
@@ -112,8 +118,9 @@ TEST(CloudIo, BadFilesGiveOneLineErrorsNamingTheFile) {
 
   // An ASCII PCD whose header promises more points than it holds.
   const auto short_ascii = TempPath("short_ascii.pcd");
-  std::ofstream(short_ascii) << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
-                                "WIDTH 10\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 10\nDATA ascii\n0 0 1\n0 0 2\n";
+  std::ofstream(short_ascii)
+      << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+         "WIDTH 10\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 10\nDATA ascii\n0 0 1\n0 0 2\n";
   ExpectOneLineError(short_ascii, "");
 
   ExpectOneLineError(TempPath("missing.pcd"), "no such file");
@@ -135,7 +142,8 @@ TEST(CloudFilters, VoxelDownsampleAveragesAndIsDeterministic) {
 
 TEST(CloudFilters, CropBoxKeepsFinitePointsInside) {
   const PointCloud cloud = OrganizedCloud();
-  const PointCloud crop = CropBox(cloud, Eigen::AlignedBox3f(Eigen::Vector3f(-1, -1, 0), Eigen::Vector3f(0.015f, 1, 1)));
+  const PointCloud crop = CropBox(
+      cloud, Eigen::AlignedBox3f(Eigen::Vector3f(-1, -1, 0), Eigen::Vector3f(0.015f, 1, 1)));
   for (const auto& p : crop.points) EXPECT_LE(p.x(), 0.015f);
   EXPECT_GT(crop.size(), 0u);
   EXPECT_FALSE(crop.organized());

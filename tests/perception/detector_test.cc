@@ -1,5 +1,7 @@
 // The detection pipeline on real scanned stones (../shared/stones/scanned/clean),
 // in synthetic noisy scenes settled with Bullet.
+#include "engine/perception/detector.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -7,7 +9,6 @@
 #include <string>
 
 #include "engine/perception/detection_benchmark.h"
-#include "engine/perception/detector.h"
 #include "engine/perception/synthetic_scene.h"
 #include "engine/stones/stone_library.h"
 
@@ -22,7 +23,8 @@ const stones::Stone& ScannedStone(int index) {
     std::snprintf(name, sizeof name, "/stones/scanned/clean/stone_%03d.obj", index);
     stones::ImportOptions options;
     options.unit = "cm";
-    it = cache.emplace(index, stones::ImportStone(std::string(CAIRN_SHARED_DIR) + name, options)).first;
+    it = cache.emplace(index, stones::ImportStone(std::string(CAIRN_SHARED_DIR) + name, options))
+             .first;
   }
   return it->second;
 }
@@ -33,7 +35,8 @@ std::vector<stones::Stone> Stones(std::initializer_list<int> indices) {
   return out;
 }
 
-Detector MakeDetector(const std::vector<stones::Stone>& library, KeypointMethod keypoints, DescriptorMethod descriptor) {
+Detector MakeDetector(const std::vector<stones::Stone>& library, KeypointMethod keypoints,
+                      DescriptorMethod descriptor) {
   DetectorOptions options;
   options.keypoints = keypoints;
   options.descriptor = descriptor;
@@ -53,7 +56,7 @@ SyntheticScene Scene(const std::vector<stones::Stone>& pool, int count, std::uin
 void ExpectCorrect(const SyntheticScene& scene, const std::vector<Detection>& detections,
                    const std::vector<stones::Stone>& library, int min_found) {
   ScoreOptions tolerance;
-  tolerance.max_rotation_deg = 2.0;   // the acceptance bounds, per detection
+  tolerance.max_rotation_deg = 2.0;  // the acceptance bounds, per detection
   tolerance.max_translation = 0.003;
   const SceneScore score = ScoreScene(scene, detections, library, tolerance);
   EXPECT_EQ(score.false_positives, 0);
@@ -107,7 +110,8 @@ INSTANTIATE_TEST_SUITE_P(Choices, DetectorChoice,
                                            Choice{KeypointMethod::kVoxel, DescriptorMethod::kShot},
                                            Choice{KeypointMethod::kVoxel, DescriptorMethod::kRops}),
                          [](const auto& info) {
-                           return std::string(ToString(info.param.keypoints)) + "_" + ToString(info.param.descriptor);
+                           return std::string(ToString(info.param.keypoints)) + "_" +
+                                  ToString(info.param.descriptor);
                          });
 
 TEST(Detector, SceneWithoutLibraryStonesGivesNoDetections) {

@@ -1,10 +1,11 @@
+#include "engine/perception/frames.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 
 #include "engine/core/error.h"
-#include "engine/perception/frames.h"
 
 namespace cairn::perception {
 namespace {
@@ -30,8 +31,9 @@ TEST(Frames, Equation1ChainsToolCameraAndObject) {
   // A point 1 cm along the object's x: the camera's x = tool x → base y.
   const Eigen::Vector3d q = calibration.PointInRobot(object_in_camera, Eigen::Vector3d(0.01, 0, 0));
   EXPECT_TRUE(q.isApprox(Eigen::Vector3d(0.2, 0.11, 0.2), 1e-12)) << q.transpose();
-  EXPECT_TRUE(calibration.ObjectInRobot(object_in_camera).isApprox(
-      calibration.tool_pose * calibration.camera_to_tool * object_in_camera, 1e-12));
+  EXPECT_TRUE(
+      calibration.ObjectInRobot(object_in_camera)
+          .isApprox(calibration.tool_pose * calibration.camera_to_tool * object_in_camera, 1e-12));
 }
 
 TEST(Frames, CalibrationFileRoundTripAndErrors) {
@@ -45,7 +47,8 @@ TEST(Frames, CalibrationFileRoundTripAndErrors) {
   EXPECT_TRUE(back.tool_pose.isApprox(calibration.tool_pose, 1e-12));
   EXPECT_TRUE(back.camera_to_tool.isApprox(calibration.camera_to_tool, 1e-12));
 
-  std::ofstream(dir / "bad.json") << R"({"camera_to_tool": {"position": [0, 0], "quaternion": [1, 0, 0, 0]}, "tool_pose": {}})";
+  std::ofstream(dir / "bad.json")
+      << R"({"camera_to_tool": {"position": [0, 0], "quaternion": [1, 0, 0, 0]}, "tool_pose": {}})";
   try {
     LoadCalibration(dir / "bad.json");
     FAIL();

@@ -1,6 +1,7 @@
+#include "engine/perception/segmentation.h"
+
 #include <gtest/gtest.h>
 
-#include "engine/perception/segmentation.h"
 #include "engine/perception/synthetic_scene.h"
 #include "engine/perception/virtual_camera.h"
 
@@ -18,18 +19,21 @@ TEST(Segmentation, TableRemovedAndObjectsClusteredApart) {
   pt.translation() = Eigen::Vector3d(0, 0, -0.01);
   SyntheticSceneOptions options;
   const VirtualCamera camera(options.intrinsics, DefaultCameraPose(options));
-  const PointCloud cloud = camera.Capture({{&table, pt, 1}, {&a, pa, 2}, {&b, pb, 3}}, DepthNoiseModel{}, 5);
+  const PointCloud cloud =
+      camera.Capture({{&table, pt, 1}, {&a, pa, 2}, {&b, pb, 3}}, DepthNoiseModel{}, 5);
 
   const SceneSegments segments = SegmentScene(cloud, SegmentationOptions{});
   ASSERT_TRUE(segments.table.found);
   // The table's normal in the camera frame is the world's z seen from the camera.
-  const Eigen::Vector3d up_in_camera = DefaultCameraPose(options).linear().transpose() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d up_in_camera =
+      DefaultCameraPose(options).linear().transpose() * Eigen::Vector3d::UnitZ();
   EXPECT_GT(segments.table.plane.normal.dot(up_in_camera), 0.999);
   ASSERT_EQ(segments.clusters.size(), 2u);
   // Each cluster is one box: all its points on one side of x = 0 in the world.
   for (const auto& cluster : segments.clusters) {
     int left = 0;
-    for (int i : cluster) left += (DefaultCameraPose(options) * segments.objects.points[i].cast<double>()).x() < 0.0;
+    for (int i : cluster)
+      left += (DefaultCameraPose(options) * segments.objects.points[i].cast<double>()).x() < 0.0;
     EXPECT_TRUE(left == 0 || left == static_cast<int>(cluster.size()));
   }
 }

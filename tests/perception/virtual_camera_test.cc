@@ -1,21 +1,26 @@
+#include "engine/perception/virtual_camera.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "engine/perception/model_cloud.h"
-#include "engine/perception/virtual_camera.h"
 
 namespace cairn::perception {
 namespace {
 
 // A camera at the origin looking along world +z (optical frame = world).
-VirtualCamera StraightCamera() { return VirtualCamera(CameraIntrinsics::RealSenseD435(), Eigen::Isometry3d::Identity()); }
+VirtualCamera StraightCamera() {
+  return VirtualCamera(CameraIntrinsics::RealSenseD435(), Eigen::Isometry3d::Identity());
+}
 
 // A large square plate facing the camera at distance z.
-geometry::TriangleMesh Plate(double z, double tilt_deg, Eigen::Isometry3d* pose, double size = 2.0) {
+geometry::TriangleMesh Plate(double z, double tilt_deg, Eigen::Isometry3d* pose,
+                             double size = 2.0) {
   *pose = Eigen::Isometry3d::Identity();
   pose->translation() = Eigen::Vector3d(0, 0, z);
-  pose->linear() = Eigen::AngleAxisd(tilt_deg * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  pose->linear() =
+      Eigen::AngleAxisd(tilt_deg * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
   return geometry::MakeBox({size, size, 0.001});
 }
 
@@ -103,7 +108,9 @@ TEST(ModelCloud, SamplesLieOnTheSurfaceWithOutwardNormals) {
   int top = 0;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const Eigen::Vector3f p = cloud.points[i];
-    const float on_face = std::min({std::abs(std::abs(p.x()) - 0.05f), std::abs(std::abs(p.y()) - 0.1f), std::abs(std::abs(p.z()) - 0.15f)});
+    const float on_face =
+        std::min({std::abs(std::abs(p.x()) - 0.05f), std::abs(std::abs(p.y()) - 0.1f),
+                  std::abs(std::abs(p.z()) - 0.15f)});
     EXPECT_LT(on_face, 1e-6f);
     EXPECT_GT(cloud.normals[i].dot(p), 0.0f);  // outward
     top += p.z() > 0.1499f;

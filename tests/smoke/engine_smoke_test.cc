@@ -1,14 +1,15 @@
 // The engine links Bullet (double precision) and really simulates.
-#include <gtest/gtest.h>
-
 #include <LinearMath/btScalar.h>
+#include <gtest/gtest.h>
 
 #include "engine/physics/world.h"
 
 namespace cairn::physics {
 namespace {
 
-TEST(EngineSmoke, BulletIsDoublePrecision) { EXPECT_EQ(sizeof(btScalar), sizeof(double)); }
+TEST(EngineSmoke, BulletIsDoublePrecision) {
+  EXPECT_EQ(sizeof(btScalar), sizeof(double));
+}
 
 TEST(EngineSmoke, DroppedBoxFallsThenRestsOnTheGround) {
   World world;

@@ -35,7 +35,8 @@ Response Get(int port, const std::string& path) {
   response.status = mg_get_response_info(connection)->status_code;
   char buffer[4096];
   int read = 0;
-  while ((read = mg_read(connection, buffer, sizeof buffer)) > 0) response.body.append(buffer, read);
+  while ((read = mg_read(connection, buffer, sizeof buffer)) > 0)
+    response.body.append(buffer, read);
   mg_close_connection(connection);
   return response;
 }

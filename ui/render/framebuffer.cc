@@ -47,8 +47,8 @@ void MakeTarget(int width, int height, int samples, GLuint* framebuffer, GLuint*
 Framebuffer::Framebuffer(int width, int height, int samples)
     : width_(width), height_(height), samples_(samples < 1 ? 1 : samples) {
   if (width <= 0 || height <= 0) {
-    throw std::invalid_argument("Framebuffer: size must be positive, got " +
-                                std::to_string(width) + "x" + std::to_string(height));
+    throw std::invalid_argument("Framebuffer: size must be positive, got " + std::to_string(width) +
+                                "x" + std::to_string(height));
   }
   MakeTarget(width_, height_, samples_, &framebuffer_, &color_, &depth_);
   if (samples_ > 1) {

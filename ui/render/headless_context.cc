@@ -16,21 +16,32 @@ namespace {
 
 std::string EglErrorName(EGLint error) {
   switch (error) {
-    case EGL_SUCCESS: return "EGL_SUCCESS";
-    case EGL_NOT_INITIALIZED: return "EGL_NOT_INITIALIZED";
-    case EGL_BAD_ACCESS: return "EGL_BAD_ACCESS";
-    case EGL_BAD_ALLOC: return "EGL_BAD_ALLOC";
-    case EGL_BAD_ATTRIBUTE: return "EGL_BAD_ATTRIBUTE";
-    case EGL_BAD_CONFIG: return "EGL_BAD_CONFIG";
-    case EGL_BAD_CONTEXT: return "EGL_BAD_CONTEXT";
-    case EGL_BAD_DISPLAY: return "EGL_BAD_DISPLAY";
-    case EGL_BAD_MATCH: return "EGL_BAD_MATCH";
-    case EGL_BAD_PARAMETER: return "EGL_BAD_PARAMETER";
-    default: return "EGL error 0x" + [&] {
-      char buffer[16];
-      snprintf(buffer, sizeof buffer, "%x", static_cast<unsigned>(error));
-      return std::string(buffer);
-    }();
+    case EGL_SUCCESS:
+      return "EGL_SUCCESS";
+    case EGL_NOT_INITIALIZED:
+      return "EGL_NOT_INITIALIZED";
+    case EGL_BAD_ACCESS:
+      return "EGL_BAD_ACCESS";
+    case EGL_BAD_ALLOC:
+      return "EGL_BAD_ALLOC";
+    case EGL_BAD_ATTRIBUTE:
+      return "EGL_BAD_ATTRIBUTE";
+    case EGL_BAD_CONFIG:
+      return "EGL_BAD_CONFIG";
+    case EGL_BAD_CONTEXT:
+      return "EGL_BAD_CONTEXT";
+    case EGL_BAD_DISPLAY:
+      return "EGL_BAD_DISPLAY";
+    case EGL_BAD_MATCH:
+      return "EGL_BAD_MATCH";
+    case EGL_BAD_PARAMETER:
+      return "EGL_BAD_PARAMETER";
+    default:
+      return "EGL error 0x" + [&] {
+        char buffer[16];
+        snprintf(buffer, sizeof buffer, "%x", static_cast<unsigned>(error));
+        return std::string(buffer);
+      }();
   }
 }
 
@@ -57,8 +68,7 @@ EGLDisplay OpenDisplay(HeadlessPlatform platform, std::string* platform_name) {
         "EGL: no EGL driver found (the client library offers no EGL_EXT_platform_base); "
         "install libegl1 and libegl-mesa0");
   }
-  auto get_platform_display =
-      Load<PFNEGLGETPLATFORMDISPLAYEXTPROC>("eglGetPlatformDisplayEXT");
+  auto get_platform_display = Load<PFNEGLGETPLATFORMDISPLAYEXTPROC>("eglGetPlatformDisplayEXT");
   if (get_platform_display == nullptr) {
     throw EnvironmentError("EGL: eglGetPlatformDisplayEXT is not available");
   }
@@ -128,8 +138,9 @@ HeadlessContext::HeadlessContext(HeadlessPlatform platform) : impl_(std::make_un
     } else if (name == "device") {
       platform = HeadlessPlatform::kDevice;
     } else {
-      throw EnvironmentError("EGL: EGL_PLATFORM=" + name +
-                             " is not a headless platform (use surfaceless or device, or unset it)");
+      throw EnvironmentError(
+          "EGL: EGL_PLATFORM=" + name +
+          " is not a headless platform (use surfaceless or device, or unset it)");
     }
   }
   impl_->display = OpenDisplay(platform, &impl_->driver.platform);
@@ -137,31 +148,29 @@ HeadlessContext::HeadlessContext(HeadlessPlatform platform) : impl_(std::make_un
   try {
     const char* display_extensions = eglQueryString(impl_->display, EGL_EXTENSIONS);
     if (!HasExtension(display_extensions, "EGL_KHR_surfaceless_context")) {
-      throw EnvironmentError("EGL: the " + name +
-                             " display lacks EGL_KHR_surfaceless_context");
+      throw EnvironmentError("EGL: the " + name + " display lacks EGL_KHR_surfaceless_context");
     }
     if (!eglBindAPI(EGL_OPENGL_API)) Fail("eglBindAPI(EGL_OPENGL_API)", name);
-    const EGLint config_attributes[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT,
-                                        EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
-                                        EGL_NONE};
+    const EGLint config_attributes[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE,
+                                        EGL_OPENGL_BIT, EGL_NONE};
     EGLConfig config = nullptr;
     EGLint config_count = 0;
     // Surfaceless Mesa may offer configs without pbuffer support; accept any.
     if (!eglChooseConfig(impl_->display, config_attributes, &config, 1, &config_count) ||
         config_count == 0) {
       const EGLint any[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
-      if (!eglChooseConfig(impl_->display, any, &config, 1, &config_count) ||
-          config_count == 0) {
+      if (!eglChooseConfig(impl_->display, any, &config, 1, &config_count) || config_count == 0) {
         Fail("eglChooseConfig (no OpenGL config)", name);
       }
     }
-    const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION, 3,
-                                         EGL_CONTEXT_MINOR_VERSION, 3,
+    const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION,
+                                         3,
+                                         EGL_CONTEXT_MINOR_VERSION,
+                                         3,
                                          EGL_CONTEXT_OPENGL_PROFILE_MASK,
                                          EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
                                          EGL_NONE};
-    impl_->context =
-        eglCreateContext(impl_->display, config, EGL_NO_CONTEXT, context_attributes);
+    impl_->context = eglCreateContext(impl_->display, config, EGL_NO_CONTEXT, context_attributes);
     if (impl_->context == EGL_NO_CONTEXT) Fail("eglCreateContext (OpenGL 3.3 core)", name);
     if (!eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, impl_->context)) {
       Fail("eglMakeCurrent", name);
@@ -182,6 +191,8 @@ HeadlessContext::~HeadlessContext() {
   eglTerminate(impl_->display);
 }
 
-const DriverInfo& HeadlessContext::driver() const { return impl_->driver; }
+const DriverInfo& HeadlessContext::driver() const {
+  return impl_->driver;
+}
 
 }  // namespace cairn::render

@@ -79,8 +79,12 @@ Server::~Server() {
   if (impl_->context != nullptr) mg_stop(impl_->context);
 }
 
-int Server::port() const { return impl_->port; }
+int Server::port() const {
+  return impl_->port;
+}
 
-std::string Server::url() const { return "http://127.0.0.1:" + std::to_string(impl_->port); }
+std::string Server::url() const {
+  return "http://127.0.0.1:" + std::to_string(impl_->port);
+}
 
 }  // namespace cairn::web

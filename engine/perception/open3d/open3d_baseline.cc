@@ -35,13 +35,15 @@ struct Open3dBaseline::Impl {
   }
 };
 
-Open3dBaseline::Open3dBaseline(const stones::StoneLibrary& library, const Open3dBaselineOptions& options)
+Open3dBaseline::Open3dBaseline(const stones::StoneLibrary& library,
+                               const Open3dBaselineOptions& options)
     : impl_(std::make_unique<Impl>()) {
   impl_->options = options;
   open3d::utility::SetVerbosityLevel(open3d::utility::VerbosityLevel::Error);
   for (const auto& stone : library.stones()) {
     if (stone.status == stones::StoneStatus::kRefused || stone.mesh.empty()) continue;
-    const PointCloud surface = VoxelDownsample(SampleSurfaceWithSpacing(stone.mesh, options.voxel_size * 0.3, 1), options.voxel_size);
+    const PointCloud surface = VoxelDownsample(
+        SampleSurfaceWithSpacing(stone.mesh, options.voxel_size * 0.3, 1), options.voxel_size);
     Impl::Model model;
     model.id = stone.id;
     model.cloud = std::make_shared<open3d::geometry::PointCloud>();
@@ -58,7 +60,8 @@ Open3dBaseline::~Open3dBaseline() = default;
 std::vector<Detection> Open3dBaseline::Detect(const PointCloud& scene) {
   const auto& options = impl_->options;
   open3d::utility::random::Seed(options.seed);
-  const SceneSegments segments = SegmentScene(scene, options.segmentation, static_cast<std::uint64_t>(options.seed));
+  const SceneSegments segments =
+      SegmentScene(scene, options.segmentation, static_cast<std::uint64_t>(options.seed));
   const double v = options.voxel_size;
   struct Candidate {
     int model;
@@ -68,7 +71,8 @@ std::vector<Detection> Open3dBaseline::Detect(const PointCloud& scene) {
   std::vector<Candidate> candidates;
   for (std::size_t s = 0; s < segments.clusters.size(); ++s) {
     open3d::geometry::PointCloud target;
-    for (int i : segments.clusters[s]) target.points_.push_back(segments.objects.points[i].cast<double>());
+    for (int i : segments.clusters[s])
+      target.points_.push_back(segments.objects.points[i].cast<double>());
     std::shared_ptr<reg::Feature> target_fpfh;
     impl_->Prepare(target, &target_fpfh);
     target.OrientNormalsTowardsCameraLocation(scene.sensor_pose.translation());
@@ -81,17 +85,20 @@ std::vector<Detection> Open3dBaseline::Detect(const PointCloud& scene) {
           reg::TransformationEstimationPointToPoint(false), 3, {edge, distance},
           reg::RANSACConvergenceCriteria(options.ransac_iterations, options.ransac_confidence));
       const reg::RegistrationResult fine = reg::RegistrationICP(
-          *model.cloud, target, 1.5 * v, coarse.transformation_, reg::TransformationEstimationPointToPlane(),
-          reg::ICPConvergenceCriteria(1e-6, 1e-6, 30));
+          *model.cloud, target, 1.5 * v, coarse.transformation_,
+          reg::TransformationEstimationPointToPlane(), reg::ICPConvergenceCriteria(1e-6, 1e-6, 30));
       candidates.push_back({static_cast<int>(m), static_cast<int>(s), fine});
     }
   }
   // Best fitness first; each model and each segment at most once.
-  std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
-    return a.result.fitness_ != b.result.fitness_ ? a.result.fitness_ > b.result.fitness_
-                                                  : a.result.inlier_rmse_ < b.result.inlier_rmse_;
-  });
-  std::vector<bool> model_used(impl_->models.size(), false), segment_used(segments.clusters.size(), false);
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Candidate& a, const Candidate& b) {
+                     return a.result.fitness_ != b.result.fitness_
+                                ? a.result.fitness_ > b.result.fitness_
+                                : a.result.inlier_rmse_ < b.result.inlier_rmse_;
+                   });
+  std::vector<bool> model_used(impl_->models.size(), false),
+      segment_used(segments.clusters.size(), false);
   std::vector<Detection> detections;
   for (const Candidate& c : candidates) {
     if (c.result.fitness_ < options.min_fitness) break;
