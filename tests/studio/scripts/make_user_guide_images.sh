@@ -4,9 +4,12 @@
 # LIBRARY defaults to assets/stones/default. Screenshots keep 5 bits per
 # channel (the script says so) to stay under 300 KB each.
 set -eu
-build=${1:?usage: $0 BUILD_DIR [LIBRARY]}
+build=$(cd "${1:?usage: $0 BUILD_DIR [LIBRARY]}" && pwd)
 root=$(cd "$(dirname "$0")/../../.." && pwd)
-library=${2:-$root/assets/stones/default}
+# Run from the checkout with a relative library path, so the pictures show
+# "assets/stones/default" rather than wherever this checkout happens to live.
+cd "$root"
+library=${2:-assets/stones/default}
 out=$build/test-output/studio/user-guide
 rm -rf "$out" && mkdir -p "$out"
 sed "s#@LIBRARY@#$library#" "$root/tests/studio/scripts/user_guide.txt" > "$out/script.txt"
