@@ -68,32 +68,58 @@ std::string& LastGlfwError() {
   return error;
 }
 
+}  // namespace
+
+GLFWwindow* OpenGlfwWindow(int width, int height, const std::string& title, bool visible) {
+  glfwSetErrorCallback([](int code, const char* text) {
+    LastGlfwError() = std::string(text) + " (GLFW error " + std::to_string(code) + ")";
+  });
+  LastGlfwError().clear();
+  if (!glfwInit()) {
+    const bool no_display =
+        std::getenv("DISPLAY") == nullptr && std::getenv("WAYLAND_DISPLAY") == nullptr;
+    throw EnvironmentError("GLFW: cannot initialise: " + LastGlfwError() +
+                           (no_display ? " (neither DISPLAY nor WAYLAND_DISPLAY is set)" : ""));
+  }
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+  glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+  glfwWindowHint(GLFW_VISIBLE, visible ? GLFW_TRUE : GLFW_FALSE);
+  GLFWwindow* window = glfwCreateWindow(width, height, title.c_str(), nullptr, nullptr);
+  if (window == nullptr) {
+    glfwTerminate();
+    throw EnvironmentError("GLFW: cannot create an OpenGL 3.3 core window: " + LastGlfwError());
+  }
+  glfwMakeContextCurrent(window);
+  return window;
+}
+
+Image ReadBackBuffer(int width, int height) {
+  Image image;
+  image.width = width;
+  image.height = height;
+  std::vector<std::uint8_t> bottom_up(static_cast<size_t>(width) * height * 4);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+  glReadBuffer(GL_BACK);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, bottom_up.data());
+  image.rgba.resize(bottom_up.size());
+  const size_t row = static_cast<size_t>(width) * 4;
+  for (int y = 0; y < height; ++y) {
+    std::copy_n(bottom_up.data() + static_cast<size_t>(height - 1 - y) * row, row,
+                image.rgba.data() + static_cast<size_t>(y) * row);
+  }
+  return image;
+}
+
+namespace {
+
 class WindowBackend final : public RenderBackend {
  public:
   explicit WindowBackend(const BackendOptions& options) : visible_(options.window_visible) {
-    glfwSetErrorCallback([](int code, const char* text) {
-      LastGlfwError() = std::string(text) + " (GLFW error " + std::to_string(code) + ")";
-    });
-    LastGlfwError().clear();
-    if (!glfwInit()) {
-      const bool no_display =
-          std::getenv("DISPLAY") == nullptr && std::getenv("WAYLAND_DISPLAY") == nullptr;
-      throw EnvironmentError("GLFW: cannot initialise: " + LastGlfwError() +
-                             (no_display ? " (neither DISPLAY nor WAYLAND_DISPLAY is set)" : ""));
-    }
-    glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
-    glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
-    glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
-    glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
-    glfwWindowHint(GLFW_VISIBLE, visible_ ? GLFW_TRUE : GLFW_FALSE);
-    window_ =
-        glfwCreateWindow(std::max(options.window_width, 1), std::max(options.window_height, 1),
-                         options.window_title.c_str(), nullptr, nullptr);
-    if (window_ == nullptr) {
-      glfwTerminate();
-      throw EnvironmentError("GLFW: cannot create an OpenGL 3.3 core window: " + LastGlfwError());
-    }
-    glfwMakeContextCurrent(window_);
+    window_ = OpenGlfwWindow(std::max(options.window_width, 1), std::max(options.window_height, 1),
+                             options.window_title, visible_);
     glfwSwapInterval(1);
     driver_.platform = "glfw";
     driver_.vendor = GlString(GL_VENDOR);
@@ -118,22 +144,7 @@ class WindowBackend final : public RenderBackend {
   }
   Image ReadFrame() override {
     if (!visible_) return target_.Read();
-    const int w = window_size_.first, h = window_size_.second;
-    Image image;
-    image.width = w;
-    image.height = h;
-    std::vector<std::uint8_t> bottom_up(static_cast<size_t>(w) * h * 4);
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
-    glReadBuffer(GL_BACK);
-    glPixelStorei(GL_PACK_ALIGNMENT, 1);
-    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, bottom_up.data());
-    image.rgba.resize(bottom_up.size());
-    const size_t row = static_cast<size_t>(w) * 4;
-    for (int y = 0; y < h; ++y) {
-      std::copy_n(bottom_up.data() + static_cast<size_t>(h - 1 - y) * row, row,
-                  image.rgba.data() + static_cast<size_t>(y) * row);
-    }
-    return image;
+    return ReadBackBuffer(window_size_.first, window_size_.second);
   }
   void Present() override {
     if (visible_) glfwSwapBuffers(window_);

@@ -7,7 +7,20 @@
 #include "ui/render/image.h"
 #include "ui/render/renderer.h"
 
+struct GLFWwindow;
+
 namespace cairn::render {
+
+/// Opens a GLFW window with a current OpenGL 3.3 core context (the studio and
+/// the window backend share this one path). The caller owns the window and
+/// ends GLFW with glfwDestroyWindow + glfwTerminate.
+/// @throws cairn::EnvironmentError naming the GLFW failure, and saying so
+///   when neither DISPLAY nor WAYLAND_DISPLAY is set.
+GLFWwindow* OpenGlfwWindow(int width, int height, const std::string& title, bool visible);
+
+/// Reads the bound window's back buffer, `width` x `height` (RGBA, rows top to
+/// bottom). Needs the window's context current.
+Image ReadBackBuffer(int width, int height);
 
 /// Where frames go. Chosen at run time; every backend gives an OpenGL 3.3
 /// core context and a draw target the Renderer draws into.

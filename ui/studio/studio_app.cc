@@ -18,6 +18,7 @@
 #include "engine/core/error.h"
 #include "engine/core/version.h"
 #include "engine/stones/stone_generator.h"
+#include "ui/render/backend.h"
 #include "ui/render/framebuffer.h"
 #include "ui/render/headless_context.h"
 #include "ui/render/image.h"
@@ -31,8 +32,6 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-
-std::string last_glfw_error;  // GLFW reports errors through a C callback
 
 void SetUpImGui() {
   IMGUI_CHECKVERSION();
@@ -59,24 +58,6 @@ void DrawFrame(StudioUi& ui, int width, int height) {
 }
 
 // The window's back buffer, rows top to bottom.
-render::Image ReadBackBuffer(int width, int height) {
-  render::Image image;
-  image.width = width;
-  image.height = height;
-  image.rgba.resize(static_cast<size_t>(width) * height * 4);
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
-  glReadBuffer(GL_BACK);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, image.rgba.data());
-  const size_t row = static_cast<size_t>(width) * 4;
-  for (int y = 0; y < height / 2; ++y) {
-    std::swap_ranges(image.rgba.begin() + static_cast<long>(y * row),
-                     image.rgba.begin() + static_cast<long>((y + 1) * row),
-                     image.rgba.begin() + static_cast<long>((height - 1 - y) * row));
-  }
-  return image;
-}
-
 std::optional<ScriptPlayer> LoadScript(const StudioOptions& options) {
   if (options.script.empty()) return std::nullopt;
   const std::string text = ReadFile(options.script);
@@ -151,27 +132,12 @@ int RunHeadless(const StudioOptions& options) {
 }
 
 GLFWwindow* OpenWindow(int width, int height, bool visible) {
-  glfwSetErrorCallback([](int code, const char* text) {
-    last_glfw_error = std::string(text) + " (GLFW error " + std::to_string(code) + ")";
-  });
-  if (!glfwInit()) {
-    const char* display = std::getenv("DISPLAY");
-    throw EnvironmentError("cannot open a window: " + last_glfw_error +
-                           (display ? "" : "; DISPLAY is not set (try --headless)"));
+  try {
+    return render::OpenGlfwWindow(width, height, std::string("Cairn Studio ") + Version(), visible);
+  } catch (const EnvironmentError& error) {
+    throw EnvironmentError(std::string("cannot open a window: ") + error.what() +
+                           " (try --headless)");
   }
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
-  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
-  glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
-  glfwWindowHint(GLFW_VISIBLE, visible ? GLFW_TRUE : GLFW_FALSE);
-  GLFWwindow* window = glfwCreateWindow(
-      width, height, (std::string("Cairn Studio ") + Version()).c_str(), nullptr, nullptr);
-  if (window == nullptr) {
-    glfwTerminate();
-    throw EnvironmentError("cannot create an OpenGL 3.3 core window: " + last_glfw_error);
-  }
-  glfwMakeContextCurrent(window);
-  return window;
 }
 
 int RunWindow(const StudioOptions& options) {
@@ -206,7 +172,7 @@ int RunWindow(const StudioOptions& options) {
         glBindFramebuffer(GL_FRAMEBUFFER, 0);
         DrawFrame(ui, width, height);
         if (player) {
-          player->AfterFrame(ui, [&]() { return ReadBackBuffer(width, height); });
+          player->AfterFrame(ui, [&]() { return render::ReadBackBuffer(width, height); });
         }
         glfwSwapBuffers(window);
         if (now - last_autosave > std::chrono::seconds(60)) {
