@@ -93,6 +93,13 @@ void Run(const BenchDetectArgs& args) {
     const perception::SyntheticScene scene =
         perception::SynthesizeScene(library.stones(), scene_options);
 
+    if (args.log) {
+      std::vector<std::pair<std::string, Eigen::Isometry3d>> truth;
+      for (const auto& s : scene.stones) truth.emplace_back(s.id, s.pose_camera);
+      detector.SetDiagnosticTruth(truth);
+      std::fprintf(stderr, "=== scene %d (seed %llu)\n", i,
+                   static_cast<unsigned long long>(scene_options.seed));
+    }
     start = std::chrono::steady_clock::now();
     const std::clock_t cpu_start = std::clock();
     const perception::DetectionResult result = detector.Detect(scene.cloud);
@@ -197,6 +204,12 @@ const CommandRegistration kRegistration(900, [](CLI::App& root) {
       ->capture_default_str();
   cmd->add_option("--min-inlier-ratio", d.min_inlier_ratio, "Verification threshold")
       ->capture_default_str();
+  cmd->add_option("--normal-radius", d.normal_radius, "Normal estimation radius, m")
+      ->capture_default_str();
+  cmd->add_option("--model-views", d.model_views,
+                  "Rendered views per model for its descriptors (0: whole surface)")
+      ->capture_default_str();
+  cmd->add_option("--threads", d.threads, "Detector threads")->capture_default_str();
   cmd->callback([args] { Run(*args); });
 });
 

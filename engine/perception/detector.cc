@@ -28,6 +28,7 @@
 
 #include "engine/core/error.h"
 #include "engine/perception/model_cloud.h"
+#include "engine/perception/virtual_camera.h"
 
 namespace cairn::perception {
 
@@ -258,7 +259,8 @@ Descriptors ComputeDescriptors(const XyzCloud::Ptr& surface, const NormalCloud::
 
 struct Model {
   std::string id;
-  PointCloud surface;  // as given
+  PointCloud surface;           // as given
+  geometry::TriangleMesh mesh;  // empty for a model added as a point cloud
   bool prepared = false;
   // Dense surface (ICP target, explained-point test), with outward normals.
   XyzCloud::Ptr dense;
@@ -307,6 +309,67 @@ struct Detector::Impl {
   std::unique_ptr<flann::Index<flann::L2<float>>> index;
   int dim = 0;
 
+  /// Descriptors of `keypoints` (indices into `cloud`, in the frame
+  /// `to_model` maps to the model's) appended to the model's.
+  void AddFeatures(Model& model, const XyzCloud::Ptr& cloud, const NormalCloud::Ptr& normals,
+                   const std::vector<int>& keypoints, const Eigen::Isometry3f& to_model) const {
+    std::vector<bool> valid;
+    const Descriptors all = ComputeDescriptors(cloud, normals, keypoints, options, &valid);
+    model.descriptors.dim = all.dim;
+    for (std::size_t i = 0; i < keypoints.size(); ++i) {
+      if (!valid[i]) continue;
+      pcl::PointXYZ p;
+      p.getVector3fMap() = to_model * (*cloud)[keypoints[i]].getVector3fMap();
+      model.keypoints->push_back(p);
+      model.descriptors.data.insert(model.descriptors.data.end(), all.row(i), all.row(i) + all.dim);
+    }
+  }
+
+  /// The model's mesh rendered by the virtual camera from `model_views`
+  /// directions (a Fibonacci sphere); each view is processed exactly like a
+  /// scene (working voxel grid, normals towards the camera, keypoints,
+  /// descriptors) and its keypoints are kept in the model frame.
+  void AddViewFeatures(Model& model, const Eigen::Vector3f& centroid) const {
+    const int views = options.model_views;
+    const double golden = M_PI * (3.0 - std::sqrt(5.0));
+    const Eigen::Vector3d centre = centroid.cast<double>();
+    // The sensor's focal length (the scene's sampling density) on an image
+    // just big enough for the stone: most of a 640×480 frame would be empty.
+    CameraIntrinsics intrinsics = CameraIntrinsics::RealSenseD435();
+    double radius = 0.0;
+    for (const auto& p : *model.dense)
+      radius = std::max(radius, (p.getVector3fMap() - centroid).norm() * 1.0);
+    const int size = std::min(
+        640,
+        2 * static_cast<int>(std::ceil(intrinsics.fx * radius / (options.view_distance - radius))) +
+            16);
+    intrinsics.width = intrinsics.height = size;
+    intrinsics.cx = intrinsics.cy = 0.5 * (size - 1);
+    for (int v = 0; v < views; ++v) {
+      const double z = 1.0 - 2.0 * (v + 0.5) / views;
+      const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+      const Eigen::Vector3d direction(r * std::cos(golden * v), r * std::sin(golden * v), z);
+      const Eigen::Vector3d eye = centre + options.view_distance * direction;
+      const Eigen::Vector3d up =
+          std::abs(direction.z()) > 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ();
+      const VirtualCamera camera(intrinsics, LookAt(eye, centre, up));
+      const PointCloud image =
+          camera.Capture({PlacedMesh{&model.mesh, Eigen::Isometry3d::Identity(), 1}},
+                         options.view_noise, options.seed * 1000003 + v);
+      PointCloud in_model = RemoveNonFinite(Transformed(image, camera.pose()));
+      if (in_model.empty()) continue;
+      const PointCloud sub = VoxelDownsample(in_model, options.segmentation.voxel_size);
+      if (static_cast<int>(sub.size()) < options.segmentation.min_cluster_points) continue;
+      XyzCloud::Ptr cloud = ToXyz(sub.points);
+      pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+      tree.setInputCloud(cloud);
+      NormalCloud::Ptr normals = EstimateNormals(cloud, options.normal_radius, options.threads,
+                                                 eye.cast<float>(), nullptr);
+      const std::vector<int> keypoints = ComputeKeypoints(cloud, tree, options);
+      AddFeatures(model, cloud, normals, keypoints, Eigen::Isometry3f::Identity());
+    }
+  }
+
   void PrepareModel(Model& model) {
     const double voxel = options.segmentation.voxel_size;
     const PointCloud dense = VoxelDownsample(model.surface, voxel * 0.5);
@@ -341,27 +404,24 @@ struct Detector::Impl {
     model.box = Eigen::AlignedBox3f();
     for (const auto& p : dense.points) model.box.extend(p);
 
-    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-    tree.setInputCloud(model.cloud);
-    std::vector<int> keypoints;
-    if (options.keypoints == KeypointMethod::kVoxel && options.model_keypoint_voxel <= 0.0) {
-      keypoints.resize(model.cloud->size());
-      std::iota(keypoints.begin(), keypoints.end(), 0);
-    } else {
-      DetectorOptions model_options = options;
-      if (options.model_keypoint_voxel > 0.0)
-        model_options.keypoint_voxel = options.model_keypoint_voxel;
-      keypoints = ComputeKeypoints(model.cloud, tree, model_options);
-    }
-    std::vector<bool> valid;
-    const Descriptors all =
-        ComputeDescriptors(model.cloud, model.normals, keypoints, options, &valid);
     model.keypoints.reset(new XyzCloud);
-    model.descriptors.dim = all.dim;
-    for (std::size_t i = 0; i < keypoints.size(); ++i) {
-      if (!valid[i]) continue;
-      model.keypoints->push_back((*model.cloud)[keypoints[i]]);
-      model.descriptors.data.insert(model.descriptors.data.end(), all.row(i), all.row(i) + all.dim);
+    model.descriptors = Descriptors();
+    if (options.model_views > 0 && !model.mesh.empty()) {
+      AddViewFeatures(model, centroid);
+    } else {
+      pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+      tree.setInputCloud(model.cloud);
+      std::vector<int> keypoints;
+      if (options.keypoints == KeypointMethod::kVoxel && options.model_keypoint_voxel <= 0.0) {
+        keypoints.resize(model.cloud->size());
+        std::iota(keypoints.begin(), keypoints.end(), 0);
+      } else {
+        DetectorOptions model_options = options;
+        if (options.model_keypoint_voxel > 0.0)
+          model_options.keypoint_voxel = options.model_keypoint_voxel;
+        keypoints = ComputeKeypoints(model.cloud, tree, model_options);
+      }
+      AddFeatures(model, model.cloud, model.normals, keypoints, Eigen::Isometry3f::Identity());
     }
     model.prepared = true;
   }
@@ -385,11 +445,33 @@ struct Detector::Impl {
     index.reset();
     if (!owner.empty()) {
       flann::Matrix<float> matrix(database.data(), owner.size(), dim);
+      // Hierarchical k-means, seeded: FLANN's randomized kd-trees shuffle
+      // with std::random_device, which made the same scene give different
+      // detections run to run. k-means++ centres draw from std::rand, which
+      // flann::seed_random seeds.
       flann::seed_random(static_cast<unsigned>(options.seed));
-      index = std::make_unique<flann::Index<flann::L2<float>>>(matrix, flann::KDTreeIndexParams(4));
+      index = std::make_unique<flann::Index<flann::L2<float>>>(
+          matrix, flann::KMeansIndexParams(32, 11, flann::FLANN_CENTERS_KMEANSPP));
       index->buildIndex();
     }
     prepared = true;
+  }
+
+  std::vector<std::pair<std::string, Eigen::Isometry3d>> truth;  // diagnostics only
+
+  /// Diagnostics: rotation (deg) and model-centre distance (mm) of `pose` from the truth.
+  std::string TruthError(int model_index, const Eigen::Isometry3d& pose) const {
+    for (const auto& [id, true_pose] : truth) {
+      if (id != models[model_index].id) continue;
+      const Eigen::Vector3d centre = models[model_index].box.center().cast<double>();
+      const double rotation =
+          Eigen::AngleAxisd(pose.linear().transpose() * true_pose.linear()).angle() * 180 / M_PI;
+      char text[64];
+      std::snprintf(text, sizeof text, "[TRUE err %.1f deg %.1f mm]", rotation,
+                    1000 * (pose * centre - true_pose * centre).norm());
+      return text;
+    }
+    return "";
   }
 
   // ---- per scene ----
@@ -589,6 +671,39 @@ struct Detector::Impl {
     std::sort(votes.begin(), votes.end(), [](const auto& a, const auto& b) {
       return a.first != b.first ? a.first > b.first : a.second < b.second;
     });
+    if (options.log && !truth.empty()) {
+      for (const auto& [id, true_pose] : truth) {
+        int mi = -1;
+        for (std::size_t m = 0; m < models.size(); ++m)
+          if (models[m].id == id) mi = static_cast<int>(m);
+        if (mi < 0 || used[mi]) continue;
+        const int covered = CountInliers(
+            [&] {
+              std::vector<Eigen::Vector3f> p;
+              for (int i : segment.points) p.push_back(objects.points[i]);
+              return p;
+            }(),
+            models[mi], true_pose, options.inlier_distance);
+        if (covered * 10 < static_cast<int>(segment.points.size())) continue;
+        int rank = -1;
+        for (std::size_t v = 0; v < votes.size(); ++v)
+          if (votes[v].second == mi) rank = static_cast<int>(v);
+        int total = 0, correct = 0;
+        if (per_model.count(mi)) {
+          for (const auto& c : *per_model.at(mi)) {
+            ++total;
+            const Eigen::Vector3d mp =
+                true_pose * (*models[mi].keypoints)[c.index_query].getVector3fMap().cast<double>();
+            if ((mp - (*scene_kp)[c.index_match].getVector3fMap().cast<double>()).norm() < 0.01)
+              ++correct;
+          }
+        }
+        std::fprintf(stderr,
+                     "TRUTH %s covers %d of %zu segment points; vote rank %d; correspondences %d, "
+                     "%d right within 1 cm\n",
+                     id.c_str(), covered, segment.points.size(), rank, total, correct);
+      }
+    }
     if (static_cast<int>(votes.size()) > options.candidate_models)
       votes.resize(options.candidate_models);
 
@@ -642,6 +757,14 @@ struct Detector::Impl {
     }
     std::vector<Hypothesis> hypotheses;  // in vote order, whatever the threads did
     for (const auto& list : per_vote) hypotheses.insert(hypotheses.end(), list.begin(), list.end());
+    if (options.log && !truth.empty()) {
+      for (const Hypothesis& h : hypotheses) {
+        const std::string e = TruthError(h.model, h.object_in_scene);
+        if (!e.empty())
+          std::fprintf(stderr, "  grouping %s: score %.0f %s\n", models[h.model].id.c_str(),
+                       h.quick_score, e.c_str());
+      }
+    }
     std::stable_sort(
         hypotheses.begin(), hypotheses.end(),
         [](const Hypothesis& a, const Hypothesis& b) { return a.quick_score > b.quick_score; });
@@ -685,7 +808,8 @@ struct Detector::Impl {
         std::fprintf(stderr, " %s:%.1f", models[vote.second].id.c_str(), vote.first);
       std::fprintf(stderr, "\n  hypotheses after quick icp:");
       for (const auto& h : hypotheses)
-        std::fprintf(stderr, " %s:%.0f", models[h.model].id.c_str(), h.quick_score);
+        std::fprintf(stderr, " %s:%.0f%s", models[h.model].id.c_str(), h.quick_score,
+                     TruthError(h.model, h.object_in_scene).c_str());
       std::fprintf(stderr, " (of %zu points)\n", few.size());
     }
     std::vector<Verified> verified(best.size());
@@ -698,10 +822,11 @@ struct Detector::Impl {
     }
     for (const Verified& v : verified) {
       if (options.log) {
-        std::fprintf(stderr, "  icp %s: fitness %.3f rmse %.2f mm inlier ratio %.3f inliers %d%s\n",
+        std::fprintf(stderr,
+                     "  icp %s: fitness %.3f rmse %.2f mm inlier ratio %.3f inliers %d%s %s\n",
                      models[v.model].id.c_str(), v.detection.fitness,
                      1000 * v.detection.inlier_rmse, v.detection.inlier_ratio, v.inliers,
-                     Accept(v) ? " accepted" : "");
+                     Accept(v) ? " accepted" : "", TruthError(v.model, v.detection.pose).c_str());
       }
       if (Accept(v)) segment.candidates.push_back(v);
     }
@@ -849,6 +974,11 @@ void Detector::AddModel(const std::string& id, const geometry::TriangleMesh& mes
   // Dense enough that the working-resolution voxels are all filled.
   AddModel(id, SampleSurfaceWithSpacing(mesh, impl_->options.segmentation.voxel_size * 0.3,
                                         impl_->options.seed));
+  impl_->models.back().mesh = mesh;
+}
+
+void Detector::SetDiagnosticTruth(std::vector<std::pair<std::string, Eigen::Isometry3d>> truth) {
+  impl_->truth = std::move(truth);
 }
 
 void Detector::Prepare() {

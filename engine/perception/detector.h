@@ -13,11 +13,13 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/geometry/triangle_mesh.h"
 #include "engine/perception/point_cloud.h"
 #include "engine/perception/segmentation.h"
+#include "engine/perception/virtual_camera.h"
 
 namespace cairn::perception {
 
@@ -50,6 +52,17 @@ struct DetectorOptions {
   /// resolution. Dense model keypoints put a model keypoint within half a
   /// voxel of wherever a scene keypoint falls, which descriptors need.
   double model_keypoint_voxel = 0.0;
+  /// Model descriptors from this many rendered views of the model's mesh
+  /// (directions spread evenly over the sphere, the virtual camera at
+  /// `view_distance` with `view_noise`), so that they see what a scene
+  /// keypoint sees: one side of the stone, its silhouette, the sensor's
+  /// noise. 0, or a model added as a point cloud: descriptors of the whole
+  /// surface (each support sphere then holds back-side points the scene
+  /// never shows, which on the benchmark left 3–18 % of a true model's
+  /// correspondences right).
+  int model_views = 14;
+  double view_distance = 0.8;         ///< m; the synthetic scenes' camera is ~0.8 m from the table
+  DepthNoiseModel view_noise;         ///< the noise the scene's sensor is expected to have
   double iss_salient_radius = 0.025;  ///< kIss, m (≈ 5 voxels)
   double iss_non_max_radius = 0.015;  ///< kIss, m
   double descriptor_radius = 0.025;   ///< support of FPFH / SHOT / RoPS, m
@@ -124,6 +137,13 @@ class Detector {
   /// Finds the models in `scene` (a cloud in the camera frame, organized or
   /// not, NaN allowed). Thread-compatible: one Detect at a time per Detector.
   DetectionResult Detect(const PointCloud& scene);
+
+  /// Diagnostics: the true poses (T_CO) of stones in the next scenes. With
+  /// options.log the per-segment log then says, for each true stone, how
+  /// much of the segment it covers, how many of its correspondences are
+  /// geometrically right and how far its hypotheses are from the truth.
+  /// Detection itself never reads them.
+  void SetDiagnosticTruth(std::vector<std::pair<std::string, Eigen::Isometry3d>> truth);
 
  private:
   struct Impl;
