@@ -130,8 +130,10 @@ void Run(const BenchDetectArgs& args) {
                     s.visible_pixels);
       }
       for (const auto& d : result.detections) {
-        std::printf("    found %s fitness %.3f rmse %.2f mm inlier ratio %.3f\n",
-                    d.stone_id.c_str(), d.fitness, 1000 * d.inlier_rmse, d.inlier_ratio);
+        std::printf(
+            "    found %s fitness %.3f rmse %.2f mm inlier ratio %.3f free-space violation %.3f\n",
+            d.stone_id.c_str(), d.fitness, 1000 * d.inlier_rmse, d.inlier_ratio,
+            d.free_space_violation);
       }
       std::printf(
           "    timings: segmentation %.3f features %.3f matching %.3f refinement %.3f (segments "
@@ -208,6 +210,15 @@ const CommandRegistration kRegistration(900, [](CLI::App& root) {
       ->capture_default_str();
   cmd->add_option("--model-views", d.model_views,
                   "Rendered views per model for its descriptors (0: whole surface)")
+      ->capture_default_str();
+  cmd->add_option("--groups-per-model", d.groups_per_model,
+                  "Largest consistent groups per model that give a transform")
+      ->capture_default_str();
+  cmd->add_option("--voted-models-kept", d.voted_models_kept,
+                  "Most-voted models whose best transform always gets a quick ICP")
+      ->capture_default_str();
+  cmd->add_option("--max-free-space-violation", d.max_free_space_violation,
+                  "Share of a model's points the camera may have seen through")
       ->capture_default_str();
   cmd->add_option("--threads", d.threads, "Detector threads")->capture_default_str();
   cmd->callback([args] { Run(*args); });

@@ -60,7 +60,8 @@ void Run(const DetectArgs& args) {
                           {"pose", perception::PoseToJson(pose)},
                           {"fitness", d.fitness},
                           {"inlier_rmse", d.inlier_rmse},
-                          {"inlier_ratio", d.inlier_ratio}});
+                          {"inlier_ratio", d.inlier_ratio},
+                          {"free_space_violation", d.free_space_violation}});
     std::printf("%s  fitness %.3f  inlier RMSE %.2f mm  inlier ratio %.3f\n", d.stone_id.c_str(),
                 d.fitness, 1000.0 * d.inlier_rmse, d.inlier_ratio);
   }

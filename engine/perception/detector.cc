@@ -13,14 +13,17 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/recognition/cg/geometric_consistency.h>
+#include <pcl/registration/transformation_estimation_svd.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/surface/gp3.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <flann/flann.hpp>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <set>
@@ -475,6 +478,10 @@ struct Detector::Impl {
   }
 
   // ---- per scene ----
+  const PointCloud* image = nullptr;             // the organized scene, for the free-space test
+  std::vector<Eigen::Vector3f> image_in_sensor;  // its points in the sensor frame
+  std::array<double, 4> projection{};            // fx, cx, fy, cy fitted to it
+  bool projection_valid = false;
   PointCloud objects;
   XyzCloud::Ptr objects_xyz;
   NormalCloud::Ptr objects_normals;
@@ -599,11 +606,78 @@ struct Detector::Impl {
     }
     v.detection.inlier_ratio =
         model.sparse->empty() ? 0.0 : static_cast<double>(explained) / model.sparse->size();
+    v.detection.free_space_violation = FreeSpaceViolation(model, object_in_scene);
     return v;
   }
 
+  /// Free space: the share of the model's points (10 mm grid) that the
+  /// camera saw through, i.e. whose pixel of the organized scene holds a
+  /// surface more than free_space_margin behind them (the nearest of a 3×3
+  /// window, so that silhouettes are forgiven). 0 for unorganized scenes.
+  double FreeSpaceViolation(const Model& model, const Eigen::Isometry3d& object_in_scene) const {
+    if (!image || !projection_valid) return 0.0;
+    const Eigen::Isometry3f to_sensor =
+        (image->sensor_pose.inverse() * object_in_scene).cast<float>();
+    const int width = image->width, height = image->height;
+    int tested = 0, violated = 0;
+    for (const auto& q : *model.sparse) {
+      const Eigen::Vector3f p = to_sensor * q.getVector3fMap();
+      if (!(p.z() > 0.0f)) continue;
+      const int u = static_cast<int>(std::lround(projection[0] * p.x() / p.z() + projection[1]));
+      const int v = static_cast<int>(std::lround(projection[2] * p.y() / p.z() + projection[3]));
+      if (u < 1 || v < 1 || u >= width - 1 || v >= height - 1) continue;
+      float nearest = std::numeric_limits<float>::infinity();
+      for (int dv = -1; dv <= 1; ++dv) {
+        for (int du = -1; du <= 1; ++du) {
+          const Eigen::Vector3f& o = image_in_sensor[(v + dv) * width + (u + du)];
+          if (std::isfinite(o.z())) nearest = std::min(nearest, o.z());
+        }
+      }
+      if (!std::isfinite(nearest)) continue;  // no return there: unknown
+      ++tested;
+      if (p.z() < nearest - options.free_space_margin) ++violated;
+    }
+    return tested > 0 ? static_cast<double>(violated) / tested : 0.0;
+  }
+
+  /// The pinhole projection of an organized cloud, fitted to its points:
+  /// u = fx·x/z + cx, v = fy·y/z + cy (least squares over a grid of pixels).
+  void FitProjection(const PointCloud& scene) {
+    projection_valid = false;
+    image = nullptr;
+    if (!scene.organized() || scene.width < 3 || scene.height < 3) return;
+    const Eigen::Isometry3f to_sensor = scene.sensor_pose.inverse().cast<float>();
+    image_in_sensor.resize(scene.size());
+    for (std::size_t i = 0; i < scene.size(); ++i)
+      image_in_sensor[i] = std::isfinite(scene.points[i].z())
+                               ? Eigen::Vector3f(to_sensor * scene.points[i])
+                               : scene.points[i];
+    Eigen::Matrix2d au = Eigen::Matrix2d::Zero(), av = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d bu = Eigen::Vector2d::Zero(), bv = Eigen::Vector2d::Zero();
+    int used = 0;
+    for (int v = 0; v < scene.height; v += 4) {
+      for (int u = 0; u < scene.width; u += 4) {
+        const Eigen::Vector3f& p = image_in_sensor[v * scene.width + u];
+        if (!p.allFinite() || !(p.z() > 0.0f)) continue;
+        const Eigen::Vector2d xu(p.x() / p.z(), 1.0), yv(p.y() / p.z(), 1.0);
+        au += xu * xu.transpose();
+        bu += xu * u;
+        av += yv * yv.transpose();
+        bv += yv * v;
+        ++used;
+      }
+    }
+    if (used < 100) return;
+    const Eigen::Vector2d fu = au.ldlt().solve(bu), fv = av.ldlt().solve(bv);
+    if (!fu.allFinite() || !fv.allFinite() || !(fu[0] > 0) || !(fv[0] > 0)) return;
+    projection = {fu[0], fu[1], fv[0], fv[1]};
+    image = &scene;
+    projection_valid = true;
+  }
+
   bool Accept(const Verified& v) const {
-    return v.detection.inlier_ratio >= options.min_inlier_ratio &&
+    return v.detection.free_space_violation <= options.max_free_space_violation &&
+           v.detection.inlier_ratio >= options.min_inlier_ratio &&
            v.detection.fitness >= options.min_fitness &&
            v.detection.inlier_rmse <= options.max_rmse &&
            v.inliers >= options.segmentation.min_cluster_points;
@@ -742,17 +816,33 @@ struct Detector::Impl {
       std::vector<Eigen::Matrix4f, Eigen::aligned_allocator<Eigen::Matrix4f>> transforms;
       std::vector<pcl::Correspondences> groups;
       grouping.recognize(transforms, groups);
-      for (std::size_t g = 0; g < transforms.size(); ++g) {
-        if (groups[g].size() < 3 || !transforms[g].allFinite()) continue;
+      // The largest groups first, each one's transform re-estimated by least
+      // squares over all of its correspondences: the grouping returns the
+      // model of its RANSAC's best 3-point sample, often several degrees off.
+      std::vector<std::size_t> order(transforms.size());
+      std::iota(order.begin(), order.end(), 0);
+      std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        return groups[a].size() > groups[b].size();
+      });
+      pcl::registration::TransformationEstimationSVD<pcl::PointXYZ, pcl::PointXYZ> svd;
+      int kept = 0;
+      for (std::size_t g : order) {
+        if (kept >= options.groups_per_model) break;
+        if (groups[g].size() < 3) continue;
+        Eigen::Matrix4f transform = transforms[g];
+        svd.estimateRigidTransformation(*model.keypoints, *scene_kp, groups[g], transform);
+        if (!transform.allFinite()) transform = transforms[g];
+        if (!transform.allFinite()) continue;
         Hypothesis h;
         h.model = vote.second;
-        h.object_in_scene.matrix() = transforms[g].cast<double>();
+        h.object_in_scene.matrix() = transform.cast<double>();
         h.object_in_scene.linear() =
             Eigen::Quaterniond(h.object_in_scene.linear()).normalized().toRotationMatrix();
         // (Judging raw transforms at a looser distance, ICP's capture range,
         // ranked worse on the benchmark scenes than the inlier distance.)
         h.quick_score = CountInliers(few, model, h.object_in_scene, options.inlier_distance);
         per_vote[vi].push_back(h);
+        ++kept;
       }
     }
     std::vector<Hypothesis> hypotheses;  // in vote order, whatever the threads did
@@ -768,8 +858,26 @@ struct Detector::Impl {
     std::stable_sort(
         hypotheses.begin(), hypotheses.end(),
         [](const Hypothesis& a, const Hypothesis& b) { return a.quick_score > b.quick_score; });
-    if (static_cast<int>(hypotheses.size()) > options.coarse_hypotheses)
-      hypotheses.resize(options.coarse_hypotheses);
+    {
+      // The best transform of each of the most-voted models goes on whatever
+      // its raw score (a right model's raw pose can be 10-30° off and score
+      // low before ICP), then the best-scoring others.
+      std::vector<Hypothesis> coarse;
+      std::vector<bool> taken(hypotheses.size(), false);
+      for (int vi = 0; vi < std::min<int>(options.voted_models_kept, votes.size()); ++vi) {
+        for (std::size_t h = 0; h < hypotheses.size(); ++h) {
+          if (hypotheses[h].model != votes[vi].second) continue;
+          coarse.push_back(hypotheses[h]);
+          taken[h] = true;
+          break;
+        }
+      }
+      for (std::size_t h = 0; h < hypotheses.size(); ++h) {
+        if (static_cast<int>(coarse.size()) >= options.coarse_hypotheses) break;
+        if (!taken[h]) coarse.push_back(hypotheses[h]);
+      }
+      hypotheses = std::move(coarse);
+    }
     timings.matching += Seconds(start);
 
     // A quick ICP of each on a few points, then the b best: full ICP and verification.
@@ -823,10 +931,12 @@ struct Detector::Impl {
     for (const Verified& v : verified) {
       if (options.log) {
         std::fprintf(stderr,
-                     "  icp %s: fitness %.3f rmse %.2f mm inlier ratio %.3f inliers %d%s %s\n",
+                     "  icp %s: fitness %.3f rmse %.2f mm inlier ratio %.3f free-space violation "
+                     "%.3f inliers %d%s %s\n",
                      models[v.model].id.c_str(), v.detection.fitness,
-                     1000 * v.detection.inlier_rmse, v.detection.inlier_ratio, v.inliers,
-                     Accept(v) ? " accepted" : "", TruthError(v.model, v.detection.pose).c_str());
+                     1000 * v.detection.inlier_rmse, v.detection.inlier_ratio,
+                     v.detection.free_space_violation, v.inliers, Accept(v) ? " accepted" : "",
+                     TruthError(v.model, v.detection.pose).c_str());
       }
       if (Accept(v)) segment.candidates.push_back(v);
     }
@@ -843,6 +953,7 @@ struct Detector::Impl {
     // Work in the sensor frame's coordinates as given; the sensor origin is the viewpoint.
     SceneSegments segmented = SegmentScene(scene, options.segmentation, options.seed);
     objects = std::move(segmented.objects);
+    FitProjection(scene);
     result.timings.segmentation = Seconds(stage);
     result.segments = static_cast<int>(segmented.clusters.size());
     if (objects.empty() || models.empty()) {

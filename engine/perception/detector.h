@@ -70,8 +70,11 @@ struct DetectorOptions {
   int candidate_models = 24;  ///< models per segment that go on to grouping, by descriptor votes
   int max_correspondences = 200;  ///< per model and segment, the closest in descriptor space
 
-  double gc_size = 0.008;     ///< geometric-consistency tolerance, m
-  int gc_threshold = 5;       ///< minimum correspondences of a consistent group
+  double gc_size = 0.008;  ///< geometric-consistency tolerance, m
+  int gc_threshold = 5;    ///< minimum correspondences of a consistent group
+  int groups_per_model =
+      4;  ///< largest consistent groups per model and segment that give a transform
+  int voted_models_kept = 3;  ///< the most-voted models' best transforms always get a quick ICP
   int coarse_hypotheses = 8;  ///< grouping's best transforms per segment given a quick ICP
   int hypotheses = 3;         ///< b: best of those refined with full ICP and verified
 
@@ -82,6 +85,12 @@ struct DetectorOptions {
   double min_inlier_ratio = 0.20;   ///< verification: share of model points explained (paper: 20 %)
   double min_fitness = 0.80;        ///< share of the scene points in the model's box it explains
   double max_rmse = 0.0020;         ///< inlier RMSE above this rejects a hypothesis, m
+  /// Free space (organized scenes): a model point more than this in front of
+  /// the surface the camera saw at its pixel is one the camera saw through, m.
+  double free_space_margin = 0.010;
+  /// Above this share of such points a hypothesis is rejected: a wrong model
+  /// laid on part of a stone sticks out where the camera saw the table.
+  double max_free_space_violation = 0.10;
 
   int threads = 2;  ///< OpenMP threads for normals and descriptors
   std::uint64_t seed = 1;
@@ -96,7 +105,8 @@ struct Detection {
   double fitness = 0.0;       ///< share of the segment's points within inlier_distance of the model
   double inlier_rmse = 0.0;   ///< RMS distance of those inliers, m
   double inlier_ratio = 0.0;  ///< share of the model's points within inlier_distance of the scene
-  int segment = -1;           ///< index of the scene segment it was found in
+  double free_space_violation = 0.0;  ///< share of the model's points the camera saw through
+  int segment = -1;                   ///< index of the scene segment it was found in
 };
 
 /// Time spent per stage of one Detect call, seconds.
