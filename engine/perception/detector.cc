@@ -269,6 +269,9 @@ struct Model {
   XyzCloud::Ptr dense;
   std::vector<Eigen::Vector3f> dense_normals;
   pcl::KdTreeFLANN<pcl::PointXYZ> dense_tree;
+  // The same points for batched nearest-neighbour queries (ICP, scoring).
+  std::shared_ptr<std::vector<float>> dense_data;
+  std::shared_ptr<flann::Index<flann::L2_Simple<float>>> dense_index;
   // Working-resolution surface (features, model inlier ratio).
   XyzCloud::Ptr cloud;
   NormalCloud::Ptr normals;
@@ -378,6 +381,13 @@ struct Detector::Impl {
     const PointCloud dense = VoxelDownsample(model.surface, voxel * 0.5);
     model.dense = ToXyz(dense.points);
     model.dense_tree.setInputCloud(model.dense);
+    model.dense_data = std::make_shared<std::vector<float>>();
+    for (const auto& p : dense.points)
+      model.dense_data->insert(model.dense_data->end(), {p.x(), p.y(), p.z()});
+    model.dense_index = std::make_shared<flann::Index<flann::L2_Simple<float>>>(
+        flann::Matrix<float>(model.dense_data->data(), dense.size(), 3),
+        flann::KDTreeSingleIndexParams(15));
+    model.dense_index->buildIndex();
     const PointCloud coarse = VoxelDownsample(model.surface, voxel);
     model.cloud = ToXyz(coarse.points);
     model.sparse = ToXyz(VoxelDownsample(model.surface, 2.0 * voxel).points);
@@ -498,25 +508,32 @@ struct Detector::Impl {
                            int iterations) const {
     const std::size_t stride =
         std::max<std::size_t>(1, all_points.size() / std::max<std::size_t>(1, max_points));
+    std::vector<Eigen::Vector3f> sample;
+    for (std::size_t k = 0; k < all_points.size(); k += stride) sample.push_back(all_points[k]);
     Eigen::Isometry3d scene_to_model = object_in_scene.inverse();
-    std::vector<int> nn(1);
-    std::vector<float> d2(1);
+    std::vector<Eigen::Vector3d> in_model(sample.size());
+    std::vector<float> queries(3 * sample.size());
+    std::vector<int> nn;
+    std::vector<float> d2;
     const double stages[3] = {options.icp_max_distance, options.icp_max_distance * 0.5,
                               options.icp_max_distance * 0.3};
     const int per_stage = std::max(1, iterations / 3);
     for (double max_distance : stages) {
       const float max_d2 = static_cast<float>(max_distance * max_distance);
       for (int iteration = 0; iteration < per_stage; ++iteration) {
+        for (std::size_t k = 0; k < sample.size(); ++k) {
+          in_model[k] = scene_to_model * sample[k].cast<double>();
+          for (int c = 0; c < 3; ++c) queries[3 * k + c] = static_cast<float>(in_model[k][c]);
+        }
+        NearestDense(model, queries, nn, d2);
         Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
         Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
         int used = 0;
-        for (std::size_t k = 0; k < all_points.size(); k += stride) {
-          const Eigen::Vector3d q = scene_to_model * all_points[k].cast<double>();
-          pcl::PointXYZ query;
-          query.getVector3fMap() = q.cast<float>();
-          if (model.dense_tree.nearestKSearch(query, 1, nn, d2) != 1 || d2[0] > max_d2) continue;
-          const Eigen::Vector3d n = model.dense_normals[nn[0]].cast<double>();
-          const Eigen::Vector3d m = (*model.dense)[nn[0]].getVector3fMap().cast<double>();
+        for (std::size_t k = 0; k < sample.size(); ++k) {
+          if (nn[k] < 0 || d2[k] > max_d2) continue;
+          const Eigen::Vector3d& q = in_model[k];
+          const Eigen::Vector3d n = model.dense_normals[nn[k]].cast<double>();
+          const Eigen::Vector3d m = (*model.dense)[nn[k]].getVector3fMap().cast<double>();
           const double r = n.dot(q - m);
           Eigen::Matrix<double, 6, 1> j;
           j.head<3>() = q.cross(n);
@@ -542,19 +559,39 @@ struct Detector::Impl {
     return result;
   }
 
+  /// The nearest dense model point of each query (model frame, x y z
+  /// interleaved): index (-1 for none) and squared distance. One FLANN call
+  /// for all: called per point, FLANN's per-call OpenMP region and
+  /// allocations cost more than the search.
+  static void NearestDense(const Model& model, std::vector<float>& queries, std::vector<int>& index,
+                           std::vector<float>& d2) {
+    const std::size_t n = queries.size() / 3;
+    index.assign(n, -1);
+    d2.assign(n, std::numeric_limits<float>::infinity());
+    if (n == 0 || !model.dense_index) return;
+    flann::Matrix<float> q(queries.data(), n, 3);
+    flann::Matrix<int> i(index.data(), n, 1);
+    flann::Matrix<float> d(d2.data(), n, 1);
+    flann::SearchParams params(-1, 0.0f, false);
+    params.cores = 1;
+    model.dense_index->knnSearch(q, i, d, 1, params);
+  }
+
   /// How many of `points` lie within inlier_distance of the model at `object_in_scene`.
   int CountInliers(const std::vector<Eigen::Vector3f>& points, const Model& model,
                    const Eigen::Isometry3d& object_in_scene, double distance) const {
-    const Eigen::Isometry3d scene_to_model = object_in_scene.inverse();
+    const Eigen::Isometry3f scene_to_model = object_in_scene.inverse().cast<float>();
     const float inlier2 = static_cast<float>(distance * distance);
-    std::vector<int> nn(1);
-    std::vector<float> d2(1);
-    int inliers = 0;
-    for (const auto& p : points) {
-      pcl::PointXYZ query;
-      query.getVector3fMap() = (scene_to_model * p.cast<double>()).cast<float>();
-      if (model.dense_tree.nearestKSearch(query, 1, nn, d2) == 1 && d2[0] <= inlier2) ++inliers;
+    std::vector<float> queries(3 * points.size());
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      const Eigen::Vector3f q = scene_to_model * points[k];
+      for (int c = 0; c < 3; ++c) queries[3 * k + c] = q[c];
     }
+    std::vector<int> nn;
+    std::vector<float> d2;
+    NearestDense(model, queries, nn, d2);
+    int inliers = 0;
+    for (std::size_t k = 0; k < points.size(); ++k) inliers += nn[k] >= 0 && d2[k] <= inlier2;
     return inliers;
   }
 
@@ -572,22 +609,25 @@ struct Detector::Impl {
     const float margin = static_cast<float>(options.segmentation.voxel_size);
     region.min().array() -= margin;
     region.max().array() += margin;
-    std::vector<int> nn(1);
-    std::vector<float> d2(1);
-    int in_region = 0, inliers = 0;
-    double sum2 = 0.0;
+    std::vector<float> queries;
     for (const Eigen::Vector3f& p : points) {
       const Eigen::Vector3f q = (scene_to_model * p.cast<double>()).cast<float>();
-      if (!region.contains(q)) continue;
-      ++in_region;
-      pcl::PointXYZ query;
-      query.getVector3fMap() = q;
-      if (model.dense_tree.nearestKSearch(query, 1, nn, d2) != 1) continue;
-      if (d2[0] <= inlier * inlier) {
+      if (region.contains(q)) queries.insert(queries.end(), {q.x(), q.y(), q.z()});
+    }
+    std::vector<int> nn;
+    std::vector<float> d2;
+    NearestDense(model, queries, nn, d2);
+    const int in_region = static_cast<int>(nn.size());
+    int inliers = 0;
+    double sum2 = 0.0;
+    for (std::size_t k = 0; k < nn.size(); ++k) {
+      if (nn[k] >= 0 && d2[k] <= inlier * inlier) {
         ++inliers;
-        sum2 += d2[0];
+        sum2 += d2[k];
       }
     }
+    nn.resize(1);
+    d2.resize(1);
     v.inliers = inliers;
     v.detection.fitness = in_region > 0 ? static_cast<double>(inliers) / in_region : 0.0;
     v.detection.inlier_rmse = inliers > 0 ? std::sqrt(sum2 / inliers) : 0.0;
