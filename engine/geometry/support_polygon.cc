@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace cairn::geometry {
 
@@ -128,6 +129,46 @@ SupportPolygon ComputeSupportPolygon(const std::vector<Eigen::Vector3d>& contact
   });
   for (const auto& h : hull) polygon.points.push_back(mean + h.second.x() * u + h.second.y() * v);
   return polygon;
+}
+
+SupportPolygon ComputeTopPlateau(const std::vector<Eigen::Vector3d>& points, double band,
+                                 double max_tilt, double merge_distance) {
+  std::vector<Eigen::Vector3d> directions{Eigen::Vector3d::UnitZ()};
+  const double tilt_step = 5.0 * M_PI / 180.0;
+  for (double tilt = tilt_step; tilt <= max_tilt + 1e-9; tilt += tilt_step) {
+    for (int k = 0; k < 16; ++k) {
+      const double azimuth = k * M_PI / 8.0;
+      directions.emplace_back(std::sin(tilt) * std::cos(azimuth),
+                              std::sin(tilt) * std::sin(azimuth), std::cos(tilt));
+    }
+  }
+  std::vector<Eigen::Vector3d> plateau;
+  auto plateau_along = [&](const Eigen::Vector3d& n) {
+    double top = -std::numeric_limits<double>::infinity();
+    for (const auto& p : points) top = std::max(top, n.dot(p));
+    plateau.clear();
+    for (const auto& p : points) {
+      if (n.dot(p) >= top - band) plateau.push_back(p);
+    }
+    return ComputeSupportPolygon(plateau, merge_distance);
+  };
+  SupportPolygon best;
+  bool have = false;
+  for (const Eigen::Vector3d& n : directions) {
+    SupportPolygon candidate = plateau_along(n);
+    // A sampled direction is up to 2.5° off the face; once more along the
+    // face's own (PCA) normal picks up the whole face.
+    if (candidate.area > 0.0 && std::acos(std::min(1.0, candidate.normal.z())) <= max_tilt) {
+      SupportPolygon refined = plateau_along(candidate.normal);
+      if (refined.area > candidate.area) candidate = std::move(refined);
+    }
+    // Strictly larger only: directions are in order of increasing tilt.
+    if (!have || candidate.area > best.area + 1e-12) {
+      best = std::move(candidate);
+      have = true;
+    }
+  }
+  return best;
 }
 
 }  // namespace cairn::geometry

@@ -30,4 +30,14 @@ struct SupportPolygon {
 SupportPolygon ComputeSupportPolygon(const std::vector<Eigen::Vector3d>& contacts,
                                      double merge_distance);
 
+/// The flattest broad top of a body given its (collision) points in the world:
+/// what a next stone can rest on. For the vertical and for directions tilted
+/// up to `max_tilt` rad (every 5° of tilt, 16 azimuths), the points within
+/// `band` m of the body's supporting plane in that direction form a candidate
+/// plateau (ComputeSupportPolygon of them), taken once more along that
+/// plateau's own normal; the one with the largest area wins, ties to the
+/// smaller tilt. Area 0 when the top is a point or an edge.
+SupportPolygon ComputeTopPlateau(const std::vector<Eigen::Vector3d>& points, double band,
+                                 double max_tilt, double merge_distance);
+
 }  // namespace cairn::geometry

@@ -491,6 +491,10 @@ void World::SetMaterial(BodyId body, const Material& material) {
   b.setRestitution(material.restitution);
 }
 
+void World::SetDamping(BodyId body, double linear, double angular) {
+  impl_->Record(body).body->setDamping(linear, angular);
+}
+
 void World::SetAppliedForce(BodyId body, const Eigen::Vector3d& force) {
   impl_->Record(body).applied_force = ToBt(force);
 }

@@ -170,6 +170,12 @@ class World {
 
   void SetMaterial(BodyId body, const Material& material);
 
+  /// Bullet's velocity damping of a body: each second the linear and angular
+  /// velocities keep (1 - linear) and (1 - angular) of themselves; 0 (the
+  /// default) is none. Not part of the saved state.
+  /// Precondition: both in [0, 1].
+  void SetDamping(BodyId body, double linear, double angular);
+
   /// A force (N, world frame) applied at the centre of mass in every step
   /// until changed or cleared.
   void SetAppliedForce(BodyId body, const Eigen::Vector3d& force);
