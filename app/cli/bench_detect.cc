@@ -220,6 +220,8 @@ const CommandRegistration kRegistration(900, [](CLI::App& root) {
   cmd->add_option("--max-free-space-violation", d.max_free_space_violation,
                   "Share of a model's points the camera may have seen through")
       ->capture_default_str();
+  cmd->add_option("--max-rmse", d.max_rmse, "Largest inlier RMSE of a detection, m")
+      ->capture_default_str();
   cmd->add_option("--threads", d.threads, "Detector threads")->capture_default_str();
   cmd->callback([args] { Run(*args); });
 });

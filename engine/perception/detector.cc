@@ -859,6 +859,8 @@ struct Detector::Impl {
       // The largest groups first, each one's transform re-estimated by least
       // squares over all of its correspondences: the grouping returns the
       // model of its RANSAC's best 3-point sample, often several degrees off.
+      // (Keeping only the 4 largest groups lost 4 of 101 stones on the
+      // benchmark: in merged segments the right group is often a small one.)
       std::vector<std::size_t> order(transforms.size());
       std::iota(order.begin(), order.end(), 0);
       std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
@@ -867,7 +869,7 @@ struct Detector::Impl {
       pcl::registration::TransformationEstimationSVD<pcl::PointXYZ, pcl::PointXYZ> svd;
       int kept = 0;
       for (std::size_t g : order) {
-        if (kept >= options.groups_per_model) break;
+        if (options.groups_per_model > 0 && kept >= options.groups_per_model) break;
         if (groups[g].size() < 3) continue;
         Eigen::Matrix4f transform = transforms[g];
         svd.estimateRigidTransformation(*model.keypoints, *scene_kp, groups[g], transform);

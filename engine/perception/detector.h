@@ -70,10 +70,9 @@ struct DetectorOptions {
   int candidate_models = 24;  ///< models per segment that go on to grouping, by descriptor votes
   int max_correspondences = 200;  ///< per model and segment, the closest in descriptor space
 
-  double gc_size = 0.008;  ///< geometric-consistency tolerance, m
-  int gc_threshold = 5;    ///< minimum correspondences of a consistent group
-  int groups_per_model =
-      4;  ///< largest consistent groups per model and segment that give a transform
+  double gc_size = 0.008;     ///< geometric-consistency tolerance, m
+  int gc_threshold = 5;       ///< minimum correspondences of a consistent group
+  int groups_per_model = 0;   ///< largest consistent groups per model and segment kept (0: all)
   int voted_models_kept = 3;  ///< the most-voted models' best transforms always get a quick ICP
   int coarse_hypotheses = 8;  ///< grouping's best transforms per segment given a quick ICP
   int hypotheses = 3;         ///< b: best of those refined with full ICP and verified
@@ -84,7 +83,10 @@ struct DetectorOptions {
   double inlier_distance = 0.004;   ///< a point is explained within this distance, m
   double min_inlier_ratio = 0.20;   ///< verification: share of model points explained (paper: 20 %)
   double min_fitness = 0.80;        ///< share of the scene points in the model's box it explains
-  double max_rmse = 0.0020;         ///< inlier RMSE above this rejects a hypothesis, m
+  /// Inlier RMSE above this rejects a hypothesis, m. The D435's axial noise
+  /// is σ = 0.0026·z²: 1.7–2.1 mm at the 0.8–0.9 m of the scenes' far
+  /// stones, where right poses measured 2.02 mm (2 mm rejected them).
+  double max_rmse = 0.0025;
   /// Free space (organized scenes): a model point more than this in front of
   /// the surface the camera saw at its pixel is one the camera saw through, m.
   double free_space_margin = 0.010;
