@@ -5,15 +5,20 @@ cairn_add_test(perception_test
   LIBS cairn_perception LABELS perception)
 cairn_add_test(perception_detector_test SOURCES detector_test.cc LIBS cairn_perception LABELS perception)
 
-# The command line, as a user runs it.
+# The command line, as a user runs it, on eight of the scanned stones: the
+# whole library's model preparation (~1 min, rendered views) belongs to
+# `cairn bench detect`, not to every CI run.
+set(_library ${CMAKE_CURRENT_BINARY_DIR}/cli_library)
+file(GLOB _library_stones ${CAIRN_SHARED_DIR}/stones/scanned/clean/stone_00[0-7].obj)
+file(COPY ${_library_stones} DESTINATION ${_library})
 set(_scene ${CMAKE_CURRENT_BINARY_DIR}/cli_scene.pcd)
 add_test(NAME perception.cli.scene_synth
-  COMMAND cairn scene synth --library ${CAIRN_SHARED_DIR}/stones/scanned/clean --stones 4 --seed 7
+  COMMAND cairn scene synth --library ${_library} --stones 4 --seed 7
           -o ${_scene} --truth ${CMAKE_CURRENT_BINARY_DIR}/cli_truth.json --calib-out ${CMAKE_CURRENT_BINARY_DIR}/cli_calib.json)
 set_tests_properties(perception.cli.scene_synth PROPERTIES LABELS perception FIXTURES_SETUP perception_cli_scene
   PASS_REGULAR_EXPRESSION "640x480 organized cloud")
 add_test(NAME perception.cli.detect
-  COMMAND cairn detect --scene ${_scene} --library ${CAIRN_SHARED_DIR}/stones/scanned/clean
+  COMMAND cairn detect --scene ${_scene} --library ${_library}
           --calib ${CMAKE_CURRENT_BINARY_DIR}/cli_calib.json -o ${CMAKE_CURRENT_BINARY_DIR}/cli_detections.json)
 set_tests_properties(perception.cli.detect PROPERTIES LABELS perception FIXTURES_REQUIRED perception_cli_scene
   PASS_REGULAR_EXPRESSION "stones? found in")

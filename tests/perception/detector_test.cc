@@ -73,19 +73,64 @@ const std::vector<stones::Stone>& SmallLibrary() {
   return library;
 }
 
-// Recall is not yet 100 % (see docs/perception.md) and two runs of the same
-// scene have found 4 and 3 of these 4 stones: the test asks for 3, and for
-// every detection to be right to 2° and 3 mm.
-TEST(Detector, VoxelFpfhFindsMostStonesOfASettledSceneWithAccuratePoses) {
+// Recall of at least 95 % (the acceptance target) over five settled scenes
+// of four stones (20 stones, seeds 11-15),
+// no false positive, none twice, each detection right to 2° and 3 mm.
+TEST(Detector, VoxelFpfhFindsTheStonesOfSettledScenesWithAccuratePoses) {
   Detector detector = MakeDetector(SmallLibrary(), KeypointMethod::kVoxel, DescriptorMethod::kFpfh);
-  const SyntheticScene scene = Scene(SmallLibrary(), 4, 11);
-  const DetectionResult result = detector.Detect(scene.cloud);
-  ExpectCorrect(scene, result.detections, SmallLibrary(), 3);
-  // None twice.
-  for (std::size_t i = 0; i < result.detections.size(); ++i) {
-    for (std::size_t j = i + 1; j < result.detections.size(); ++j) {
-      EXPECT_NE(result.detections[i].stone_id, result.detections[j].stone_id);
+  int expected = 0, found = 0;
+  for (std::uint64_t seed = 11; seed <= 15; ++seed) {
+    const SyntheticScene scene = Scene(SmallLibrary(), 4, seed);
+    const DetectionResult result = detector.Detect(scene.cloud);
+    const SceneScore score = ScoreScene(scene, result.detections, SmallLibrary());
+    expected += score.expected;
+    found += score.found;
+    ExpectCorrect(scene, result.detections, SmallLibrary(), 0);
+    for (std::size_t i = 0; i < result.detections.size(); ++i) {
+      for (std::size_t j = i + 1; j < result.detections.size(); ++j) {
+        EXPECT_NE(result.detections[i].stone_id, result.detections[j].stone_id) << seed;
+      }
     }
+  }
+  ASSERT_GT(expected, 15);
+  EXPECT_GE(100 * found, 95 * expected) << found << " of " << expected;
+}
+
+// Same input, same output: two detectors built apart (their descriptor
+// indices too) give bit-identical detections of the same scene. FLANN's
+// randomized kd-trees, seeded from std::random_device, once broke this.
+TEST(Detector, SameSceneGivesIdenticalDetectionsFromSeparatelyBuiltDetectors) {
+  const SyntheticScene scene = Scene(SmallLibrary(), 4, 12);
+  std::vector<Detection> first;
+  for (int run = 0; run < 2; ++run) {
+    Detector detector =
+        MakeDetector(SmallLibrary(), KeypointMethod::kVoxel, DescriptorMethod::kFpfh);
+    const DetectionResult result = detector.Detect(scene.cloud);
+    ASSERT_FALSE(result.detections.empty());
+    if (run == 0) {
+      first = result.detections;
+      continue;
+    }
+    ASSERT_EQ(result.detections.size(), first.size());
+    for (std::size_t i = 0; i < first.size(); ++i) {
+      EXPECT_EQ(result.detections[i].stone_id, first[i].stone_id);
+      EXPECT_TRUE(result.detections[i].pose.matrix() == first[i].pose.matrix())
+          << first[i].stone_id;
+      EXPECT_EQ(result.detections[i].inlier_ratio, first[i].inlier_ratio);
+    }
+  }
+}
+
+// The free-space test (model points the camera saw through) leaves right
+// detections almost untouched: a wrong projection fitted to the organized
+// cloud, or a sign error, would make it reject them.
+TEST(Detector, RightDetectionsBarelyViolateFreeSpace) {
+  Detector detector = MakeDetector(SmallLibrary(), KeypointMethod::kVoxel, DescriptorMethod::kFpfh);
+  const SyntheticScene scene = Scene(SmallLibrary(), 3, 13);
+  const DetectionResult result = detector.Detect(scene.cloud);
+  ASSERT_FALSE(result.detections.empty());
+  for (const auto& d : result.detections) {
+    EXPECT_LT(d.free_space_violation, 0.05) << d.stone_id;
   }
 }
 
