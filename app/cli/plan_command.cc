@@ -101,13 +101,22 @@ void RunPlan(const PlanArgs& args) {
               << args.seed << ")\n";
     PrintHeader();
   }
-  double top = 0.0;
+  std::vector<double> tops;  // top of the tower after each placed step
+  int last_failed = -1;
   const planning::Plan plan = planning::PlanTower(
       loaded.pool, request,
       [&](const planning::Placement& p, const planning::PlacementSearchResult& result) {
-        if (!p.stone_id.empty()) top = std::max(top, TopOfStone(loaded, p));
-        if (!args.quiet) PrintPlacement(p, result, top);
+        if (!args.quiet && last_failed >= 0 && p.step < last_failed) {
+          std::cout << "     back to step " << p.step << ": another stone there\n";
+        }
+        tops.resize(static_cast<size_t>(p.step));
+        if (!p.stone_id.empty()) {
+          tops.push_back(std::max(tops.empty() ? 0.0 : tops.back(), TopOfStone(loaded, p)));
+        }
+        last_failed = p.stone_id.empty() ? p.step : -1;
+        if (!args.quiet) PrintPlacement(p, result, tops.empty() ? 0.0 : tops.back());
       });
+  const double top = plan.placements.empty() ? 0.0 : tops[plan.placements.size() - 1];
   planning::WritePlan(plan, args.output);
 
   if (!args.quiet) {

@@ -28,6 +28,14 @@ const std::vector<Field>& Fields() {
       {"w_distance", "w3", &P::w_distance},
       {"w_normal", "w4", &P::w_normal},
       {"w_mass", nullptr, &P::w_mass},
+      {"w_top", nullptr, &P::w_top},
+      {"top_tilt_scale", nullptr, &P::top_tilt_scale},
+      {"top_band", nullptr, &P::top_band},
+      {"top_max_tilt", nullptr, &P::top_max_tilt},
+      {"rest_orientations", nullptr, nullptr, &P::rest_orientations},
+      {"align_to_top", nullptr, nullptr, &P::align_to_top},
+      {"max_searches_per_stone", nullptr, nullptr, &P::max_searches_per_stone},
+      {"retry_rounds", nullptr, nullptr, &P::retry_rounds},
       {"area_scale", nullptr, &P::area_scale},
       {"energy_scale", nullptr, &P::energy_scale},
       {"distance_scale", nullptr, &P::distance_scale},
@@ -35,6 +43,7 @@ const std::vector<Field>& Fields() {
       {"restarts", "x", nullptr, &P::restarts},
       {"min_support_area", "A_min", &P::min_support_area},
       {"attraction_force", "F", &P::attraction_force},
+      {"search_damping", nullptr, &P::search_damping},
       {"stable_kinetic_energy", "E_kin_stable", &P::stable_kinetic_energy},
       {"initial_angle", "theta_init", &P::initial_angle},
       {"friction", "mu", &P::friction},
@@ -93,6 +102,12 @@ PlannerParameters PlannerParameters::Paper() {
   p.friction = 0.1;
   p.stable_steps = 1;
   p.w_mass = 0.0;
+  p.w_top = 0.0;
+  p.rest_orientations = 1;
+  p.align_to_top = 0;
+  p.search_damping = 0.0;
+  p.max_searches_per_stone = 1;
+  p.retry_rounds = 0;
   return p;
 }
 
@@ -135,6 +150,14 @@ void PlannerParameters::Validate() const {
   require(w_distance >= 0, "w_distance", "must be >= 0");
   require(w_normal >= 0, "w_normal", "must be >= 0");
   require(w_mass >= 0, "w_mass", "must be >= 0");
+  require(w_top >= 0, "w_top", "must be >= 0");
+  require(top_band > 0, "top_band", "must be > 0");
+  require(top_tilt_scale > 0, "top_tilt_scale", "must be > 0");
+  require(top_max_tilt >= 0 && top_max_tilt < M_PI / 2, "top_max_tilt", "must be in [0, pi/2)");
+  require(search_damping >= 0 && search_damping <= 1, "search_damping", "must be in [0, 1]");
+  require(max_searches_per_stone >= 1, "max_searches_per_stone", "must be >= 1");
+  require(retry_rounds >= 0, "retry_rounds", "must be >= 0");
+  require(rest_orientations >= 1 && rest_orientations <= 6, "rest_orientations", "must be in 1..6");
   require(area_scale > 0, "area_scale", "must be > 0");
   require(energy_scale > 0, "energy_scale", "must be > 0");
   require(distance_scale > 0, "distance_scale", "must be > 0");

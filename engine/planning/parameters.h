@@ -29,6 +29,34 @@ struct PlannerParameters {
   /// Cairn's mass-order weight (0 in the paper preset): adds
   /// w_mass * (1 - m_i / heaviest available mass) so heavy stones go low.
   double w_mass = 0.5;
+  /// Cairn's top weight (0 in the paper preset): adds w_top * top_term, where
+  /// top_term = area_scale / max(A_top, area_scale / 5) + (tilt(n_top) /
+  /// top_tilt_scale)², A_top and n_top being the flattest broad top of the placed
+  /// stone (geometry::ComputeTopPlateau): a stone that leaves a point or a
+  /// steep slope on top of the tower costs more. Not applied to the last
+  /// stone of a tower.
+  double w_top = 0.4;
+  /// rad, top tilt that gives a top tilt term of 1; squared because tilted
+  /// tops compound: a stone on a 20° top leans its own top further.
+  double top_tilt_scale = 0.17;
+  double top_band = 0.004;     ///< m, depth of the top plateau below the stone's highest plane
+  double top_max_tilt = 0.35;  ///< rad, steepest top plateau considered
+  /// Distinct resting orientations (stable faces on flat ground) a stone is
+  /// tried in; restart k starts from orientation k mod this count (1: only
+  /// the lowest, the paper's "as detected").
+  int rest_orientations = 3;
+  /// 1: tilt each initial orientation with the top plateau of the stone
+  /// below, so it lands flat on it. Off by default: on the scanned protocol
+  /// it builds leaning towers (the yaw is always turned so that the stone's
+  /// long axis lies along the plateau's).
+  int align_to_top = 0;
+  /// Bound of the tower search (PlanTower): at most this many placement
+  /// searches per requested stone, backtracks included (1: greedy, never
+  /// backtrack — the paper's loop).
+  int max_searches_per_stone = 16;
+  /// Before backing up, a step that found no feasible pose is searched again
+  /// this many times with fresh random draws (0: back up at once).
+  int retry_rounds = 4;
   double area_scale = 2.0e-3;    ///< m², area that gives an area term of 1
   double energy_scale = 1.0e-3;  ///< J, kinetic energy that gives an energy term of 1
   double distance_scale = 0.03;  ///< m, CoM distance that gives a distance term of 1
@@ -38,6 +66,11 @@ struct PlannerParameters {
   int restarts = 5;                ///< x, random initial orientations per stone
   double min_support_area = 1e-5;  ///< A_min, m²: smaller support is infeasible
   double attraction_force = 10.0;  ///< F, N, pulls the stone along the thrust line
+  /// Velocity damping of the candidate during the valid pose search
+  /// (physics::World::SetDamping, linear and angular; 0 in the paper): a
+  /// robot lowers a stone slowly, so it seats itself quasi-statically instead
+  /// of bouncing off a narrow top it could rest on.
+  double search_damping = 0.9;
   /// E_kin,stable, J: the stone must stay under this (stable_steps in a row,
   /// in contact) for its pose to be valid
   double stable_kinetic_energy = 1e-4;

@@ -69,12 +69,16 @@ json CostToJson(const CostBreakdown& c) {
                 {"energy", c.energy_term},
                 {"distance", c.distance_term},
                 {"normal", c.normal_term},
-                {"mass", c.mass_term}}},
+                {"mass", c.mass_term},
+                {"top", c.top_term}}},
               {"raw",
                {{"support_area_m2", c.support_area},
                 {"kinetic_energy_j", c.kinetic_energy},
                 {"com_distance_m", c.com_distance},
-                {"normal_tilt_rad", c.normal_tilt}}}};
+                {"normal_tilt_rad", c.normal_tilt},
+                {"top_area_m2", c.top_area},
+                {"top_tilt_rad", c.top_tilt},
+                {"top_offset_m", c.top_offset}}}};
 }
 
 CostBreakdown CostFromJson(const json& j, const std::string& where) {
@@ -87,12 +91,16 @@ CostBreakdown CostFromJson(const json& j, const std::string& where) {
   c.distance_term = Number(terms, "distance", tw);
   c.normal_term = Number(terms, "normal", tw);
   c.mass_term = Number(terms, "mass", tw);
+  if (terms.contains("top")) c.top_term = Number(terms, "top", tw);
   const json& raw = Member(j, "raw", where);
   const std::string rw = where + ".raw";
   c.support_area = Number(raw, "support_area_m2", rw);
   c.kinetic_energy = Number(raw, "kinetic_energy_j", rw);
   c.com_distance = Number(raw, "com_distance_m", rw);
   c.normal_tilt = Number(raw, "normal_tilt_rad", rw);
+  if (raw.contains("top_area_m2")) c.top_area = Number(raw, "top_area_m2", rw);
+  if (raw.contains("top_tilt_rad")) c.top_tilt = Number(raw, "top_tilt_rad", rw);
+  if (raw.contains("top_offset_m")) c.top_offset = Number(raw, "top_offset_m", rw);
   return c;
 }
 
@@ -217,10 +225,15 @@ json PlanToJson(const Plan& plan) {
                  {"max_displacement_m", plan.stability.max_displacement},
                  {"max_rotation_rad", plan.stability.max_rotation},
                  {"stones", verdict_stones}};
-  return json{{"schema", kPlanSchema},   {"library", plan.library},
-              {"seed", plan.seed},       {"requested_count", plan.requested_count},
-              {"outcome", plan.outcome}, {"parameters", ParametersToJson(plan.parameters)},
-              {"stones", stones},        {"placements", placements},
+  return json{{"schema", kPlanSchema},
+              {"library", plan.library},
+              {"seed", plan.seed},
+              {"requested_count", plan.requested_count},
+              {"backtracks", plan.backtracks},
+              {"outcome", plan.outcome},
+              {"parameters", ParametersToJson(plan.parameters)},
+              {"stones", stones},
+              {"placements", placements},
               {"stability", stability}};
 }
 
@@ -239,6 +252,9 @@ Plan PlanFromJson(const json& j, const std::string& source) {
   plan.seed = seed.get<unsigned long long>();
   plan.requested_count = static_cast<int>(Integer(j, "requested_count", source));
   plan.outcome = Text(j, "outcome", source);
+  if (j.contains("backtracks")) {
+    plan.backtracks = static_cast<int>(Integer(j, "backtracks", source));
+  }
   plan.parameters = ParametersFromJson(Member(j, "parameters", source),
                                        PlannerParameters::Default(), source + ": parameters");
   const json& stones = ArrayMember(j, "stones", source);

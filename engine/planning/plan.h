@@ -42,10 +42,14 @@ struct CostBreakdown {
   double distance_term = 0.0;   ///< |r_PjPi| / distance_scale
   double normal_term = 0.0;     ///< tilt / angle_scale
   double mass_term = 0.0;       ///< 1 - mass / heaviest available mass (Cairn's addition)
+  double top_term = 0.0;        ///< flatness of the stone's top (Cairn's addition; 0 when unused)
   double support_area = 0.0;    ///< A, m²
   double kinetic_energy = 0.0;  ///< J, whole stack after the cost steps
   double com_distance = 0.0;    ///< m, between this stone's CoM and the CoM below
   double normal_tilt = 0.0;     ///< rad, between the support normal and the thrust line
+  double top_area = 0.0;        ///< A_top, m², the placed stone's top plateau
+  double top_tilt = 0.0;        ///< rad, the top plateau's normal from the vertical
+  double top_offset = 0.0;  ///< m, horizontal distance of the top plateau's centroid from the CoM
 };
 
 /// How many candidate poses a placement step tried and why the rejected ones
@@ -109,6 +113,9 @@ struct Plan {
   /// planner stopped (e.g. "no feasible pose at step 3").
   std::string outcome = "complete";
   int requested_count = 0;
+  /// Times the tower search gave up a placed stone and searched its level
+  /// again (0: the greedy paper loop's result).
+  int backtracks = 0;
   /// Write time_s fields. Off, the document depends only on inputs and seed.
   bool record_timing = true;
 };

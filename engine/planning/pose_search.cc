@@ -49,6 +49,22 @@ Eigen::Vector3d Horizontal(const Eigen::Vector3d& v) {
   return v - v.dot(kUp) * kUp;
 }
 
+// Angle from x (rad, modulo π) of the direction in which `points` spread most
+// horizontally.
+double MajorHorizontalAxis(const std::vector<Eigen::Vector3d>& points) {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& q : points) mean += q.head<2>();
+  mean /= std::max<double>(1.0, static_cast<double>(points.size()));
+  double xx = 0.0, yy = 0.0, xy = 0.0;
+  for (const auto& q : points) {
+    const Eigen::Vector2d d = q.head<2>() - mean;
+    xx += d.x() * d.x();
+    yy += d.y() * d.y();
+    xy += d.x() * d.y();
+  }
+  return 0.5 * std::atan2(2.0 * xy, xx - yy);
+}
+
 Eigen::Isometry3d RotateAboutPoint(const Eigen::Isometry3d& pose, const Eigen::Vector3d& axis,
                                    double angle, const Eigen::Vector3d& point) {
   if (angle == 0.0 || axis.squaredNorm() == 0.0) return pose;
@@ -102,27 +118,57 @@ PlanningContext::PlanningContext(std::vector<const stones::Stone*> pool,
       throw InputError(std::string(error.what()));
     }
   }
-  // The "detected" orientation of each stone: how it lies at rest on flat
-  // ground, found by letting it settle there from its principal axes (the
-  // paper starts from the orientation the camera saw the stone lying in).
-  for (size_t i = 0; i < models_.size(); ++i) {
-    World world(world_options());
-    double lowest = 0.0;
-    for (const auto& b : models_[i]->body_points()) lowest = std::min(lowest, b.z());
-    Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
-    body.translation() = Eigen::Vector3d(0, 0, -lowest + 0.002);
-    const BodyId id =
-        world.AddStone(models_[i], body * models_[i]->mesh_from_body().inverse(), material());
-    int calm = 0;
-    for (int step = 0; step < 720 && calm < 24; ++step) {
-      world.Step(1);
-      calm = world.KineticEnergy(id) < 1e-6 ? calm + 1 : 0;
+  // The "detected" orientations of each stone: how it can lie at rest on
+  // flat ground (the paper starts from the orientation the camera saw the
+  // stone lying in). Dropped onto each of its six principal directions and
+  // settled; distinct rests kept, lowest centre of mass (most stable) first.
+  // Stones are independent, so they settle in parallel, each in its own world.
+  resting_.resize(models_.size());
+  tbb::parallel_for(size_t{0}, models_.size(), [&](size_t i) {
+    struct Rest {
+      Eigen::Matrix3d rotation;
+      Eigen::Vector3d down_in_body;
+      double height;
+    };
+    std::vector<Rest> rests;
+    for (int face = 0; face < 6; ++face) {
+      // Body frame turned so that body axis face/2 points down (sign by parity).
+      Eigen::Matrix3d start = Eigen::Matrix3d::Identity();
+      if (face / 2 == 0)
+        start = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
+      if (face / 2 == 1)
+        start = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+      if (face % 2 == 1)
+        start = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix() * start;
+      World world(world_options());
+      double lowest = 0.0;
+      for (const auto& b : models_[i]->body_points()) lowest = std::min(lowest, (start * b).z());
+      Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
+      body.linear() = start;
+      body.translation() = Eigen::Vector3d(0, 0, -lowest + 0.002);
+      const BodyId id =
+          world.AddStone(models_[i], body * models_[i]->mesh_from_body().inverse(), material());
+      int calm = 0;
+      for (int step = 0; step < 720 && calm < 24; ++step) {
+        world.Step(1);
+        calm = world.KineticEnergy(id) < 1e-6 ? calm + 1 : 0;
+      }
+      const Eigen::Isometry3d rest_pose = world.Pose(id);
+      // Keep the tilt, drop the yaw the settling happened to add.
+      const Eigen::Matrix3d rest = rest_pose.rotation();
+      const double yaw = std::atan2(rest(1, 0), rest(0, 0));
+      const Eigen::Matrix3d rotation =
+          Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * rest;
+      const Eigen::Vector3d down = rotation.transpose() * Eigen::Vector3d(0, 0, -1);
+      bool known = false;
+      for (const Rest& r : rests) known = known || r.down_in_body.dot(down) > std::cos(0.35);
+      if (!known) rests.push_back(Rest{rotation, down, rest_pose.translation().z()});
     }
-    // Keep the tilt, drop the yaw the settling happened to add.
-    const Eigen::Matrix3d rest = world.Pose(id).rotation();
-    const double yaw = std::atan2(rest(1, 0), rest(0, 0));
-    resting_.push_back(Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * rest);
-  }
+    std::stable_sort(rests.begin(), rests.end(),
+                     [](const Rest& a, const Rest& b) { return a.height < b.height; });
+    const size_t keep = std::min(rests.size(), static_cast<size_t>(parameters_.rest_orientations));
+    for (size_t k = 0; k < keep; ++k) resting_[i].push_back(rests[k].rotation);
+  });
 }
 
 physics::WorldOptions PlanningContext::world_options() const {
@@ -165,8 +211,12 @@ struct PoseEvaluator::Impl {
   Eigen::Vector3d base_point = Eigen::Vector3d::Zero();  // C_j
   Eigen::Vector3d base_normal = kUp;                     // n_j
   Eigen::Vector3d below_com = Eigen::Vector3d::Zero();
-  double stack_top = 0.0;  // highest stack point above C_j along n_j
-  double radius = 0.0;     // largest distance of a collision point from the CoM
+  Eigen::Vector3d drop_point = Eigen::Vector3d::Zero();  // where new stones are dropped over
+  bool has_plateau_axis = false;         // the top below has a long horizontal axis …
+  double plateau_axis = 0.0;             // … at this angle from x (rad)
+  Eigen::Vector3d plateau_normal = kUp;  // and this normal
+  double stack_top = 0.0;                // highest stack point above C_j along n_j
+  double radius = 0.0;                   // largest distance of a collision point from the CoM
   int evaluations = 0;
 
   Impl(const PlanningContext& c, const StackState& s, int index)
@@ -190,6 +240,17 @@ struct PoseEvaluator::Impl {
       base_point = top.support.centroid;
       base_normal = top.support.normal;
       below_com = world.CenterOfMass(below);
+      // Dropped over the centre of mass of the stone below, on the thrust
+      // line through the stack, rather than over C_j, the centroid of its
+      // support: a leaning stone's top is not above its bottom, and a load
+      // off its centre of mass tips it.
+      const geometry::SupportPolygon plateau = TopPlateau(world.WorldPoints(below));
+      drop_point = below_com - (below_com - base_point).dot(base_normal) * base_normal;
+      if (plateau.area > 0.0) {
+        plateau_axis = MajorHorizontalAxis(plateau.points);
+        if (p.align_to_top != 0) plateau_normal = plateau.normal;
+        has_plateau_axis = true;
+      }
     }
     stack_top = 0.0;
     for (BodyId id = 0; id < candidate; ++id) {
@@ -197,6 +258,11 @@ struct PoseEvaluator::Impl {
         stack_top = std::max(stack_top, (q - base_point).dot(base_normal));
       }
     }
+  }
+
+  geometry::SupportPolygon TopPlateau(const std::vector<Eigen::Vector3d>& points) const {
+    return geometry::ComputeTopPlateau(points, p.top_band, p.top_max_tilt,
+                                       p.contact_merge_distance);
   }
 
   // Alg. 1's check, made exact for a stack: for every support polygon S_k in
@@ -225,7 +291,8 @@ struct PoseEvaluator::Impl {
     }
     Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
     body.linear() = rotation;
-    body.translation() = point + base_normal * (stack_top - lowest + p.clearance);
+    const double above = stack_top - (point - base_point).dot(base_normal);
+    body.translation() = point + base_normal * (above - lowest + p.clearance);
     return body;
   }
 
@@ -242,6 +309,7 @@ struct PoseEvaluator::Impl {
     world.RestoreState(start);
     const double weight_free_force = p.attraction_force;
     world.SetAppliedForce(candidate, weight_free_force * kThrust);
+    world.SetDamping(candidate, p.search_damping, p.search_damping);
     Rejection rejection = Rejection::kNoContact;
     int contacts_below = 0;
     int calm_steps = 0;
@@ -295,6 +363,7 @@ struct PoseEvaluator::Impl {
     const physics::WorldState valid = world.SaveState();
     world.SetAllMobile(true);
     world.ClearAppliedForces();  // the real stone feels gravity only
+    world.SetDamping(candidate, 0.0, 0.0);
     std::vector<Eigen::Vector3d> points;
     bool touches_other = false;
     for (int step = 0; step < p.cost_steps; ++step) {
@@ -414,23 +483,39 @@ PoseEvaluator::~PoseEvaluator() = default;
 Eigen::Isometry3d PoseEvaluator::InitialMeshPose(unsigned long long random_seed,
                                                  int restart) const {
   const Impl& m = *impl_;
+  const std::vector<Eigen::Matrix3d>& rests = m.context.resting_rotations(m.stone_index);
   CandidateRandom random(random_seed);
   const Eigen::Vector3d axis = random.UnitVector();
   const double angle = random.Uniform(-m.p.initial_angle, m.p.initial_angle);
   double yaw = random.Uniform(-M_PI / 2, M_PI / 2);
   Eigen::Vector2d offset(random.Uniform(-1.0, 1.0), random.Uniform(-1.0, 1.0));
-  if (restart == 0) {  // restart 0: the stone's resting orientation, centred
-    yaw = 0.0;
+  const int rest_count = static_cast<int>(rests.size());
+  const Eigen::Matrix3d& rest = rests[static_cast<size_t>(restart % rest_count)];
+  if (m.has_plateau_axis) {
+    // On a top that is longer than wide, the stone lies along it (its own
+    // long horizontal axis along the plateau's): across a ridge it tips off.
+    // The first pass over the rests aligned exactly, later ones within ±23°.
+    std::vector<Eigen::Vector3d> points;
+    for (const auto& b : m.context.model(m.stone_index)->body_points()) points.push_back(rest * b);
+    const double align = m.plateau_axis - MajorHorizontalAxis(points);
+    yaw = restart < rest_count ? align : align + 0.25 * yaw;
+  }
+  if (restart == 0) {  // restart 0: centred (and, on the ground, unturned)
+    if (!m.has_plateau_axis) yaw = 0.0;
     offset.setZero();
   }
-  // From the "detected" orientation (how the stone lies at rest on flat
-  // ground), turned by the yaw and the random tilt.
+  // From a "detected" orientation (how the stone can lie at rest on flat
+  // ground; restart k takes rest k mod their count), turned by the yaw and
+  // the random tilt.
+  // On a tilted top, the stone's resting face is tilted with it, so that it
+  // lands flat on the top instead of on an edge.
+  const Eigen::Matrix3d to_plateau =
+      Eigen::Quaterniond::FromTwoVectors(kUp, m.plateau_normal).toRotationMatrix();
   const Eigen::Matrix3d rotation =
-      (Eigen::AngleAxisd(angle, axis) * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()))
-          .toRotationMatrix() *
-      m.context.resting_rotation(m.stone_index);
+      Eigen::AngleAxisd(angle, axis).toRotationMatrix() * to_plateau *
+      Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * rest;
   const Eigen::Vector3d point =
-      m.base_point + m.p.placement_spread * Eigen::Vector3d(offset.x(), offset.y(), 0.0);
+      m.drop_point + m.p.placement_spread * Eigen::Vector3d(offset.x(), offset.y(), 0.0);
   const Eigen::Isometry3d body = m.DropPose(rotation, point);
   return body * m.context.model(m.stone_index)->mesh_from_body().inverse();
 }
@@ -465,7 +550,7 @@ BodyId PoseEvaluator::support_body() const {
 
 PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const StackState& stack,
                                           const std::vector<int>& available, int step,
-                                          unsigned long long seed, int threads) {
+                                          unsigned long long seed, int threads, bool final_stone) {
   const auto started = std::chrono::steady_clock::now();
   const int restarts = context.parameters().restarts;
   const int count = static_cast<int>(available.size()) * restarts;
@@ -498,6 +583,25 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
     if (!c.valid || heaviest <= 0.0) continue;
     c.cost.mass_term = 1.0 - context.stone(c.stone_index).mass.mass / heaviest;
     c.cost.total += context.parameters().w_mass * c.cost.mass_term;
+  }
+  // Cairn's top term (0 in the paper preset): what the stone leaves for the
+  // next one. Like the mass term it only ranks candidates.
+  const PlannerParameters& p = context.parameters();
+  for (CandidateOutcome& c : result.candidates) {
+    if (!c.valid) continue;
+    // The top the stone offers the next one, at its valid pose.
+    const Eigen::Isometry3d body = c.mesh_pose * context.model(c.stone_index)->mesh_from_body();
+    std::vector<Eigen::Vector3d> points;
+    for (const auto& b : context.model(c.stone_index)->body_points()) points.push_back(body * b);
+    const geometry::SupportPolygon top =
+        geometry::ComputeTopPlateau(points, p.top_band, p.top_max_tilt, p.contact_merge_distance);
+    c.cost.top_area = top.area;
+    c.cost.top_tilt = Tilt(top.normal);
+    c.cost.top_offset = top.area > 0.0 ? Horizontal(top.centroid - c.center_of_mass).norm() : 0.0;
+    if (final_stone || p.w_top <= 0.0) continue;
+    const double tilt = c.cost.top_tilt / p.top_tilt_scale;
+    c.cost.top_term = p.area_scale / std::max(c.cost.top_area, p.area_scale / 5.0) + tilt * tilt;
+    c.cost.total += p.w_top * c.cost.top_term;
   }
   // Combine in index order: candidates sorted by cost, ties to the lower
   // index; the first that passes verification wins.

@@ -34,6 +34,12 @@ class PlanningContext {
   /// Body-frame orientation in which the stone lies at rest on flat ground
   /// (its "detected" orientation), yaw removed.
   const Eigen::Matrix3d& resting_rotation(int index) const {
+    return resting_.at(static_cast<size_t>(index)).front();
+  }
+  /// The stone's distinct resting orientations on flat ground (world from
+  /// body, yaw removed), the lowest centre of mass first; at most
+  /// `rest_orientations` of them, at least one.
+  const std::vector<Eigen::Matrix3d>& resting_rotations(int index) const {
     return resting_.at(static_cast<size_t>(index));
   }
   physics::WorldOptions world_options() const;
@@ -42,7 +48,7 @@ class PlanningContext {
  private:
   std::vector<const stones::Stone*> pool_;
   std::vector<std::shared_ptr<const physics::StoneBodyModel>> models_;
-  std::vector<Eigen::Matrix3d> resting_;
+  std::vector<std::vector<Eigen::Matrix3d>> resting_;
   PlannerParameters parameters_;
 };
 
@@ -145,9 +151,12 @@ struct PlacementSearchResult {
 /// stream of each candidate depends only on (seed, step, stone index,
 /// restart) and results are combined in a fixed order (lowest cost, ties to
 /// the lower candidate index), so any thread count gives the same result.
+/// `final_stone`: the last stone of the tower, so the top term (w_top) does
+/// not apply — nothing will rest on it.
 PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const StackState& stack,
                                           const std::vector<int>& available, int step,
-                                          unsigned long long seed, int threads);
+                                          unsigned long long seed, int threads,
+                                          bool final_stone = false);
 
 /// Cairn's check before proposing a pose (not in the paper): the stack with
 /// `candidate` placed, all mobile, for max(settle_steps, verify_duration);

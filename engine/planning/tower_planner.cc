@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "engine/core/error.h"
+#include "engine/planning/random.h"
 #include "engine/stones/stone.h"
 
 namespace cairn::planning {
@@ -39,6 +40,18 @@ Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest
                      std::to_string(pool.size()) + " stones");
   }
   const PlanningContext context(pool, request.parameters);
+  std::vector<int> all;
+  for (int i = 0; i < static_cast<int>(pool.size()); ++i) all.push_back(i);
+  Plan plan = PlanTowerOn(context, pool, request, StackState{}, all, observer);
+  if (request.evaluate_stability && !plan.placements.empty()) {
+    plan.stability = EvaluateStability(context, StackFromPlan(plan, pool));
+  }
+  return plan;
+}
+
+Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones::Stone*>& pool,
+                 const TowerRequest& request, const StackState& base,
+                 const std::vector<int>& available_stones, const PlacementObserver& observer) {
   Plan plan;
   plan.library = request.library;
   plan.seed = request.seed;
@@ -49,36 +62,96 @@ Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest
     plan.stones.push_back(PlanStone{stone->id, stone->mesh_file, stone->unit_scale,
                                     stone->mass.mass, context.parameters().friction});
   }
-  StackState stack;
-  std::vector<int> available;
-  for (int i = 0; i < static_cast<int>(pool.size()); ++i) available.push_back(i);
-
-  for (int step = 0; step < request.count; ++step) {
-    const PlacementSearchResult result =
-        SearchNextPlacement(context, stack, available, step, request.seed, request.threads);
+  const int first_step = static_cast<int>(base.stones.size());
+  // Depth-first over the steps: each level takes the best stone that
+  // stands; when a level finds no feasible pose, the level below it gives up
+  // its stone (the stone, not just the pose: its other poses rank lower for
+  // the same reasons) and searches again among the rest. The greedy paper
+  // loop is the first branch of this search; `max_searches` bounds it.
+  struct Level {
+    StackState before;          // the stack this level builds on
+    std::vector<int> excluded;  // stones given up at this level
+    Placement placement;        // the chosen one
+    StackState after;           // settled with it
+    int stone = -1;
+    int round = 0;  // fresh random draws tried on this stack
+  };
+  const PlannerParameters& parameters = context.parameters();
+  const std::vector<int>& all = available_stones;
+  std::vector<Level> levels;
+  std::vector<Level> deepest;  // the longest path found, reported if none completes
+  int failed_step = -1;
+  int searches = 0;
+  levels.push_back(Level{});
+  levels.back().before = base;
+  while (true) {
+    const int level_index = static_cast<int>(levels.size()) - 1;
+    const int step = first_step + level_index;
+    Level& level = levels.back();
+    std::vector<int> available;
+    for (int i : all) {
+      bool used =
+          std::find(level.excluded.begin(), level.excluded.end(), i) != level.excluded.end();
+      for (size_t k = 0; k + 1 < levels.size(); ++k) used = used || levels[k].stone == i;
+      if (!used) available.push_back(i);
+    }
+    PlacementSearchResult result;
+    if (!available.empty()) {
+      // Round 0 draws from the request's seed; a retry on the same stack
+      // from a seed mixed with its round number (new initial poses).
+      const unsigned long long seed =
+          level.round == 0
+              ? request.seed
+              : CandidateRandom::FromKeys({request.seed, static_cast<uint64_t>(level.round)})
+                    .NextBits();
+      result = SearchNextPlacement(context, level.before, available, step, seed, request.threads,
+                                   level_index + 1 == request.count);
+      ++searches;
+    }
     if (!result.found) {
-      plan.outcome = "no feasible pose at step " + std::to_string(step);
+      if (levels.size() - 1 > deepest.size() ||
+          (levels.size() - 1 == deepest.size() && failed_step < 0)) {
+        deepest.assign(levels.begin(), levels.end() - 1);
+        failed_step = step;
+      }
       Placement failed;
       failed.step = step;
       failed.candidates = result.summary;
       if (observer) observer(failed, result);
+      if (searches >= parameters.max_searches_per_stone * request.count) break;
+      if (!available.empty() && level.round < parameters.retry_rounds) {
+        ++level.round;  // the same stack once more, new draws
+        continue;
+      }
+      if (level_index == 0) break;
+      levels.pop_back();
+      ++plan.backtracks;
+      levels.back().excluded.push_back(levels.back().stone);
+      continue;
+    }
+    Placement placement = PlacementFromSearch(result, level.before, pool, step);
+    level.after = result.settled;
+    level.stone = result.best.stone_index;
+    placement.settled_pose = level.after.stones.back().mesh_pose;
+    level.placement = placement;
+    if (observer) observer(placement, result);
+    if (level_index + 1 == request.count) {
+      deepest = levels;
+      failed_step = -1;
       break;
     }
-    const CandidateOutcome& best = result.best;
-    Placement placement = PlacementFromSearch(result, stack, pool, step);
-    stack = result.settled;
-    placement.settled_pose = stack.stones.back().mesh_pose;
-    // Earlier stones may have shifted while settling: keep their records current.
-    for (size_t i = 0; i < plan.placements.size(); ++i) {
-      plan.placements[i].settled_pose = stack.stones[i].mesh_pose;
-    }
+    levels.push_back(Level{});
+    levels.back().before = levels[levels.size() - 2].after;
+  }
+  StackState stack = base;
+  if (!deepest.empty()) stack = deepest.back().after;
+  for (size_t i = 0; i < deepest.size(); ++i) {
+    Placement placement = deepest[i].placement;
+    // Earlier stones may have shifted while later ones settled: keep their records current.
+    placement.settled_pose = stack.stones[base.stones.size() + i].mesh_pose;
     plan.placements.push_back(placement);
-    available.erase(std::find(available.begin(), available.end(), best.stone_index));
-    if (observer) observer(placement, result);
   }
-  if (request.evaluate_stability && !stack.stones.empty()) {
-    plan.stability = EvaluateStability(context, stack);
-  }
+  if (failed_step >= 0) plan.outcome = "no feasible pose at step " + std::to_string(failed_step);
   return plan;
 }
 

@@ -28,16 +28,30 @@ struct TowerRequest {
 /// Called after each placement step (for progress tables); may be empty.
 using PlacementObserver = std::function<void(const Placement&, const PlacementSearchResult&)>;
 
-/// Builds a vertical tower greedily, as the paper's loop does: each step
-/// searches every remaining stone of `pool` × restarts (SearchNextPlacement),
-/// places the best at its pose, settles the stack (the "measured" result the
-/// next step is planned on), and stops after `count` stones or when no
-/// feasible pose exists (`outcome` says which). Then the stability verdict.
+/// Builds a vertical tower as the paper's loop does: each step searches every
+/// remaining stone of `pool` × restarts (SearchNextPlacement), places the
+/// best that stands at its pose, settles the stack (the "measured" result the
+/// next step is planned on). When a step finds no feasible pose, the search
+/// backs up one step and gives that step's stone up for the next best
+/// (depth first, at most `max_searches_per_stone` × `count` searches; 1 is
+/// the paper's greedy loop). Stops after `count` stones or, when no order
+/// works within the bound, with the deepest tower found (`outcome` says at
+/// which step it failed). Then the stability verdict.
 /// Deterministic in (pool, request) for any thread count.
 /// @throws InputError when count < 1, count > pool size, or a stone or the
 ///   parameters are unusable.
 Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest& request,
                const PlacementObserver& observer = {});
+
+/// PlanTower's search on an existing stack: `count` more stones on `base`
+/// (steps numbered from its size), chosen among `available` (pool indices;
+/// not those in `base`), with `context` built on `pool`. The plan holds only
+/// the new placements and no stability verdict. For a closed loop that
+/// looks ahead: plan the rest of the tower from what was measured, execute
+/// its first placement.
+Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones::Stone*>& pool,
+                 const TowerRequest& request, const StackState& base,
+                 const std::vector<int>& available, const PlacementObserver& observer = {});
 
 /// The plan record of a search's chosen candidate on `stack` (the stack it
 /// was searched on, before the new stone settles): step, stone id, target

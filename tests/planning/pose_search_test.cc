@@ -150,3 +150,70 @@ TEST(PoseSearch, OneAndTwoThreadsGiveIdenticalResults) {
 
 }  // namespace
 }  // namespace cairn::planning
+
+namespace cairn::planning {
+namespace {
+
+std::vector<Eigen::Vector3d> Transformed(const std::vector<Eigen::Vector3d>& points,
+                                         const Eigen::Isometry3d& pose) {
+  std::vector<Eigen::Vector3d> out;
+  for (const auto& p : points) out.push_back(pose * p);
+  return out;
+}
+
+TEST(TopPlateau, BoxTopIsItsUpperFaceAndAPyramidHasNone) {
+  const geometry::TriangleMesh box = geometry::MakeBox({0.10, 0.06, 0.04});
+  const geometry::SupportPolygon top =
+      geometry::ComputeTopPlateau(box.vertices, 0.004, 0.35, 0.002);
+  EXPECT_NEAR(top.area, 0.10 * 0.06, 1e-9);
+  EXPECT_NEAR(top.normal.z(), 1.0, 1e-9);
+  EXPECT_NEAR(top.centroid.z(), 0.02, 1e-9);
+
+  // A square pyramid: a point on top, no plateau for the next stone.
+  const std::vector<Eigen::Vector3d> pyramid{
+      {-0.05, -0.05, 0}, {0.05, -0.05, 0}, {0.05, 0.05, 0}, {-0.05, 0.05, 0}, {0, 0, 0.08}};
+  EXPECT_EQ(geometry::ComputeTopPlateau(pyramid, 0.004, 0.35, 0.002).area, 0.0);
+
+  // The box tilted by 15° about x: the plateau is still its upper face, with
+  // its tilt.
+  Eigen::Isometry3d tilt = Eigen::Isometry3d::Identity();
+  tilt.linear() =
+      Eigen::AngleAxisd(15.0 * M_PI / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const geometry::SupportPolygon tilted =
+      geometry::ComputeTopPlateau(Transformed(box.vertices, tilt), 0.004, 0.35, 0.002);
+  EXPECT_NEAR(tilted.area, 0.10 * 0.06, 1e-9);
+  EXPECT_NEAR(std::acos(tilted.normal.z()) * 180.0 / M_PI, 15.0, 1e-6);
+}
+
+TEST(PlanningContext, RestingOrientationsOfABoxLieOnItsFacesLowestFirst) {
+  stones::Stone box = testing::MakeBoxStone("box", {0.12, 0.08, 0.04});
+  PlannerParameters parameters;
+  parameters.rest_orientations = 6;
+  const PlanningContext context({&box}, parameters);
+  const std::vector<Eigen::Matrix3d>& rests = context.resting_rotations(0);
+  // Six faces: each rest puts one of the body's principal axes vertical.
+  ASSERT_EQ(rests.size(), 6u);
+  const Eigen::Matrix3d mesh_from_body = context.model(0)->mesh_from_body().rotation();
+  std::vector<double> heights;
+  for (const Eigen::Matrix3d& rest : rests) {
+    // The box's extent along the world vertical in this rest.
+    const Eigen::Vector3d up_in_mesh = mesh_from_body * rest.transpose() * Eigen::Vector3d::UnitZ();
+    double largest = 0.0;
+    int axis = 0;
+    for (int k = 0; k < 3; ++k) {
+      if (std::abs(up_in_mesh[k]) > largest) largest = std::abs(up_in_mesh[k]), axis = k;
+    }
+    EXPECT_GT(largest, 0.999);  // lying flat on a face
+    heights.push_back(Eigen::Vector3d(0.12, 0.08, 0.04)[axis]);
+  }
+  // Lowest centre of mass first: the two rests on the broad 12 x 8 cm faces.
+  EXPECT_DOUBLE_EQ(heights[0], 0.04);
+  EXPECT_DOUBLE_EQ(heights[1], 0.04);
+  EXPECT_DOUBLE_EQ(heights[5], 0.12);
+  // Fewer when asked: the paper's single "as detected" orientation.
+  parameters.rest_orientations = 1;
+  EXPECT_EQ(PlanningContext({&box}, parameters).resting_rotations(0).size(), 1u);
+}
+
+}  // namespace
+}  // namespace cairn::planning

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <string>
 
 #include "engine/planning/random.h"
 #include "engine/planning/tower_planner.h"
@@ -45,12 +46,11 @@ std::vector<const stones::Stone*> DrawPool(int run, int size) {
   return pool;
 }
 
-// DISABLED: the acceptance target (>= 10 of 11) is not met yet; the planner
-// currently completes and stands in about 1 of 11 (most runs find no pose
-// for the third stone). Run with --gtest_also_run_disabled_tests to see
-// the per-run report.
-TEST(ScannedTower, DISABLED_ElevenSeededRunsOfFourFromSixStandInAtLeastTen) {
-  if (!fs::is_directory(kClean)) GTEST_SKIP() << kClean << " missing";
+// The protocol: 11 runs, each planning 4 stones from its own pool of 6.
+// Prints one line per run; checks that every complete tower is vertical
+// (each stone touches the one below and the one above, nothing else).
+// Returns how many runs placed all 4 stones and stood.
+int RunProtocol() {
   int stands = 0;
   int complete = 0;
   for (int run = 0; run < 11; ++run) {
@@ -61,7 +61,15 @@ TEST(ScannedTower, DISABLED_ElevenSeededRunsOfFourFromSixStandInAtLeastTen) {
     request.seed = static_cast<unsigned long long>(run);
     request.threads = 0;
     request.record_timing = false;
-    const Plan plan = PlanTower(pool, request);
+    std::string why;
+    const Plan plan = PlanTower(
+        pool, request, [&](const Placement& placement, const PlacementSearchResult& result) {
+          if (result.found) return;
+          why = "step " + std::to_string(placement.step) + " rejections:";
+          for (const auto& [reason, n] : placement.candidates.rejections) {
+            why += " " + reason + "=" + std::to_string(n);
+          }
+        });
     const bool all_placed = plan.outcome == "complete";
     complete += all_placed ? 1 : 0;
     stands += (all_placed && plan.stability.stands) ? 1 : 0;
@@ -71,13 +79,15 @@ TEST(ScannedTower, DISABLED_ElevenSeededRunsOfFourFromSixStandInAtLeastTen) {
       worst_move = std::max(worst_move, s.max_displacement);
       worst_turn = std::max(worst_turn, s.max_rotation);
     }
-    std::printf("run %2d: %zu placed (%s), %s, max move %.2f mm, max turn %.2f deg, costs", run,
-                plan.placements.size(), plan.outcome.c_str(),
-                plan.stability.stands ? "stands" : "falls", worst_move * 1e3,
-                worst_turn * 180.0 / M_PI);
+    std::printf(
+        "run %2d: %zu placed (%s, %d backtracks), %s, max move %.2f mm, max turn %.2f deg, costs",
+        run, plan.placements.size(), plan.outcome.c_str(), plan.backtracks,
+        plan.stability.stands ? "stands" : "falls", worst_move * 1e3, worst_turn * 180.0 / M_PI);
     for (const auto& p : plan.placements) std::printf(" %.2f", p.cost.total);
-    std::printf("\n");
-    // A vertical tower: each stone touches the one below and nothing else.
+    std::printf("\n        pool");
+    for (const stones::Stone* stone : pool) std::printf(" %s", stone->id.c_str());
+    std::printf("%s%s\n", why.empty() || all_placed ? "" : "; last failure ",
+                all_placed ? "" : why.c_str());
     if (all_placed) {
       const auto contacts =
           StackContacts(PlanningContext(pool, request.parameters), StackFromPlan(plan, pool));
@@ -90,6 +100,15 @@ TEST(ScannedTower, DISABLED_ElevenSeededRunsOfFourFromSixStandInAtLeastTen) {
   }
   std::printf("stands in %d of 11 runs (%d complete); the paper's robot: 2 of 11\n", stands,
               complete);
+  return stands;
+}
+
+// The acceptance target: at least 10 of 11 (the paper's real robot: 2 of
+// 11). Measured 10 of 11 (before resting orientations, the top term and the
+// backtracking tower search: 1 of 11).
+TEST(ScannedTower, ElevenSeededRunsOfFourFromSixStandInAtLeastTen) {
+  if (!fs::is_directory(kClean)) GTEST_SKIP() << kClean << " missing";
+  const int stands = RunProtocol();
   RecordProperty("stands", stands);
   EXPECT_GE(stands, 10);
 }

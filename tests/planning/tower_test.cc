@@ -258,3 +258,47 @@ TEST(PlannerParameters, JsonRoundTripsAndBadFilesAreOneLineErrors) {
 
 }  // namespace
 }  // namespace cairn::planning
+
+namespace cairn::planning {
+namespace {
+
+// A heavy square pyramid and a lighter box. Greedy (heaviest first, no top
+// term) puts the pyramid at the bottom, and nothing rests on its point; the
+// tower search backs up and puts the box first.
+TEST(TowerPlanner, BacktracksWhenNothingRestsOnTheGreedyChoice) {
+  geometry::TriangleMesh pyramid;
+  pyramid.vertices = {
+      {-0.06, -0.06, 0}, {0.06, -0.06, 0}, {0.06, 0.06, 0}, {-0.06, 0.06, 0}, {0, 0, 0.08}};
+  pyramid.faces = {{0, 2, 1}, {0, 3, 2}, {0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {3, 0, 4}};
+  const std::vector<stones::Stone> stones{
+      testing::MakeAnalyticStone("pyramid", pyramid),
+      testing::MakeBoxStone("box", {0.09, 0.09, 0.04}),
+  };
+  ASSERT_GT(stones[0].mass.mass, stones[1].mass.mass);
+  const std::vector<const stones::Stone*> pool{&stones[0], &stones[1]};
+  TowerRequest request = Request(1);
+  request.count = 2;
+  request.parameters.w_top = 0.0;
+  request.parameters.w_mass = 10.0;
+  request.parameters.max_searches_per_stone = 1;  // greedy
+  request.parameters.retry_rounds = 0;            // back up at once
+  const Plan greedy = PlanTower(pool, request);
+  EXPECT_EQ(greedy.outcome, "no feasible pose at step 1");
+  ASSERT_EQ(greedy.placements.size(), 1u);
+  EXPECT_EQ(greedy.placements[0].stone_id, "pyramid");
+  EXPECT_EQ(greedy.backtracks, 0);
+
+  request.parameters.max_searches_per_stone = 3;
+  const Plan searched = PlanTower(pool, request);
+  EXPECT_EQ(searched.outcome, "complete");
+  ASSERT_EQ(searched.placements.size(), 2u);
+  EXPECT_EQ(searched.placements[0].stone_id, "box");
+  EXPECT_EQ(searched.placements[1].stone_id, "pyramid");
+  EXPECT_EQ(searched.backtracks, 1);
+  EXPECT_TRUE(searched.stability.stands);
+  // The record survives the plan file.
+  EXPECT_EQ(PlanFromJson(PlanToJson(searched), "plan").backtracks, 1);
+}
+
+}  // namespace
+}  // namespace cairn::planning
