@@ -632,38 +632,50 @@ void AppState::StartPlanning(const std::string& label, int count) {
     planning::PlanningContext context(input.pool, parameters);
     std::vector<Placement> proposals;
     std::string outcome = "complete";
-    for (int n = 0; n < count; ++n) {
-      if (control.cancel) return {};
-      const int step = static_cast<int>(input.stack.stones.size());
-      control.SetStage("placement " + std::to_string(n + 1) + " of " + std::to_string(count) +
-                       " (step " + std::to_string(step) + ", " +
-                       std::to_string(input.available.size()) + " stones)");
-      if (input.available.empty()) {
-        outcome = "no stones left in the library";
-        break;
+    if (input.available.empty()) {
+      outcome = "no stones left in the library";
+    } else {
+      // The tower search of `cairn plan` (with backtracking) on the kept
+      // stack; its observer reports progress and is where a cancel lands.
+      struct Cancelled {};
+      planning::TowerRequest request;
+      request.count = std::min(count, static_cast<int>(input.available.size()));
+      request.seed = seed;
+      request.threads = threads;
+      request.parameters = parameters;
+      request.evaluate_stability = false;
+      const int first_step = static_cast<int>(input.stack.stones.size());
+      std::string last_failure;
+      try {
+        const planning::Plan plan = planning::PlanTowerOn(
+            context, input.pool, request, input.stack, input.available,
+            [&](const Placement& p, const planning::PlacementSearchResult& result) {
+              if (control.cancel) throw Cancelled{};
+              const int level = p.step - first_step;
+              if (p.stone_id.empty()) {
+                last_failure = " (" + std::to_string(result.summary.tried) + " candidates:";
+                for (const auto& [reason, times] : result.summary.rejections) {
+                  last_failure += " " + reason + " " + std::to_string(times);
+                }
+                last_failure += ")";
+                control.SetStage("step " + std::to_string(p.step) +
+                                 ": no feasible pose, trying another stone below");
+              } else {
+                control.SetStage("step " + std::to_string(p.step) + ": " + p.stone_id + " (" +
+                                 std::to_string(level + 1) + " of " +
+                                 std::to_string(request.count) + ")");
+              }
+              control.progress = static_cast<float>(level + (p.stone_id.empty() ? 0 : 1)) /
+                                 static_cast<float>(request.count);
+            });
+        proposals = plan.placements;
+        if (plan.outcome != "complete") outcome = plan.outcome + last_failure;
+      } catch (const Cancelled&) {
+        return {};
       }
-      const planning::PlacementSearchResult result =
-          planning::SearchNextPlacement(context, input.stack, input.available, step, seed, threads);
-      if (control.cancel) return {};
-      if (!result.found) {
-        outcome = "no feasible pose at step " + std::to_string(step) + " (" +
-                  std::to_string(result.summary.tried) + " candidates:";
-        for (const auto& [reason, times] : result.summary.rejections) {
-          outcome += " " + reason + " " + std::to_string(times);
-        }
-        outcome += ")";
-        break;
-      }
-      const planning::CandidateOutcome& best = result.best;
-      Placement placement = planning::PlacementFromSearch(result, input.stack, input.pool, step);
-      input.stack = planning::SettleStack(context, input.stack, best.stone_index, best.mesh_pose,
-                                          best.support);
-      placement.settled_pose = input.stack.stones.back().mesh_pose;
-      proposals.push_back(placement);
-      input.available.erase(
-          std::find(input.available.begin(), input.available.end(), best.stone_index));
-      control.progress = static_cast<float>(n + 1) / static_cast<float>(count);
+      if (request.count < count && outcome == "complete") outcome = "no stones left in the library";
     }
+    if (control.cancel) return {};
     return [=](AppState& state) {
       if (state.revision_ != revision) {
         state.Warn(label + ": the design changed while planning; its result was discarded");

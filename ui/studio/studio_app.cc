@@ -261,6 +261,9 @@ int RunStudioBenchmark(const StudioOptions& options) {
     };
     // Presentation quality (shadows, 4x MSAA) and draft quality (neither), as
     // the Simulation panel's "draft rendering" switch picks.
+    // Every frame renders the 3-D view here (the studio otherwise reuses an
+    // unchanged view), so this is the renderer's cost.
+    ui.always_render_scene = true;
     for (const bool draft : {false, true}) {
       ui.SetDraftRendering(draft);
       for (int i = 0; i < 10; ++i) frame(1.0 / 60.0);  // warm up: thumbnails, GPU buffers
@@ -277,6 +280,8 @@ int RunStudioBenchmark(const StudioOptions& options) {
                 << times.size() << " frames, " << context.driver().renderer << ")\n";
     }
     ui.SetDraftRendering(true);
+    ui.always_render_scene = false;
+    const long long renders_before = ui.scene_renders();
     // Frames while the planner searches in the background.
     state.SetTowerCount(3);
     state.PlanTower();
@@ -295,7 +300,9 @@ int RunStudioBenchmark(const StudioOptions& options) {
     const bool finished = !state.job().running();
     state.CancelJob();
     std::cout << "studio frame interval while planning: max " << longest << " ms over " << frames
-              << " frames (" << (finished ? "planner finished" : "planner cancelled after 60 s")
+              << " frames, " << ui.scene_renders() - renders_before
+              << " with the 3-D view rendered ("
+              << (finished ? "planner finished" : "planner cancelled after 60 s")
               << "); limit 100 ms: " << (longest <= 100.0 ? "ok" : "EXCEEDED") << "\n";
     if (longest > 100.0) exit_code = 1;
   }

@@ -25,6 +25,90 @@ using planning::PlacementStatus;
 
 namespace {
 
+// Every input of one render, as bytes: two frames with equal keys draw the
+// same picture. Meshes are immutable and shared, so their address stands for
+// their content.
+template <typename T>
+void AppendBytes(std::string& key, const T& value) {
+  key.append(reinterpret_cast<const char*>(&value), sizeof value);
+}
+void AppendVector(std::string& key, const Eigen::Vector3d& v) {
+  for (int i = 0; i < 3; ++i) AppendBytes(key, v[i]);
+}
+void AppendColor(std::string& key, const Eigen::Vector3f& c) {
+  for (int i = 0; i < 3; ++i) AppendBytes(key, c[i]);
+}
+std::string ViewKey(const render::Scene& scene, const render::Camera& camera,
+                    const render::Viewport& viewport, const render::RenderOptions& o) {
+  std::string key;
+  key.reserve(256 + 160 * scene.meshes.size());
+  for (const render::SceneMesh& m : scene.meshes) {
+    AppendBytes(key, m.mesh.get());
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) AppendBytes(key, m.pose.matrix()(r, c));
+    AppendColor(key, m.color);
+    key.push_back(static_cast<char>(m.use_vertex_colors | m.ghost << 1 | m.selected << 2 |
+                                    m.stone_texture << 3));
+  }
+  key.push_back('|');
+  for (const render::OverlayPolygon& p : scene.polygons) {
+    for (const auto& q : p.points) AppendVector(key, q);
+    AppendColor(key, p.color);
+    AppendBytes(key, p.fill_opacity);
+    AppendBytes(key, p.line_width_px);
+    key.push_back(';');
+  }
+  key.push_back('|');
+  for (const render::OverlayMarker& m : scene.markers) {
+    AppendVector(key, m.position);
+    AppendColor(key, m.color);
+    AppendBytes(key, m.radius_px);
+    AppendBytes(key, m.style);
+  }
+  key.push_back('|');
+  for (const render::OverlaySegment& g : scene.segments) {
+    AppendVector(key, g.a);
+    AppendVector(key, g.b);
+    AppendColor(key, g.color);
+    AppendBytes(key, g.width_px);
+    key.push_back(static_cast<char>(g.arrow | g.dashed << 1));
+  }
+  key.push_back('|');
+  for (const render::OverlayLabel& l : scene.labels) {
+    key += l.text;
+    key.push_back('\0');
+    AppendVector(key, l.world);
+    AppendBytes(key, l.screen_px.x());
+    AppendBytes(key, l.screen_px.y());
+    AppendBytes(key, l.size_px);
+    AppendColor(key, l.color);
+    key.push_back(
+        static_cast<char>(l.anchored_in_world | l.bold << 1 | l.background << 2 | l.centered << 3));
+  }
+  key.push_back('|');
+  AppendVector(key, camera.target);
+  AppendBytes(key, camera.distance);
+  AppendBytes(key, camera.yaw);
+  AppendBytes(key, camera.pitch);
+  AppendBytes(key, camera.vertical_fov);
+  AppendBytes(key, camera.orthographic);
+  AppendBytes(key, viewport.x);
+  AppendBytes(key, viewport.y);
+  AppendBytes(key, viewport.width);
+  AppendBytes(key, viewport.height);
+  key.push_back(static_cast<char>(o.ground | o.grid << 1 | o.axes << 2 | o.shadows << 3));
+  AppendBytes(key, o.msaa_samples);
+  AppendBytes(key, o.shadow_map_size);
+  AppendBytes(key, o.grid_spacing);
+  AppendBytes(key, o.hidden_overlay_opacity);
+  AppendBytes(key, o.exposure);
+  AppendColor(key, o.background_top);
+  AppendColor(key, o.background_horizon);
+  AppendColor(key, o.ground_color);
+  AppendColor(key, o.selection_color);
+  return key;
+}
+
 constexpr double kPi = 3.14159265358979323846;
 
 // The visible part of an ImGui label ("Plan tower (3)###plan" -> "Plan tower (3)").
@@ -191,6 +275,7 @@ StudioUi::StudioUi(AppState& state)
 
 StudioUi::~StudioUi() {
   ReleaseLibraryCaches();
+  ReleaseViewCache();
 }
 
 void StudioUi::SetDraftRendering(bool draft) {
@@ -758,7 +843,51 @@ void StudioUi::RenderScene(int framebuffer_height) {
   viewport.y =
       framebuffer_height - static_cast<int>(std::lround(viewport_y_ * s)) - viewport.height;
   if (viewport.width <= 0 || viewport.height <= 0) return;
-  renderer_->Render(BuildScene(), camera, viewport, render_options);
+  const render::Scene scene = BuildScene();
+  const std::string key = ViewKey(scene, camera, viewport, render_options);
+  GLint target = 0;
+  glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target);
+  const bool cached = view_cache_framebuffer_ != 0 && view_cache_width_ == viewport.width &&
+                      view_cache_height_ == viewport.height && key == view_key_;
+  if (cached && !always_render_scene) {
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, view_cache_framebuffer_);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(target));
+    glBlitFramebuffer(0, 0, viewport.width, viewport.height, viewport.x, viewport.y,
+                      viewport.x + viewport.width, viewport.y + viewport.height,
+                      GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    glBindFramebuffer(GL_FRAMEBUFFER, static_cast<GLuint>(target));
+    return;
+  }
+  renderer_->Render(scene, camera, viewport, render_options);
+  ++scene_renders_;
+  // Keep the picture: a plain colour target of the viewport's size.
+  if (view_cache_width_ != viewport.width || view_cache_height_ != viewport.height) {
+    ReleaseViewCache();
+    glGenFramebuffers(1, &view_cache_framebuffer_);
+    glGenRenderbuffers(1, &view_cache_color_);
+    glBindRenderbuffer(GL_RENDERBUFFER, view_cache_color_);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, viewport.width, viewport.height);
+    glBindFramebuffer(GL_FRAMEBUFFER, view_cache_framebuffer_);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                              view_cache_color_);
+    view_cache_width_ = viewport.width;
+    view_cache_height_ = viewport.height;
+  }
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, static_cast<GLuint>(target));
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, view_cache_framebuffer_);
+  glBlitFramebuffer(viewport.x, viewport.y, viewport.x + viewport.width,
+                    viewport.y + viewport.height, 0, 0, viewport.width, viewport.height,
+                    GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  glBindFramebuffer(GL_FRAMEBUFFER, static_cast<GLuint>(target));
+  view_key_ = key;
+}
+
+void StudioUi::ReleaseViewCache() {
+  if (view_cache_framebuffer_ != 0) glDeleteFramebuffers(1, &view_cache_framebuffer_);
+  if (view_cache_color_ != 0) glDeleteRenderbuffers(1, &view_cache_color_);
+  view_cache_framebuffer_ = view_cache_color_ = 0;
+  view_cache_width_ = view_cache_height_ = 0;
+  view_key_.clear();
 }
 
 void StudioUi::FrameDesign() {
@@ -1139,16 +1268,19 @@ void StudioUi::DrawCostPlot() {
   ImGui::Begin("Cost per level");
   const auto& placements = state_.placements();
   const planning::PlannerParameters& w = state_.project().plan.parameters;
-  // Stacked bars of the weighted terms of Eq. 3 per level, like Fig. 7 of the paper.
-  const ImU32 colors[4] = {IM_COL32(86, 156, 214, 255), IM_COL32(230, 126, 60, 255),
-                           IM_COL32(110, 190, 100, 255), IM_COL32(200, 110, 200, 255)};
-  const char* names[4] = {"area", "energy", "distance", "normal"};
-  for (int k = 0; k < 4; ++k) {
+  // Stacked bars of the weighted terms of Eq. 3 per level, like Fig. 7 of the
+  // paper, and Cairn's mass and top terms (0 in the paper preset).
+  constexpr int kTerms = 6;
+  const ImU32 colors[kTerms] = {IM_COL32(86, 156, 214, 255),  IM_COL32(230, 126, 60, 255),
+                                IM_COL32(110, 190, 100, 255), IM_COL32(200, 110, 200, 255),
+                                IM_COL32(150, 150, 150, 255), IM_COL32(220, 200, 90, 255)};
+  const char* names[kTerms] = {"area", "energy", "distance", "normal", "mass", "top"};
+  for (int k = 0; k < kTerms; ++k) {
     ImGui::ColorButton(names[k], ImGui::ColorConvertU32ToFloat4(colors[k]),
                        ImGuiColorEditFlags_NoTooltip, ImVec2(10, 10));
     ImGui::SameLine();
     ImGui::TextUnformatted(names[k]);
-    if (k < 3) ImGui::SameLine();
+    if (k < kTerms - 1) ImGui::SameLine();
   }
   const ImVec2 origin = ImGui::GetCursorScreenPos();
   const ImVec2 size = ImGui::GetContentRegionAvail();
@@ -1157,14 +1289,17 @@ void StudioUi::DrawCostPlot() {
   const float plot_w = size.x - 44, plot_h = size.y - 26;
   draw->AddRectFilled(ImVec2(left, origin.y), ImVec2(left + plot_w, bottom),
                       IM_COL32(30, 32, 36, 255));
-  std::vector<std::array<double, 4>> terms;
+  std::vector<std::array<double, kTerms>> terms;
   double highest = 0.0;
   for (const Placement& p : placements) {
-    std::array<double, 4> t = {w.w_area * p.cost.area_term, w.w_energy * p.cost.energy_term,
-                               w.w_distance * p.cost.distance_term,
-                               w.w_normal * p.cost.normal_term};
+    std::array<double, kTerms> t = {
+        w.w_area * p.cost.area_term,         w.w_energy * p.cost.energy_term,
+        w.w_distance * p.cost.distance_term, w.w_normal * p.cost.normal_term,
+        w.w_mass * p.cost.mass_term,         w.w_top * p.cost.top_term};
     terms.push_back(t);
-    highest = std::max(highest, t[0] + t[1] + t[2] + t[3]);
+    double sum = 0.0;
+    for (double v : t) sum += v;
+    highest = std::max(highest, sum);
   }
   if (terms.empty() || plot_w < 20 || plot_h < 20) {
     ImGui::Dummy(size);
@@ -1177,7 +1312,7 @@ void StudioUi::DrawCostPlot() {
   for (size_t i = 0; i < terms.size(); ++i) {
     const float x0 = left + slot * (static_cast<float>(i) + 0.5f) - bar / 2;
     float y = bottom;
-    for (int k = 0; k < 4; ++k) {
+    for (int k = 0; k < kTerms; ++k) {
       const float h = static_cast<float>(terms[i][static_cast<size_t>(k)] * scale);
       draw->AddRectFilled(ImVec2(x0, y - h), ImVec2(x0 + bar, y), colors[k]);
       y -= h;

@@ -67,6 +67,12 @@ class StudioUi {
   bool draft_rendering() const { return render_options.msaa_samples == 1; }
 
   bool quit_requested() const { return quit_requested_; }
+  /// Frames whose 3-D view was rendered; the others reused the last picture
+  /// because nothing it shows had changed (the planner running, the user
+  /// reading a panel).
+  long long scene_renders() const { return scene_renders_; }
+  /// Re-render the 3-D view every frame (for measuring the renderer).
+  bool always_render_scene = false;
   UiAutomation automation;
   /// Hide wall-clock numbers (frame times, planner seconds) so screenshots
   /// are reproducible.
@@ -94,6 +100,7 @@ class StudioUi {
   std::shared_ptr<const geometry::TriangleMesh> CollisionMeshOf(const stones::Stone& stone);
   unsigned ThumbnailOf(const stones::Stone& stone, int* budget);
   void ReleaseLibraryCaches();
+  void ReleaseViewCache();
 
   AppState& state_;
   std::unique_ptr<render::Renderer> renderer_;
@@ -119,6 +126,12 @@ class StudioUi {
   bool log_scroll_to_bottom_ = false;
   size_t log_size_seen_ = 0;
   size_t last_placement_count_ = 0;
+  // The last rendered 3-D view, kept to be copied back while nothing it
+  // shows changes (ViewKey: every input of the renderer, byte for byte).
+  std::string view_key_;
+  unsigned view_cache_framebuffer_ = 0, view_cache_color_ = 0;
+  int view_cache_width_ = 0, view_cache_height_ = 0;
+  long long scene_renders_ = 0;
   bool camera_moved_by_user_ = false;  ///< stops the automatic framing of a growing design  ///< to
                                        ///< frame the design when it first gets stones
 };
