@@ -9,6 +9,7 @@
 #include "engine/core/error.h"
 #include "engine/execution/pose_noise.h"
 #include "engine/planning/random.h"
+#include "engine/planning/tower_planner.h"
 #include "engine/stones/stone.h"
 
 namespace cairn::execution {
@@ -112,6 +113,27 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
       // orientations) up to replan_rounds times.
       const planning::StackState planner_stack = BeliefStack(stack);
       if (observers.planner_input) observers.planner_input(step, planner_stack);
+      // Look ahead: the stone that a whole plan of the remaining tower puts
+      // next (a greedy choice can leave a top nothing rests on).
+      if (settings.lookahead && available.size() > 1 && step + 1 < settings.count) {
+        planning::TowerRequest rest;
+        rest.count = std::min(settings.count - step, static_cast<int>(available.size()));
+        rest.seed = planner_seed;
+        rest.threads = settings.threads;
+        rest.parameters = context.parameters();
+        rest.record_timing = false;
+        rest.evaluate_stability = false;
+        const planning::Plan ahead =
+            planning::PlanTowerOn(context, stones, rest, planner_stack, available);
+        if (!ahead.placements.empty()) {
+          for (int i : available) {
+            if (stones[static_cast<size_t>(i)]->id == ahead.placements.front().stone_id) {
+              available = {i};
+              break;
+            }
+          }
+        }
+      }
       planning::PlacementSearchResult search;
       planning::CandidateOutcome best;
       bool have_candidate = false;
@@ -122,8 +144,9 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
                 ? planner_seed
                 : planning::CandidateRandom::FromKeys({planner_seed, static_cast<uint64_t>(round)})
                       .NextBits();
-        const planning::PlacementSearchResult attempt = planning::SearchNextPlacement(
-            context, planner_stack, available, step, round_seed, settings.threads);
+        const planning::PlacementSearchResult attempt =
+            planning::SearchNextPlacement(context, planner_stack, available, step, round_seed,
+                                          settings.threads, step + 1 == settings.count);
         ++s.search_rounds;
         if (!attempt.found) {
           if (!have_candidate) search = attempt;

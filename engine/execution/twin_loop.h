@@ -56,6 +56,10 @@ struct TwinSettings {
   /// fresh random stream (new initial orientations) up to this many more
   /// times before executing the cheapest unverified one.
   int replan_rounds = 3;
+  /// Before each step, plan the rest of the tower from the measured stack
+  /// (planning::PlanTowerOn, with backtracking) and search only among the
+  /// stone that plan puts next; off, the next stone is the greedy choice.
+  bool lookahead = true;
   int threads = 0;  ///< pose-search threads, 0: all cores
 };
 

@@ -150,6 +150,7 @@ json SettingsToJson(const TwinSettings& t) {
                 {"stack_displacement_m", t.verification.stack_displacement},
                 {"max_candidates", t.verification.max_candidates}}},
               {"replan_rounds", t.replan_rounds},
+              {"lookahead", t.lookahead},
               {"planner", planning::ParametersToJson(t.planner)},
               {"placement",
                {{"error", FormatPoseNoise(p.error)},
