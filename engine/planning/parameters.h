@@ -53,10 +53,10 @@ struct PlannerParameters {
   /// Bound of the tower search (PlanTower): at most this many placement
   /// searches per requested stone, backtracks included (1: greedy, never
   /// backtrack — the paper's loop).
-  int max_searches_per_stone = 16;
+  int max_searches_per_stone = 30;
   /// Before backing up, a step that found no feasible pose is searched again
   /// this many times with fresh random draws (0: back up at once).
-  int retry_rounds = 4;
+  int retry_rounds = 6;
   double area_scale = 2.0e-3;    ///< m², area that gives an area term of 1
   double energy_scale = 1.0e-3;  ///< J, kinetic energy that gives an energy term of 1
   double distance_scale = 0.03;  ///< m, CoM distance that gives a distance term of 1
