@@ -106,8 +106,12 @@ void RunPlan(const PlanArgs& args) {
   const planning::Plan plan = planning::PlanTower(
       loaded.pool, request,
       [&](const planning::Placement& p, const planning::PlacementSearchResult& result) {
-        if (!args.quiet && last_failed >= 0 && p.step < last_failed) {
-          std::cout << "     back to step " << p.step << ": another stone there\n";
+        if (!args.quiet && last_failed >= 0) {
+          if (p.step < last_failed) {
+            std::cout << "     back to step " << p.step << ": another stone there\n";
+          } else {
+            std::cout << "     step " << p.step << " again with fresh random draws\n";
+          }
         }
         tops.resize(static_cast<size_t>(p.step));
         if (!p.stone_id.empty()) {
