@@ -113,8 +113,11 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
       // orientations) up to replan_rounds times.
       const planning::StackState planner_stack = BeliefStack(stack);
       if (observers.planner_input) observers.planner_input(step, planner_stack);
-      // Look ahead: the stone that a whole plan of the remaining tower puts
-      // next (a greedy choice can leave a top nothing rests on).
+      // Look ahead: the first placement of a whole plan of the remaining
+      // tower (a greedy choice can leave a top nothing rests on). Its search
+      // is the first round's; later rounds search its stone again.
+      planning::PlacementSearchResult ahead_search;
+      bool have_ahead = false;
       if (settings.lookahead && available.size() > 1 && step + 1 < settings.count) {
         planning::TowerRequest rest;
         rest.count = std::min(settings.count - step, static_cast<int>(available.size()));
@@ -123,15 +126,11 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
         rest.parameters = context.parameters();
         rest.record_timing = false;
         rest.evaluate_stability = false;
-        const planning::Plan ahead =
-            planning::PlanTowerOn(context, stones, rest, planner_stack, available);
+        const planning::Plan ahead = planning::PlanTowerOn(context, stones, rest, planner_stack,
+                                                           available, {}, &ahead_search);
         if (!ahead.placements.empty()) {
-          for (int i : available) {
-            if (stones[static_cast<size_t>(i)]->id == ahead.placements.front().stone_id) {
-              available = {i};
-              break;
-            }
-          }
+          have_ahead = true;
+          available = {ahead_search.best.stone_index};
         }
       }
       planning::PlacementSearchResult search;
@@ -145,8 +144,10 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
                 : planning::CandidateRandom::FromKeys({planner_seed, static_cast<uint64_t>(round)})
                       .NextBits();
         const planning::PlacementSearchResult attempt =
-            planning::SearchNextPlacement(context, planner_stack, available, step, round_seed,
-                                          settings.threads, step + 1 == settings.count);
+            round == 0 && have_ahead
+                ? ahead_search
+                : planning::SearchNextPlacement(context, planner_stack, available, step, round_seed,
+                                                settings.threads, step + 1 == settings.count);
         ++s.search_rounds;
         if (!attempt.found) {
           if (!have_candidate) search = attempt;
@@ -266,7 +267,11 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
       const MeasuredStone& seen = after.stones.at(static_cast<size_t>(chosen));
       s.measured_found = seen.found;
       s.measured_pose = belief[static_cast<size_t>(chosen)];
-      s.measurement_position_error = PositionDifference(s.measured_pose, s.true_pose);
+      // At the centre of mass: a scanned mesh's origin can lie far outside
+      // the stone, where a fraction of a degree is millimetres.
+      s.measurement_position_error =
+          (s.measured_pose * stone.mass.center_of_mass - s.true_pose * stone.mass.center_of_mass)
+              .norm();
       s.measurement_rotation_error = RotationDifference(s.measured_pose, s.true_pose);
       judging += Seconds(bookkeeping_started);
       s.times.other = judging;

@@ -91,7 +91,7 @@ struct StepRecord {
   Eigen::Isometry3d true_pose = Eigen::Isometry3d::Identity();      ///< after settling and hold
   Eigen::Isometry3d measured_pose = Eigen::Isometry3d::Identity();  ///< what the sensor said
   bool measured_found = false;
-  double measurement_position_error = 0.0;  ///< m, measured vs true, placed stone
+  double measurement_position_error = 0.0;  ///< m, measured vs true CoM, placed stone
   double measurement_rotation_error = 0.0;  ///< rad
   bool success = false;
   std::string failure;               ///< why it failed, empty on success

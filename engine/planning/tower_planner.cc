@@ -51,7 +51,8 @@ Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest
 
 Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones::Stone*>& pool,
                  const TowerRequest& request, const StackState& base,
-                 const std::vector<int>& available_stones, const PlacementObserver& observer) {
+                 const std::vector<int>& available_stones, const PlacementObserver& observer,
+                 PlacementSearchResult* first_search) {
   Plan plan;
   plan.library = request.library;
   plan.seed = request.seed;
@@ -69,10 +70,11 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
   // the same reasons) and searches again among the rest. The greedy paper
   // loop is the first branch of this search; `max_searches` bounds it.
   struct Level {
-    StackState before;          // the stack this level builds on
-    std::vector<int> excluded;  // stones given up at this level
-    Placement placement;        // the chosen one
-    StackState after;           // settled with it
+    StackState before;             // the stack this level builds on
+    std::vector<int> excluded;     // stones given up at this level
+    Placement placement;           // the chosen one
+    StackState after;              // settled with it
+    PlacementSearchResult result;  // the search that chose it
     int stone = -1;
     int round = 0;  // fresh random draws tried on this stack
   };
@@ -132,6 +134,7 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
     Placement placement = PlacementFromSearch(result, level.before, pool, step);
     level.after = result.settled;
     level.stone = result.best.stone_index;
+    level.result = result;
     placement.settled_pose = level.after.stones.back().mesh_pose;
     level.placement = placement;
     if (observer) observer(placement, result);
@@ -152,6 +155,7 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
     plan.placements.push_back(placement);
   }
   if (failed_step >= 0) plan.outcome = "no feasible pose at step " + std::to_string(failed_step);
+  if (first_search != nullptr && !deepest.empty()) *first_search = deepest.front().result;
   return plan;
 }
 

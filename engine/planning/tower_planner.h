@@ -46,12 +46,14 @@ Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest
 /// PlanTower's search on an existing stack: `count` more stones on `base`
 /// (steps numbered from its size), chosen among `available` (pool indices;
 /// not those in `base`), with `context` built on `pool`. The plan holds only
-/// the new placements and no stability verdict. For a closed loop that
-/// looks ahead: plan the rest of the tower from what was measured, execute
-/// its first placement.
+/// the new placements and no stability verdict; `first_search`, when given
+/// and the plan places a stone, receives the search that chose the first.
+/// For a closed loop that looks ahead: plan the rest of the tower from what
+/// was measured, execute its first placement.
 Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones::Stone*>& pool,
                  const TowerRequest& request, const StackState& base,
-                 const std::vector<int>& available, const PlacementObserver& observer = {});
+                 const std::vector<int>& available, const PlacementObserver& observer = {},
+                 PlacementSearchResult* first_search = nullptr);
 
 /// The plan record of a search's chosen candidate on `stack` (the stack it
 /// was searched on, before the new stone settles): step, stone id, target
