@@ -57,7 +57,7 @@ struct SimulateArgs {
   std::string output;
   bool no_render = false;
   bool no_verify = false;
-  bool no_lookahead = false;
+  bool lookahead = false;
   bool sweep = false;
   std::string sweep_positions = "0,2,5";
   std::string sweep_rotations = "0,1,3";
@@ -242,7 +242,7 @@ void RunSimulate(const SimulateArgs& args) {
   settings.count = args.stones;
   settings.threads = args.threads;
   settings.verify_placements = !args.no_verify;
-  settings.lookahead = !args.no_lookahead;
+  settings.lookahead = args.lookahead;
   settings.placement.error = execution::ParsePoseNoise(args.noise);
   settings.placement.release_height = args.release_height;
   settings.placement.impact_force = args.impact_force;
@@ -380,9 +380,9 @@ const CommandRegistration kSimulateCommand(50, [](CLI::App& root) {
   cmd->add_flag(
       "--no-verify", args->no_verify,
       "execute the cheapest pose unchecked, as the paper did (default: verify in the model)");
-  cmd->add_flag("--no-lookahead", args->no_lookahead,
-                "choose each stone greedily, as the paper did (default: the first stone of a "
-                "plan of the whole remaining tower)");
+  cmd->add_flag("--lookahead", args->lookahead,
+                "before each step, plan the whole remaining tower (with backtracking) and execute "
+                "its first placement (default: the greedy next best stone, as the paper)");
   cmd->add_flag("--no-render", args->no_render, "skip the tower renders (no OpenGL needed)");
   cmd->add_flag("--sweep", args->sweep, "run the protocol for each placement noise of the grid");
   cmd->add_option("--sweep-pos", args->sweep_positions, "position sigmas of the sweep, mm")

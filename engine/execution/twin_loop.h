@@ -57,9 +57,12 @@ struct TwinSettings {
   /// times before executing the cheapest unverified one.
   int replan_rounds = 3;
   /// Before each step, plan the rest of the tower from the measured stack
-  /// (planning::PlanTowerOn, with backtracking) and search only among the
-  /// stone that plan puts next; off, the next stone is the greedy choice.
-  bool lookahead = true;
+  /// (planning::PlanTowerOn, with backtracking) and execute that plan's first
+  /// placement; off (default), the next stone is the greedy choice, as in
+  /// the paper. Off by default: on the seed-1 protocol both stacked 2.18
+  /// stones per run on average, and looking ahead took 7.3 s per step
+  /// instead of 0.26 s.
+  bool lookahead = false;
   int threads = 0;  ///< pose-search threads, 0: all cores
 };
 

@@ -199,6 +199,29 @@ TEST(TwinLoop, StacksTheSlabsWithTruthMeasurementAndIsReproducible) {
   }
 }
 
+// Looking ahead, each step executes the first placement of a plan of the
+// whole remaining tower, searched on the measured stack; the slabs still
+// stack, and the choice is reproducible.
+TEST(TwinLoop, LookAheadExecutesThePlansFirstPlacement) {
+  const Slabs slabs;
+  TwinSettings settings = FastSettings(3);
+  settings.lookahead = true;
+  TruthMeasurement sensor(PoseNoise{0.001, 0.5 * kDeg});
+  const RunRecord run = RunTwin(slabs.all(), settings, sensor, 0, 11);
+  EXPECT_EQ(run.outcome, "complete") << run.outcome;
+  EXPECT_EQ(run.stacked, 3);
+  // Heaviest first (mass term), as the whole plan orders them.
+  ASSERT_EQ(run.steps.size(), 3u);
+  EXPECT_EQ(run.steps[0].stone_id, "large");
+  TruthMeasurement same_sensor(PoseNoise{0.001, 0.5 * kDeg});
+  const RunRecord again = RunTwin(slabs.all(), settings, same_sensor, 0, 11);
+  ASSERT_EQ(again.steps.size(), run.steps.size());
+  for (size_t k = 0; k < run.steps.size(); ++k) {
+    EXPECT_EQ(again.steps[k].stone_id, run.steps[k].stone_id);
+    EXPECT_TRUE(again.steps[k].target.isApprox(run.steps[k].target, 1e-12));
+  }
+}
+
 // The planner must plan on what was measured, not on reality: a known error
 // injected into the measurement of the first stone must appear, exactly, in
 // the stack the planner receives and, as a shift, in its next target pose —
