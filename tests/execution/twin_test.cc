@@ -158,6 +158,20 @@ TEST(Protocol, SubsetsAlternateAndFollowTheSeed) {
   EXPECT_EQ(DrawPool(66, 6, 1), pool);
 }
 
+// Runs run 0 (seed 11) once more with a fresh sensor of the same noise and
+// expects the same stones, targets, true poses and costs.
+void ExpectSameRunAgain(const Slabs& slabs, const TwinSettings& settings, const RunRecord& run) {
+  TruthMeasurement same_sensor(PoseNoise{0.001, 0.5 * kDeg});
+  const RunRecord again = RunTwin(slabs.all(), settings, same_sensor, 0, 11);
+  ASSERT_EQ(again.steps.size(), run.steps.size());
+  for (size_t k = 0; k < run.steps.size(); ++k) {
+    EXPECT_EQ(again.steps[k].stone_id, run.steps[k].stone_id);
+    EXPECT_TRUE(again.steps[k].target.isApprox(run.steps[k].target, 1e-12));
+    EXPECT_TRUE(again.steps[k].true_pose.isApprox(run.steps[k].true_pose, 1e-12));
+    EXPECT_EQ(again.steps[k].cost.total, run.steps[k].cost.total);
+  }
+}
+
 TEST(TwinLoop, StacksTheSlabsWithTruthMeasurementAndIsReproducible) {
   const Slabs slabs;
   const TwinSettings settings = FastSettings(3);
@@ -188,15 +202,7 @@ TEST(TwinLoop, StacksTheSlabsWithTruthMeasurementAndIsReproducible) {
               run.steps[k - 1].true_pose.translation().z() + 0.02);
   }
 
-  TruthMeasurement same_sensor(PoseNoise{0.001, 0.5 * kDeg});
-  const RunRecord again = RunTwin(slabs.all(), settings, same_sensor, 0, 11);
-  ASSERT_EQ(again.steps.size(), run.steps.size());
-  for (size_t k = 0; k < run.steps.size(); ++k) {
-    EXPECT_EQ(again.steps[k].stone_id, run.steps[k].stone_id);
-    EXPECT_TRUE(again.steps[k].target.isApprox(run.steps[k].target, 1e-12));
-    EXPECT_TRUE(again.steps[k].true_pose.isApprox(run.steps[k].true_pose, 1e-12));
-    EXPECT_EQ(again.steps[k].cost.total, run.steps[k].cost.total);
-  }
+  ExpectSameRunAgain(slabs, settings, run);
 }
 
 // Looking ahead, each step executes the first placement of a plan of the
@@ -213,13 +219,7 @@ TEST(TwinLoop, LookAheadExecutesThePlansFirstPlacement) {
   // Heaviest first (mass term), as the whole plan orders them.
   ASSERT_EQ(run.steps.size(), 3u);
   EXPECT_EQ(run.steps[0].stone_id, "large");
-  TruthMeasurement same_sensor(PoseNoise{0.001, 0.5 * kDeg});
-  const RunRecord again = RunTwin(slabs.all(), settings, same_sensor, 0, 11);
-  ASSERT_EQ(again.steps.size(), run.steps.size());
-  for (size_t k = 0; k < run.steps.size(); ++k) {
-    EXPECT_EQ(again.steps[k].stone_id, run.steps[k].stone_id);
-    EXPECT_TRUE(again.steps[k].target.isApprox(run.steps[k].target, 1e-12));
-  }
+  ExpectSameRunAgain(slabs, settings, run);
 }
 
 // The planner must plan on what was measured, not on reality: a known error
