@@ -287,13 +287,24 @@ int RunStudioBenchmark(const StudioOptions& options) {
     state.PlanTower();
     double longest = 0.0;
     int frames = 0;
+    int longest_frame = -1;
+    bool longest_rendered = false;
+    double longest_without_render = 0.0;  // frames that only drew the panels
     Clock::time_point previous = Clock::now();
     const Clock::time_point begin = previous;
     while (state.job().running() && Clock::now() - begin < std::chrono::seconds(60)) {
+      const long long renders = ui.scene_renders();
       frame(1.0 / 60.0);
       const Clock::time_point now = Clock::now();
-      longest =
-          std::max(longest, std::chrono::duration<double, std::milli>(now - previous).count());
+      const double interval = std::chrono::duration<double, std::milli>(now - previous).count();
+      if (interval > longest) {
+        longest = interval;
+        longest_frame = frames;
+        longest_rendered = ui.scene_renders() > renders;
+      }
+      if (ui.scene_renders() == renders) {
+        longest_without_render = std::max(longest_without_render, interval);
+      }
       previous = now;
       ++frames;
     }
@@ -301,7 +312,9 @@ int RunStudioBenchmark(const StudioOptions& options) {
     state.CancelJob();
     std::cout << "studio frame interval while planning: max " << longest << " ms over " << frames
               << " frames, " << ui.scene_renders() - renders_before
-              << " with the 3-D view rendered ("
+              << " with the 3-D view rendered; the longest was frame " << longest_frame
+              << (longest_rendered ? ", which rendered it" : ", which did not render it")
+              << "; without a 3-D render at most " << longest_without_render << " ms ("
               << (finished ? "planner finished" : "planner cancelled after 60 s")
               << "); limit 100 ms: " << (longest <= 100.0 ? "ok" : "EXCEEDED") << "\n";
     if (longest > 100.0) exit_code = 1;
