@@ -73,8 +73,7 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
     StackState before;             // the stack this level builds on
     std::vector<int> excluded;     // stones given up at this level
     Placement placement;           // the chosen one
-    StackState after;              // settled with it
-    PlacementSearchResult result;  // the search that chose it
+    PlacementSearchResult result;  // the search that chose it; .settled: the stack with it
     int stone = -1;
     int round = 0;  // fresh random draws tried on this stack
   };
@@ -132,10 +131,9 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
       continue;
     }
     Placement placement = PlacementFromSearch(result, level.before, pool, step);
-    level.after = result.settled;
     level.stone = result.best.stone_index;
     level.result = result;
-    placement.settled_pose = level.after.stones.back().mesh_pose;
+    placement.settled_pose = result.settled.stones.back().mesh_pose;
     level.placement = placement;
     if (observer) observer(placement, result);
     if (level_index + 1 == request.count) {
@@ -144,10 +142,10 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
       break;
     }
     levels.push_back(Level{});
-    levels.back().before = levels[levels.size() - 2].after;
+    levels.back().before = levels[levels.size() - 2].result.settled;
   }
   StackState stack = base;
-  if (!deepest.empty()) stack = deepest.back().after;
+  if (!deepest.empty()) stack = deepest.back().result.settled;
   for (size_t i = 0; i < deepest.size(); ++i) {
     Placement placement = deepest[i].placement;
     // Earlier stones may have shifted while later ones settled: keep their records current.

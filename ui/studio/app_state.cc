@@ -632,85 +632,81 @@ void AppState::StartPlanning(const std::string& label, int count) {
     // Everything the planner runs in parallel stays in an arena of
     // `threads` slots, so the job's own (niced) thread does the work and no
     // pool thread at the UI's priority competes with the frames.
-    BackgroundJob::Apply apply;
     tbb::task_arena arena(std::max(1, threads));
-    arena.execute([&] {
-      apply = [&]() -> BackgroundJob::Apply {
-        PlanningInput input = MakePlanningInput(*stones, kept);
-        planning::PlanningContext context(input.pool, parameters);
-        std::vector<Placement> proposals;
-        std::string outcome = "complete";
-        if (input.available.empty()) {
-          outcome = "no stones left in the library";
-        } else {
-          // The tower search of `cairn plan` (with backtracking) on the kept
-          // stack; its observer reports progress and is where a cancel lands.
-          struct Cancelled {};
-          planning::TowerRequest request;
-          request.count = std::min(count, static_cast<int>(input.available.size()));
-          request.seed = seed;
-          request.threads = threads;
-          request.parameters = parameters;
-          request.evaluate_stability = false;
-          const int first_step = static_cast<int>(input.stack.stones.size());
-          std::string last_failure;
-          try {
-            const planning::Plan plan = planning::PlanTowerOn(
-                context, input.pool, request, input.stack, input.available,
-                [&](const Placement& p, const planning::PlacementSearchResult& result) {
-                  if (control.cancel) throw Cancelled{};
-                  const int level = p.step - first_step;
-                  if (p.stone_id.empty()) {
-                    last_failure = " (" + std::to_string(result.summary.tried) + " candidates:";
-                    for (const auto& [reason, times] : result.summary.rejections) {
-                      last_failure += " " + reason + " " + std::to_string(times);
-                    }
-                    last_failure += ")";
-                    control.SetStage("step " + std::to_string(p.step) +
-                                     ": no feasible pose, trying another stone below");
-                  } else {
-                    control.SetStage("step " + std::to_string(p.step) + ": " + p.stone_id + " (" +
-                                     std::to_string(level + 1) + " of " +
-                                     std::to_string(request.count) + ")");
+    return arena.execute([&]() -> BackgroundJob::Apply {
+      PlanningInput input = MakePlanningInput(*stones, kept);
+      planning::PlanningContext context(input.pool, parameters);
+      std::vector<Placement> proposals;
+      std::string outcome = "complete";
+      if (input.available.empty()) {
+        outcome = "no stones left in the library";
+      } else {
+        // The tower search of `cairn plan` (with backtracking) on the kept
+        // stack; its observer reports progress and is where a cancel lands.
+        struct Cancelled {};
+        planning::TowerRequest request;
+        request.count = std::min(count, static_cast<int>(input.available.size()));
+        request.seed = seed;
+        request.threads = threads;
+        request.parameters = parameters;
+        request.evaluate_stability = false;
+        const int first_step = static_cast<int>(input.stack.stones.size());
+        std::string last_failure;
+        try {
+          const planning::Plan plan = planning::PlanTowerOn(
+              context, input.pool, request, input.stack, input.available,
+              [&](const Placement& p, const planning::PlacementSearchResult& result) {
+                if (control.cancel) throw Cancelled{};
+                const int level = p.step - first_step;
+                if (p.stone_id.empty()) {
+                  last_failure = " (" + std::to_string(result.summary.tried) + " candidates:";
+                  for (const auto& [reason, times] : result.summary.rejections) {
+                    last_failure += " " + reason + " " + std::to_string(times);
                   }
-                  control.progress = static_cast<float>(level + (p.stone_id.empty() ? 0 : 1)) /
-                                     static_cast<float>(request.count);
-                });
-            proposals = plan.placements;
-            if (plan.outcome != "complete") outcome = plan.outcome + last_failure;
-          } catch (const Cancelled&) {
-            return {};
-          }
-          if (request.count < count && outcome == "complete")
-            outcome = "no stones left in the library";
+                  last_failure += ")";
+                  control.SetStage("step " + std::to_string(p.step) +
+                                   ": no feasible pose, trying another stone below");
+                } else {
+                  control.SetStage("step " + std::to_string(p.step) + ": " + p.stone_id + " (" +
+                                   std::to_string(level + 1) + " of " +
+                                   std::to_string(request.count) + ")");
+                }
+                control.progress = static_cast<float>(level + (p.stone_id.empty() ? 0 : 1)) /
+                                   static_cast<float>(request.count);
+              });
+          proposals = plan.placements;
+          if (plan.outcome != "complete") outcome = plan.outcome + last_failure;
+        } catch (const Cancelled&) {
+          return {};
         }
-        if (control.cancel) return {};
-        return [=](AppState& state) {
-          if (state.revision_ != revision) {
-            state.Warn(label + ": the design changed while planning; its result was discarded");
-            return;
-          }
-          if (proposals.empty()) {
-            state.Warn(label + ": nothing proposed (" + outcome + ")");
-            return;
-          }
-          state.Edit(label, [&] {
-            state.project_.plan.placements = kept;
-            for (const Placement& p : proposals) state.project_.plan.placements.push_back(p);
-            state.project_.plan.outcome = outcome;
-            state.project_.plan.requested_count = static_cast<int>(kept.size()) + count;
-          });
-          std::ostringstream message;
-          message << label << ": proposed " << proposals.size() << " placement(s)";
-          for (const Placement& p : proposals)
-            message << " " << p.stone_id << Format(" (%.3f)", p.cost.total);
-          if (outcome != "complete") message << "; stopped: " << outcome;
-          state.Info(message.str());
-          state.selected_ = static_cast<int>(state.placements().size()) - 1;
-        };
-      }();
+        if (request.count < count && outcome == "complete")
+          outcome = "no stones left in the library";
+      }
+      if (control.cancel) return {};
+      return [=](AppState& state) {
+        if (state.revision_ != revision) {
+          state.Warn(label + ": the design changed while planning; its result was discarded");
+          return;
+        }
+        if (proposals.empty()) {
+          state.Warn(label + ": nothing proposed (" + outcome + ")");
+          return;
+        }
+        state.Edit(label, [&] {
+          state.project_.plan.placements = kept;
+          for (const Placement& p : proposals) state.project_.plan.placements.push_back(p);
+          state.project_.plan.outcome = outcome;
+          state.project_.plan.requested_count = static_cast<int>(kept.size()) + count;
+        });
+        std::ostringstream message;
+        message << label << ": proposed " << proposals.size() << " placement(s)";
+        for (const Placement& p : proposals)
+          message << " " << p.stone_id << Format(" (%.3f)", p.cost.total);
+        if (outcome != "complete") message << "; stopped: " << outcome;
+        state.Info(message.str());
+        state.selected_ = static_cast<int>(state.placements().size()) - 1;
+      };
     });
-    return apply;
   });
 }
 
