@@ -115,7 +115,8 @@ struct StoneBodyModel::Impl {
   Eigen::Vector3d moments = Eigen::Vector3d::Zero();
   Eigen::Isometry3d mesh_from_body = Eigen::Isometry3d::Identity();
   std::vector<Eigen::Vector3d> body_points;
-  std::vector<Eigen::Vector4d> body_planes;  // of each part's hull, body frame
+  std::vector<Eigen::Vector4d> body_planes;               // of the first part's hull, body frame
+  std::vector<std::vector<Eigen::Vector4d>> part_planes;  // of each part's hull
   // Bullet shapes are read-only while simulating, so worlds on different
   // threads may share them.
   std::vector<std::unique_ptr<btConvexHullShape>> hulls;
@@ -154,6 +155,7 @@ std::shared_ptr<const StoneBodyModel> StoneBodyModel::FromStone(const stones::St
         m.body_points.end() - hull->getNumPoints(), m.body_points.end()));
     if (m.hulls.empty())
       m.body_planes = part_planes;  // the first part's planes (see ContactRegion)
+    m.part_planes.push_back(part_planes);
     hull->recalcLocalAabb();
     hull->setMargin(collision_margin);
     // No initializePolyhedralFeatures(): Bullet 3.24 then skips its contact
@@ -186,6 +188,9 @@ const std::vector<Eigen::Vector3d>& StoneBodyModel::body_points() const {
 }
 const std::vector<Eigen::Vector4d>& StoneBodyModel::body_planes() const {
   return impl_->body_planes;
+}
+const std::vector<std::vector<Eigen::Vector4d>>& StoneBodyModel::part_planes() const {
+  return impl_->part_planes;
 }
 
 // ---------------------------------------------------------------- world ----

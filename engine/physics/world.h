@@ -79,6 +79,8 @@ class StoneBodyModel {
   /// Outward face planes (n, d; n·x <= d inside) of the first part's hull,
   /// body frame. For one-part stones, the whole collision shape.
   const std::vector<Eigen::Vector4d>& body_planes() const;
+  /// Outward face planes of every part's hull, body frame, one list per part.
+  const std::vector<std::vector<Eigen::Vector4d>>& part_planes() const;
 
   struct Impl;
   const Impl& impl() const { return *impl_; }

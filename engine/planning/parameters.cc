@@ -34,6 +34,7 @@ const std::vector<Field>& Fields() {
       {"top_max_tilt", nullptr, &P::top_max_tilt},
       {"rest_orientations", nullptr, nullptr, &P::rest_orientations},
       {"align_to_top", nullptr, nullptr, &P::align_to_top},
+      {"seat_restarts", nullptr, nullptr, &P::seat_restarts},
       {"max_searches_per_stone", nullptr, nullptr, &P::max_searches_per_stone},
       {"retry_rounds", nullptr, nullptr, &P::retry_rounds},
       {"area_scale", nullptr, &P::area_scale},
@@ -105,6 +106,7 @@ PlannerParameters PlannerParameters::Paper() {
   p.w_top = 0.0;
   p.rest_orientations = 1;
   p.align_to_top = 0;
+  p.seat_restarts = 0;
   p.search_damping = 0.0;
   p.max_searches_per_stone = 1;
   p.retry_rounds = 0;
@@ -157,6 +159,7 @@ void PlannerParameters::Validate() const {
   require(search_damping >= 0 && search_damping <= 1, "search_damping", "must be in [0, 1]");
   require(max_searches_per_stone >= 1, "max_searches_per_stone", "must be >= 1");
   require(retry_rounds >= 0, "retry_rounds", "must be >= 0");
+  require(seat_restarts >= 0, "seat_restarts", "must be >= 0");
   require(rest_orientations >= 1 && rest_orientations <= 6, "rest_orientations", "must be in 1..6");
   require(area_scale > 0, "area_scale", "must be > 0");
   require(energy_scale > 0, "energy_scale", "must be > 0");

@@ -50,6 +50,12 @@ struct PlannerParameters {
   /// it builds leaning towers (the yaw is always turned so that the stone's
   /// long axis lies along the plateau's).
   int align_to_top = 0;
+  /// Restarts (of `restarts`) on a stack that start from the seating search's
+  /// poses (planning/seating.h: the stone's underside fitted to the top it
+  /// lands on) instead of random ones; the rest stay random. Off (0) by
+  /// default: on 22 twin-protocol draws (4 of 4 stones) 4 seated restarts
+  /// built 13 complete towers instead of 12, at 3× the search time.
+  int seat_restarts = 0;
   /// Bound of the tower search (PlanTower): at most this many placement
   /// searches per requested stone, backtracks included (1: greedy, never
   /// backtrack — the paper's loop).

@@ -12,6 +12,7 @@
 
 #include "engine/core/error.h"
 #include "engine/planning/random.h"
+#include "engine/planning/seating.h"
 #include "engine/stones/stone.h"
 
 namespace cairn::planning {
@@ -96,6 +97,8 @@ const char* ToString(Rejection rejection) {
       return "small_support";
     case Rejection::kTouchesOther:
       return "touches_other";
+    case Rejection::kFallsOff:
+      return "falls_off";
   }
   return "none";
 }
@@ -316,17 +319,17 @@ struct PoseEvaluator::Impl {
     for (int step = 0; step < p.max_search_steps; ++step) {
       world.Step(1);
       contacts_below = 0;
-      bool touches_other = false;
+      Rejection touches = Rejection::kNone;
       for (const physics::Contact& c : world.ContactsOf(candidate)) {
         const BodyId other = c.body_a == candidate ? c.body_b : c.body_a;
         if (other == below) {
           ++contacts_below;
-        } else {
-          touches_other = true;
+        } else if (touches == Rejection::kNone) {
+          touches = other < 0 ? Rejection::kFallsOff : Rejection::kTouchesOther;
         }
       }
-      if (touches_other) {
-        rejection = Rejection::kTouchesOther;
+      if (touches != Rejection::kNone) {
+        rejection = touches;
         break;
       }
       // Valid once it bears on the stone below with min_contacts points and
@@ -365,12 +368,14 @@ struct PoseEvaluator::Impl {
     world.ClearAppliedForces();  // the real stone feels gravity only
     world.SetDamping(candidate, 0.0, 0.0);
     std::vector<Eigen::Vector3d> points;
-    bool touches_other = false;
+    Rejection touches = Rejection::kNone;
     for (int step = 0; step < p.cost_steps; ++step) {
       world.Step(1);
       for (const physics::Contact& c : world.ContactsOf(candidate)) {
         const BodyId other = c.body_a == candidate ? c.body_b : c.body_a;
-        if (other != below) touches_other = true;
+        if (other != below && touches == Rejection::kNone) {
+          touches = other < 0 ? Rejection::kFallsOff : Rejection::kTouchesOther;
+        }
       }
       const std::vector<Eigen::Vector3d> region =
           world.ContactRegion(candidate, below, p.contact_band);
@@ -387,8 +392,8 @@ struct PoseEvaluator::Impl {
     cost.kinetic_energy = energy;
     cost.com_distance = Horizontal(out.center_of_mass - below_com).norm();
     cost.normal_tilt = Tilt(out.support.normal);
-    if (touches_other) {
-      out.rejection = Rejection::kTouchesOther;
+    if (touches != Rejection::kNone) {
+      out.rejection = touches;
       return out;
     }
     if (!(out.support.area >= p.min_support_area) || out.support.area <= 0.0) {
@@ -526,9 +531,14 @@ CandidateOutcome PoseEvaluator::Evaluate(const Eigen::Isometry3d& initial_mesh_p
 }
 
 CandidateOutcome PoseEvaluator::Search(unsigned long long random_seed, int restart) {
+  return SearchFrom(InitialMeshPose(random_seed, restart), restart);
+}
+
+CandidateOutcome PoseEvaluator::SearchFrom(const Eigen::Isometry3d& initial_mesh_pose,
+                                           int restart) {
   Impl& m = *impl_;
   m.evaluations = 0;
-  CandidateOutcome first = Evaluate(InitialMeshPose(random_seed, restart));
+  CandidateOutcome first = Evaluate(initial_mesh_pose);
   CandidateOutcome result = first.valid ? m.Descend(first) : first;
   result.restart = restart;
   result.stone_index = m.stone_index;
@@ -550,28 +560,77 @@ BodyId PoseEvaluator::support_body() const {
 
 PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const StackState& stack,
                                           const std::vector<int>& available, int step,
-                                          unsigned long long seed, int threads, bool final_stone) {
+                                          unsigned long long seed, int threads, bool final_stone,
+                                          const std::atomic<bool>* cancel) {
   const auto started = std::chrono::steady_clock::now();
+  const PlannerParameters& p = context.parameters();
   const int restarts = context.parameters().restarts;
   const int count = static_cast<int>(available.size()) * restarts;
   PlacementSearchResult result;
   result.candidates.resize(static_cast<size_t>(count));
+  const int concurrency = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
+  auto run = [&](int n, const auto& body) {
+    if (concurrency <= 1) {
+      for (int i = 0; i < n; ++i) body(i);
+    } else {
+      tbb::task_arena arena(concurrency);
+      arena.execute([&] { tbb::parallel_for(0, n, 1, [&](int i) { body(i); }); });
+    }
+  };
+  // Cairn's seats (planning/seating.h): the first seat_restarts restarts of
+  // each stone start where its underside fits the top, drawn from the best
+  // seats with weights falling with rank, so a fresh seed draws others.
+  const int seat_restarts = stack.stones.empty() ? 0 : std::min(p.seat_restarts, restarts);
+  std::vector<std::vector<Eigen::Isometry3d>> seat_poses(available.size());
+  if (seat_restarts > 0) {
+    const StackStone& top = stack.stones.back();
+    const Eigen::Vector2d around =
+        (top.mesh_pose * context.stone(top.pool_index).mass.center_of_mass).head<2>();
+    run(static_cast<int>(available.size()), [&](int k) {
+      const int stone_index = available[static_cast<size_t>(k)];
+      const std::vector<SeatingPose> seats = FindSeatingPoses(context, stack, stone_index, around);
+      CandidateRandom random = CandidateRandom::FromKeys(
+          {seed, static_cast<uint64_t>(step), static_cast<uint64_t>(stone_index), 0x5EA7ULL});
+      std::vector<std::pair<double, size_t>> race;  // exponential race: weight e^(−rank/3)
+      for (size_t r = 0; r < seats.size(); ++r) {
+        race.push_back({-std::log(1.0 - random.Uniform()) * std::exp(r / 3.0), r});
+      }
+      std::sort(race.begin(), race.end());
+      const Eigen::Isometry3d from_body = context.model(stone_index)->mesh_from_body().inverse();
+      for (size_t r = 0; r < race.size() && static_cast<int>(r) < seat_restarts; ++r) {
+        const SeatingPose& seat = seats[race[r].second];
+        Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
+        body.linear() = seat.rotation;
+        body.translation() = seat.center_of_mass + p.clearance * kUp;
+        seat_poses[static_cast<size_t>(k)].push_back(body * from_body);
+      }
+    });
+  }
+  auto stopped = [cancel] { return cancel != nullptr && cancel->load(); };
   auto task = [&](int i) {
-    const int stone_index = available[static_cast<size_t>(i / restarts)];
+    if (stopped()) return;
+    const int k = i / restarts;
+    const int stone_index = available[static_cast<size_t>(k)];
     const int restart = i % restarts;
+    PoseEvaluator evaluator(context, stack, stone_index);  // one Bullet world per task
+    const auto& seats = seat_poses[static_cast<size_t>(k)];
+    if (restart < static_cast<int>(seats.size())) {
+      result.candidates[static_cast<size_t>(i)] =
+          evaluator.SearchFrom(seats[static_cast<size_t>(restart)], restart);
+      return;
+    }
     const uint64_t key = CandidateRandom::FromKeys({seed, static_cast<uint64_t>(step),
                                                     static_cast<uint64_t>(stone_index),
                                                     static_cast<uint64_t>(restart)})
                              .NextBits();
-    PoseEvaluator evaluator(context, stack, stone_index);  // one Bullet world per task
     result.candidates[static_cast<size_t>(i)] = evaluator.Search(key, restart);
   };
-  const int concurrency = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
-  if (concurrency <= 1) {
-    for (int i = 0; i < count; ++i) task(i);
-  } else {
-    tbb::task_arena arena(concurrency);
-    arena.execute([&] { tbb::parallel_for(0, count, 1, [&](int i) { task(i); }); });
+  run(count, task);
+  if (stopped()) {
+    result.cancelled = true;
+    result.time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    return result;
   }
   // Cairn's mass-order term (0 in the paper preset): a stone lighter than
   // the heaviest still available costs more, so big stones go low and light
@@ -586,7 +645,6 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
   }
   // Cairn's top term (0 in the paper preset): what the stone leaves for the
   // next one. Like the mass term it only ranks candidates.
-  const PlannerParameters& p = context.parameters();
   for (CandidateOutcome& c : result.candidates) {
     if (!c.valid) continue;
     // The top the stone offers the next one, at its valid pose.
@@ -625,6 +683,10 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
     if (result.found) {
       ++result.summary.valid;
       continue;
+    }
+    if (stopped()) {
+      result.cancelled = true;
+      break;
     }
     long long steps = 0;
     if (VerifyPlacement(context, stack, c, &result.settled, &steps)) {

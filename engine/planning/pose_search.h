@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <atomic>
 #include <memory>
 #include <string>
 #include <vector>
@@ -74,7 +75,8 @@ enum class Rejection {
   kNoContact,               ///< never reached min_contacts within max_search_steps
   kKineticEnergy,           ///< E_kin >= stable_kinetic_energy at contact
   kSmallSupport,            ///< support area below min_support_area
-  kTouchesOther,            ///< touched a body other than the stone below
+  kTouchesOther,            ///< touched a stack stone other than the one below
+  kFallsOff,                ///< touched the ground (on a stack: it fell off)
 };
 /// "com_outside_support_below", … (the keys of Plan rejections).
 const char* ToString(Rejection rejection);
@@ -119,6 +121,8 @@ class PoseEvaluator {
 
   /// Evaluate from the initial pose, then the local descent of Eq. 4–7.
   CandidateOutcome Search(unsigned long long random_seed, int restart);
+  /// The same from a given initial pose (a seat of the seating search).
+  CandidateOutcome SearchFrom(const Eigen::Isometry3d& initial_mesh_pose, int restart);
 
   /// The world (for tests): the stack is bodies 0..n-1, the candidate body n.
   physics::World& world();
@@ -142,6 +146,7 @@ struct PlacementSearchResult {
   StackState settled;
   double time_s = 0.0;
   long long simulation_steps = 0;
+  bool cancelled = false;  ///< stopped by the cancel flag: nothing found
 };
 
 /// Searches every stone in `available` (pool indices) × restarts in parallel
@@ -152,11 +157,14 @@ struct PlacementSearchResult {
 /// restart) and results are combined in a fixed order (lowest cost, ties to
 /// the lower candidate index), so any thread count gives the same result.
 /// `final_stone`: the last stone of the tower, so the top term (w_top) does
-/// not apply — nothing will rest on it.
+/// not apply — nothing will rest on it. `cancel` (optional, read from other
+/// threads): once true, no further candidate starts and the result has
+/// `cancelled` set and nothing found.
 PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const StackState& stack,
                                           const std::vector<int>& available, int step,
                                           unsigned long long seed, int threads,
-                                          bool final_stone = false);
+                                          bool final_stone = false,
+                                          const std::atomic<bool>* cancel = nullptr);
 
 /// Cairn's check before proposing a pose (not in the paper): the stack with
 /// `candidate` placed, all mobile, for max(settle_steps, verify_duration);

@@ -83,6 +83,7 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
   std::vector<Level> deepest;  // the longest path found, reported if none completes
   int failed_step = -1;
   int searches = 0;
+  bool cancelled = false;
   levels.push_back(Level{});
   levels.back().before = base;
   while (true) {
@@ -106,8 +107,13 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
               : CandidateRandom::FromKeys({request.seed, static_cast<uint64_t>(level.round)})
                     .NextBits();
       result = SearchNextPlacement(context, level.before, available, step, seed, request.threads,
-                                   level_index + 1 == request.count);
+                                   level_index + 1 == request.count, request.cancel);
       ++searches;
+    }
+    if (result.cancelled) {
+      if (levels.size() - 1 > deepest.size()) deepest.assign(levels.begin(), levels.end() - 1);
+      cancelled = true;
+      break;
     }
     if (!result.found) {
       if (levels.size() - 1 > deepest.size() ||
@@ -153,6 +159,7 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
     plan.placements.push_back(placement);
   }
   if (failed_step >= 0) plan.outcome = "no feasible pose at step " + std::to_string(failed_step);
+  if (cancelled) plan.outcome = "cancelled";
   if (first_search != nullptr && !deepest.empty()) *first_search = deepest.front().result;
   return plan;
 }

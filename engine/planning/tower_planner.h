@@ -1,5 +1,6 @@
 #pragma once
 
+#include <atomic>
 #include <functional>
 #include <string>
 #include <vector>
@@ -23,6 +24,10 @@ struct TowerRequest {
   PlannerParameters parameters;
   bool record_timing = true;
   bool evaluate_stability = true;
+  /// When set and it turns true (from another thread), the search stops
+  /// within one candidate evaluation per thread and returns the deepest
+  /// tower found so far with outcome "cancelled". Must outlive the call.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 /// Called after each placement step (for progress tables); may be empty.

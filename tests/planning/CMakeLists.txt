@@ -3,3 +3,4 @@ cairn_add_test(planning_tower_test SOURCES tower_test.cc LIBS cairn_engine LABEL
 cairn_add_test(planning_scanned_tower_test SOURCES scanned_tower_test.cc LIBS cairn_engine LABELS planning)
 cairn_add_test(planning_cli_test SOURCES cli_plan_test.cc LIBS cairn_engine LABELS planning)
 add_dependencies(planning_cli_test cairn)
+cairn_add_test(planning_seating_test SOURCES seating_test.cc LIBS cairn_engine LABELS planning)

@@ -1,6 +1,7 @@
 // Whole towers from analytic stones: determinism, verticality, the plan file.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -113,6 +114,31 @@ TEST(TowerPlanner, CostsAreOfOrderOne) {
     EXPECT_GT(p.candidates.tried, 0);
     EXPECT_GE(p.candidates.tried, p.candidates.valid);
   }
+}
+
+TEST(TowerPlanner, ACancelStopsTheSearchAndKeepsWhatWasPlaced) {
+  BoxPool boxes;
+  std::atomic<bool> cancel{false};
+  TowerRequest request = Request(2);
+  request.cancel = &cancel;
+  int searches = 0;
+  // Raised while the first stone is reported: the second search stops
+  // before any candidate runs.
+  const Plan plan =
+      PlanTower(boxes.pool(), request, [&](const Placement&, const PlacementSearchResult&) {
+        ++searches;
+        cancel = true;
+      });
+  EXPECT_EQ(searches, 1);
+  EXPECT_EQ(plan.outcome, "cancelled");
+  ASSERT_EQ(plan.placements.size(), 1u);
+  const Plan full = PlanTower(boxes.pool(), Request(2));
+  EXPECT_EQ(plan.placements[0].stone_id, full.placements[0].stone_id);
+
+  cancel = true;  // raised before the call: nothing is searched
+  const Plan none = PlanTower(boxes.pool(), request);
+  EXPECT_EQ(none.outcome, "cancelled");
+  EXPECT_TRUE(none.placements.empty());
 }
 
 TEST(TowerPlanner, CountLargerThanThePoolIsRefused) {
