@@ -120,5 +120,41 @@ TEST(StudioHeadless, OpeningOverUnsavedChangesAsksAndABadFileKeepsTheWork) {
   EXPECT_EQ(final_project.plan.placements.size(), 1u);
 }
 
+TEST(StudioHeadless, TheGizmoMovesAndTurnsTheSelectedStoneOneUndoStepPerDrag) {
+  const fs::path out = fs::path(CAIRN_BINARY_DIR) / "test-output" / "studio" / "headless-gizmo";
+  fs::remove_all(out);
+  fs::create_directories(out);
+  // The mouse drags the arrows and the ring of the stone just added (and
+  // selected); the last drag is undone.
+  WriteFileAtomically(out / "gizmo.txt", "load_library \"" + testing::TestLibraryFolder().string() +
+                                             "\"\npress \"Add\"\nframes 2\nsave before.cairn\n"
+                                             "gizmo x 0.03\ngizmo z 0.02\ngizmo yaw 30\n"
+                                             "save moved.cairn\npress \"Undo\"\nframes 1\n"
+                                             "save undone.cairn\n");
+  std::string log;
+  const int status = testing::RunLogged(
+      std::string("'") + CAIRN_STUDIO_EXE + "' --headless --width 1280 --height 720 --script '" +
+          (out / "gizmo.txt").string() + "' --out '" + out.string() + "'",
+      out, &log);
+  ASSERT_EQ(status, 0) << log;
+  const auto pose = [&](const char* file) {
+    const project::Project p = project::ReadProject(out / file);
+    EXPECT_EQ(p.plan.placements.size(), 1u);
+    return p.plan.placements.at(0).settled_pose;
+  };
+  const Eigen::Isometry3d before = pose("before.cairn"), moved = pose("moved.cairn"),
+                          undone = pose("undone.cairn");
+  // The turn is about the vertical through the centre of mass, so compare
+  // rotations, and positions after the turn's own shift (undone vs before).
+  const Eigen::AngleAxisd turn(moved.rotation() * before.rotation().transpose());
+  EXPECT_NEAR(std::abs(turn.axis().z()), 1.0, 1e-6);
+  EXPECT_NEAR(turn.angle() * 180.0 / M_PI, 30.0, 1.5);
+  EXPECT_TRUE(undone.rotation().isApprox(before.rotation(), 1e-9));
+  const Eigen::Vector3d shift = undone.translation() - before.translation();
+  EXPECT_NEAR(shift.x(), 0.03, 0.002);
+  EXPECT_NEAR(shift.y(), 0.0, 1e-9);
+  EXPECT_NEAR(shift.z(), 0.02, 0.002);
+}
+
 }  // namespace
 }  // namespace cairn::studio

@@ -650,6 +650,7 @@ void AppState::StartPlanning(const std::string& label, int count) {
         request.threads = threads;
         request.parameters = parameters;
         request.evaluate_stability = false;
+        request.cancel = &control.cancel;  // stops within one candidate evaluation
         const int first_step = static_cast<int>(input.stack.stones.size());
         std::string last_failure;
         try {

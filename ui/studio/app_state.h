@@ -32,8 +32,8 @@ class AppState;
 /// a cancel flag and a progress value to write; it returns a function that
 /// applies its result to the AppState, which the owner calls at the frame's
 /// sync point (never from the worker). Cancel returns at once: the worker is
-/// told to stop at its next check (the planner checks between placement
-/// steps) and whatever it still returns is discarded.
+/// told to stop at its next check (the planner checks before every
+/// candidate evaluation) and whatever it still returns is discarded.
 class BackgroundJob {
  public:
   struct Control {

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <sstream>
 #include <thread>
@@ -18,24 +19,14 @@ constexpr double kPi = 3.14159265358979323846;
 
 // name -> number of arguments (-1: any).
 const std::map<std::string, int>& Arity() {
-  static const std::map<std::string, int> arity = {{"load_library", 1},
-                                                   {"press", 1},
-                                                   {"wait_planner", 0},
-                                                   {"set_count", 1},
-                                                   {"select", 1},
-                                                   {"move", 4},
-                                                   {"rotate", 5},
-                                                   {"toggle", 2},
-                                                   {"run_sim", 1},
-                                                   {"frames", 1},
-                                                   {"camera", 3},
-                                                   {"frame", 0},
-                                                   {"screenshot", -1},
-                                                   {"save", 1},
-                                                   {"open", 1},
-                                                   {"export", 1},
-                                                   {"expect_placements", 1},
-                                                   {"expect_stands", 1}};
+  static const std::map<std::string, int> arity = {
+      {"load_library", 1}, {"press", 1},       {"wait_planner", 0},
+      {"set_count", 1},    {"select", 1},      {"move", 4},
+      {"rotate", 5},       {"gizmo", 2},       {"toggle", 2},
+      {"run_sim", 1},      {"frames", 1},      {"camera", 3},
+      {"frame", 0},        {"screenshot", -1}, {"save", 1},
+      {"open", 1},         {"export", 1},      {"expect_placements", 1},
+      {"expect_stands", 1}};
   return arity;
 }
 
@@ -74,7 +65,14 @@ double ParseNumber(const std::string& text, const std::string& where) {
   }
 }
 
+// A stone id, or "@N" for the N-th placement from the bottom (0-based).
 int PlacementOf(const AppState& state, const std::string& stone_id) {
+  const int count = static_cast<int>(state.placements().size());
+  if (stone_id.size() > 1 && stone_id[0] == '@') {
+    char* end = nullptr;
+    const long index = std::strtol(stone_id.c_str() + 1, &end, 10);
+    return *end == '\0' && index >= 0 && index < count ? static_cast<int>(index) : -1;
+  }
   for (size_t i = 0; i < state.placements().size(); ++i) {
     if (state.placements()[i].stone_id == stone_id) return static_cast<int>(i);
   }
@@ -161,6 +159,22 @@ bool ScriptPlayer::BeforeFrame(AppState& state, StudioUi& ui) {
     } else if (command.name == "frames") {
       if (--frames_left_ > 0) return true;
       in_progress_ = false;
+    } else if (command.name == "gizmo") {
+      // Hover, press, drag in four steps, release, then let go of the mouse.
+      UiAutomation& mouse = ui.automation;
+      ++gizmo_phase_;
+      const float t = std::clamp((gizmo_phase_ - 1) / 4.0f, 0.0f, 1.0f);
+      mouse.mouse_x = gizmo_from_x_ + t * (gizmo_to_x_ - gizmo_from_x_);
+      mouse.mouse_y = gizmo_from_y_ + t * (gizmo_to_y_ - gizmo_from_y_);
+      mouse.mouse_down = gizmo_phase_ >= 1 && gizmo_phase_ <= 5;
+      if (gizmo_phase_ == 1 && ui.gizmo_hovered() != gizmo_handle_) {
+        Fail("the gizmo's " + commands_[next_ - 1].args[0] + " handle is not under the mouse");
+      }
+      if (gizmo_phase_ == 7) {
+        mouse.mouse_override = false;
+        in_progress_ = false;
+      }
+      return true;
     } else {
       return true;  // press, screenshot: finished in AfterFrame
     }
@@ -196,6 +210,25 @@ bool ScriptPlayer::BeforeFrame(AppState& state, StudioUi& ui) {
     state.Translate(placement(a[0]),
                     Eigen::Vector3d(ParseNumber(a[1], where), ParseNumber(a[2], where),
                                     ParseNumber(a[3], where)));
+  } else if (name == "gizmo") {
+    static const std::map<std::string, StudioUi::GizmoHandle> kHandles = {
+        {"x", StudioUi::GizmoHandle::kX},
+        {"y", StudioUi::GizmoHandle::kY},
+        {"z", StudioUi::GizmoHandle::kZ},
+        {"yaw", StudioUi::GizmoHandle::kYaw}};
+    const auto handle = kHandles.find(a[0]);
+    if (handle == kHandles.end()) Fail("gizmo takes x, y, z or yaw, not '" + a[0] + "'");
+    gizmo_handle_ = handle->second;
+    if (!ui.GizmoDragPoints(gizmo_handle_, ParseNumber(a[1], where), &gizmo_from_x_, &gizmo_from_y_,
+                            &gizmo_to_x_, &gizmo_to_y_)) {
+      Fail("gizmo: no stone is selected (or the preview is running)");
+    }
+    ui.automation.mouse_override = true;
+    ui.automation.mouse_x = gizmo_from_x_;
+    ui.automation.mouse_y = gizmo_from_y_;
+    ui.automation.mouse_down = false;
+    gizmo_phase_ = 0;
+    in_progress_ = true;
   } else if (name == "rotate") {
     state.Rotate(placement(a[0]),
                  Eigen::Vector3d(ParseNumber(a[1], where), ParseNumber(a[2], where),

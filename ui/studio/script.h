@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "ui/render/image.h"
+#include "ui/studio/studio_ui.h"
 
 namespace cairn::studio {
 
@@ -24,9 +25,12 @@ struct ScriptCommand {
 ///   press "LABEL"              press the button with this visible label
 ///   wait_planner               wait until the background job has finished
 ///   set_count N                N of "Plan tower (N)"
-///   select STONE_ID            select the placement of that stone
+///   select STONE_ID            select the placement of that stone ("@N": the
+///                              N-th placement from the bottom, 0-based)
 ///   move STONE_ID DX DY DZ     translate it (metres)
 ///   rotate STONE_ID AX AY AZ DEGREES   rotate it about its centre of mass
+///   gizmo x|y|z|yaw AMOUNT     drag the selected stone's gizmo with the mouse
+///                              by AMOUNT metres (yaw: degrees), one edit
 ///   toggle NAME on|off         contacts, support_polygons, centers_of_mass,
 ///                              collision_shapes, ghosts
 ///   run_sim SECONDS            play the preview for SECONDS of simulated time
@@ -87,6 +91,9 @@ class ScriptPlayer {
   std::string pending_screenshot_;
   int press_frames_ = 0;
   int screenshot_bits_ = 8;
+  StudioUi::GizmoHandle gizmo_handle_ = StudioUi::GizmoHandle::kNone;
+  int gizmo_phase_ = 0;
+  float gizmo_from_x_ = 0, gizmo_from_y_ = 0, gizmo_to_x_ = 0, gizmo_to_y_ = 0;
 };
 
 }  // namespace cairn::studio

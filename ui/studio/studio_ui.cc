@@ -657,6 +657,8 @@ void StudioUi::DrawViewport() {
   hovered_ = hovered && !dragging_stone_ ? PickPlacement(mx, my) : -1;
 
   const int selected = state_.selected();
+  HandleGizmo(hovered);
+  if (gizmo_hover_ != GizmoHandle::kNone || gizmo_active_ != GizmoHandle::kNone) hovered_ = -1;
   if (hovered && ImGui::IsMouseClicked(ImGuiMouseButton_Left) && io.KeyShift && selected >= 0 &&
       hovered_ == selected) {
     // Shift-drag moves the selected stone over the ground plane at its height.
@@ -679,7 +681,7 @@ void StudioUi::DrawViewport() {
       dragging_stone_ = false;
       if (drag_offset_.norm() > 0 && selected >= 0) state_.Translate(selected, drag_offset_);
     }
-  } else if (ImGui::IsItemActive()) {
+  } else if (ImGui::IsItemActive() && gizmo_active_ == GizmoHandle::kNone && !gizmo_released_) {
     const ImVec2 delta = io.MouseDelta;
     if (delta.x != 0 || delta.y != 0) camera_moved_by_user_ = true;
     if (ImGui::IsMouseDown(ImGuiMouseButton_Left)) {
@@ -693,7 +695,8 @@ void StudioUi::DrawViewport() {
     camera.Zoom(std::pow(0.88, io.MouseWheel));
     camera_moved_by_user_ = true;
   }
-  if (hovered && ImGui::IsMouseReleased(ImGuiMouseButton_Left) && !dragging_stone_) {
+  if (hovered && ImGui::IsMouseReleased(ImGuiMouseButton_Left) && !dragging_stone_ &&
+      !gizmo_released_) {
     const ImVec2 drag = ImGui::GetMouseDragDelta(ImGuiMouseButton_Left, 0.0f);
     if (std::abs(drag.x) + std::abs(drag.y) < 3.0f) state_.Select(hovered_);
   }
@@ -709,10 +712,11 @@ void StudioUi::DrawViewport() {
     ImGui::EndTooltip();
   }
   // Legend and state, drawn over the scene.
+  DrawGizmo();
   ImDrawList* draw = ImGui::GetWindowDrawList();
   std::string caption =
-      "drag: orbit   right-drag: pan   wheel: zoom   click: select   "
-      "shift-drag: move selected   F: frame";
+      "drag: orbit  right-drag: pan  wheel: zoom  click: select  "
+      "arrows/ring: move, turn  F: frame";
   draw->AddText(ImVec2(origin.x + 8, origin.y + viewport_height_ - 20), IM_COL32(30, 30, 35, 255),
                 caption.c_str());
   if (state_.SimulationActive()) {
@@ -726,18 +730,38 @@ void StudioUi::DrawViewport() {
   framebuffer_scale_ = io.DisplayFramebufferScale.y > 0 ? io.DisplayFramebufferScale.y : 1.0f;
 }
 
+void StudioUi::MouseRay(double mouse_x, double mouse_y, Eigen::Vector3d* origin,
+                        Eigen::Vector3d* direction) const {
+  const double ndc_x = 2.0 * (mouse_x - viewport_x_) / viewport_width_ - 1.0;
+  const double ndc_y = 1.0 - 2.0 * (mouse_y - viewport_y_) / viewport_height_;
+  const double tangent = std::tan(camera.vertical_fov / 2);
+  const double aspect = viewport_width_ / viewport_height_;
+  *origin = camera.Eye();
+  *direction = (-camera.Direction() + ndc_x * tangent * aspect * camera.Right() +
+                ndc_y * tangent * camera.Up())
+                   .normalized();
+}
+
+bool StudioUi::ToScreen(const Eigen::Vector3d& point, float* x, float* y) const {
+  const Eigen::Vector3d d = point - camera.Eye();
+  const double depth = d.dot(-camera.Direction());
+  if (depth <= 1e-6 || viewport_height_ <= 1) return false;
+  const double tangent = std::tan(camera.vertical_fov / 2);
+  const double aspect = viewport_width_ / viewport_height_;
+  const double ndc_x = d.dot(camera.Right()) / (depth * tangent * aspect);
+  const double ndc_y = d.dot(camera.Up()) / (depth * tangent);
+  *x = static_cast<float>(viewport_x_ + (ndc_x + 1.0) / 2.0 * viewport_width_);
+  *y = static_cast<float>(viewport_y_ + (1.0 - ndc_y) / 2.0 * viewport_height_);
+  return true;
+}
+
 int StudioUi::PickPlacement(double mouse_x, double mouse_y) const {
   if (viewport_width_ <= 1 || viewport_height_ <= 1) return -1;
   const double ndc_x = 2.0 * (mouse_x - viewport_x_) / viewport_width_ - 1.0;
   const double ndc_y = 1.0 - 2.0 * (mouse_y - viewport_y_) / viewport_height_;
   if (std::abs(ndc_x) > 1 || std::abs(ndc_y) > 1) return -1;
-  const double tangent = std::tan(camera.vertical_fov / 2);
-  const double aspect = viewport_width_ / viewport_height_;
-  const Eigen::Vector3d origin = camera.Eye();
-  const Eigen::Vector3d direction =
-      (-camera.Direction() + ndc_x * tangent * aspect * camera.Right() +
-       ndc_y * tangent * camera.Up())
-          .normalized();
+  Eigen::Vector3d origin, direction;
+  MouseRay(mouse_x, mouse_y, &origin, &direction);
   int best = -1;
   double nearest = 1e30;
   for (int i = 0; i < static_cast<int>(state_.placements().size()); ++i) {
@@ -768,6 +792,244 @@ int StudioUi::PickPlacement(double mouse_x, double mouse_y) const {
   return best;
 }
 
+// ---------------------------------------------------------------- gizmo
+
+struct StudioUi::Gizmo {
+  bool shown = false;
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();  ///< the stone's CoM, world
+  double length = 0.0;                               ///< m, of each arrow
+  ImVec2 center_px;
+  ImVec2 tip_px[3];
+  std::vector<ImVec2> ring_px;  ///< the ring, 48 points, angle k·2π/48 from +x
+};
+
+namespace {
+
+constexpr int kRingPoints = 48;
+constexpr float kGrabPixels = 7.0f;
+
+float SegmentDistance(ImVec2 p, ImVec2 a, ImVec2 b) {
+  const float dx = b.x - a.x, dy = b.y - a.y;
+  const float length2 = dx * dx + dy * dy;
+  float t = length2 > 0 ? ((p.x - a.x) * dx + (p.y - a.y) * dy) / length2 : 0.0f;
+  t = std::clamp(t, 0.0f, 1.0f);
+  const float ex = a.x + t * dx - p.x, ey = a.y + t * dy - p.y;
+  return std::sqrt(ex * ex + ey * ey);
+}
+
+const ImU32 kAxisColors[3] = {IM_COL32(215, 50, 45, 255), IM_COL32(40, 160, 60, 255),
+                              IM_COL32(40, 90, 215, 255)};
+
+}  // namespace
+
+Eigen::Isometry3d StudioUi::DragPreview(const Eigen::Isometry3d& pose) const {
+  if (!dragging_stone_ && gizmo_active_ == GizmoHandle::kNone) return pose;
+  Eigen::Isometry3d moved = pose;
+  if (drag_yaw_ != 0.0 && state_.selected() >= 0) {
+    const stones::Stone* stone =
+        state_.FindStone(state_.placements()[static_cast<size_t>(state_.selected())].stone_id);
+    const Eigen::Vector3d pivot =
+        stone ? Eigen::Vector3d(pose * stone->mass.center_of_mass) : pose.translation();
+    moved = Eigen::Translation3d(pivot) * Eigen::AngleAxisd(drag_yaw_, Eigen::Vector3d::UnitZ()) *
+            Eigen::Translation3d(-pivot) * moved;
+  }
+  moved.pretranslate(drag_offset_);
+  return moved;
+}
+
+StudioUi::Gizmo StudioUi::SelectedGizmo() const {
+  Gizmo g;
+  const int selected = state_.selected();
+  if (selected < 0 || selected >= static_cast<int>(state_.placements().size()) ||
+      state_.SimulationActive() || viewport_height_ <= 1) {
+    return g;
+  }
+  const stones::Stone* stone =
+      state_.FindStone(state_.placements()[static_cast<size_t>(selected)].stone_id);
+  if (!stone) return g;
+  const Eigen::Isometry3d pose = DragPreview(state_.DisplayPose(selected));
+  g.center = pose * stone->mass.center_of_mass;
+  // A fixed share of the view's height, whatever the zoom.
+  const double depth = std::max(1e-3, (g.center - camera.Eye()).dot(-camera.Direction()));
+  g.length = 0.16 * depth * std::tan(camera.vertical_fov / 2) * 2.0;
+  if (!ToScreen(g.center, &g.center_px.x, &g.center_px.y)) return g;
+  for (int k = 0; k < 3; ++k) {
+    if (!ToScreen(g.center + g.length * Eigen::Vector3d::Unit(k), &g.tip_px[k].x, &g.tip_px[k].y)) {
+      return g;
+    }
+  }
+  for (int k = 0; k < kRingPoints; ++k) {
+    const double angle = 2 * M_PI * k / kRingPoints;
+    ImVec2 p;
+    if (!ToScreen(g.center + 0.8 * g.length * Eigen::Vector3d(std::cos(angle), std::sin(angle), 0),
+                  &p.x, &p.y)) {
+      return g;
+    }
+    g.ring_px.push_back(p);
+  }
+  g.shown = true;
+  return g;
+}
+
+void StudioUi::HandleGizmo(bool viewport_hovered) {
+  gizmo_released_ = false;
+  const Gizmo g = SelectedGizmo();
+  ImGuiIO& io = ImGui::GetIO();
+  const ImVec2 mouse = io.MousePos;
+  if (gizmo_active_ == GizmoHandle::kNone) {
+    gizmo_hover_ = GizmoHandle::kNone;
+    if (!g.shown || !viewport_hovered || dragging_stone_) return;
+    float nearest = kGrabPixels;
+    for (int k = 0; k < 3; ++k) {
+      const float d = SegmentDistance(mouse, g.center_px, g.tip_px[k]);
+      if (d < nearest) {
+        nearest = d;
+        gizmo_hover_ = static_cast<GizmoHandle>(k);
+      }
+    }
+    if (gizmo_hover_ == GizmoHandle::kNone) {
+      for (int k = 0; k < kRingPoints; ++k) {
+        if (SegmentDistance(mouse, g.ring_px[static_cast<size_t>(k)],
+                            g.ring_px[static_cast<size_t>((k + 1) % kRingPoints)]) < nearest) {
+          gizmo_hover_ = GizmoHandle::kYaw;
+        }
+      }
+    }
+    if (gizmo_hover_ != GizmoHandle::kNone && ImGui::IsMouseClicked(ImGuiMouseButton_Left) &&
+        !io.KeyShift) {
+      gizmo_active_ = gizmo_hover_;
+      gizmo_press_x_ = mouse.x;
+      gizmo_press_y_ = mouse.y;
+      if (gizmo_active_ != GizmoHandle::kYaw) {
+        const int k = static_cast<int>(gizmo_active_);
+        gizmo_press_axis_x_ = g.tip_px[k].x - g.center_px.x;
+        gizmo_press_axis_y_ = g.tip_px[k].y - g.center_px.y;
+        gizmo_press_length_ = g.length;
+      }
+      drag_offset_.setZero();
+      drag_yaw_ = 0.0;
+      Eigen::Vector3d origin, direction;
+      MouseRay(mouse.x, mouse.y, &origin, &direction);
+      const double t =
+          std::abs(direction.z()) > 1e-9 ? (g.center.z() - origin.z()) / direction.z() : 0.0;
+      const Eigen::Vector3d on_plane = origin + t * direction - g.center;
+      gizmo_press_angle_ = std::atan2(on_plane.y(), on_plane.x());
+    }
+    return;
+  }
+  const int selected = state_.selected();
+  if (!ImGui::IsMouseDown(ImGuiMouseButton_Left) || selected < 0) {
+    // Released: the previewed move becomes one edit.
+    if (selected >= 0 && gizmo_active_ == GizmoHandle::kYaw && drag_yaw_ != 0.0) {
+      state_.Rotate(selected, Eigen::Vector3d::UnitZ(), drag_yaw_);
+    } else if (selected >= 0 && drag_offset_.norm() > 0.0) {
+      state_.Translate(selected, drag_offset_);
+    }
+    gizmo_active_ = GizmoHandle::kNone;
+    gizmo_released_ = true;
+    drag_offset_.setZero();
+    drag_yaw_ = 0.0;
+    return;
+  }
+  if (!g.shown) return;
+  if (gizmo_active_ == GizmoHandle::kYaw) {
+    // The angle swept about the vertical, read where the mouse ray meets the
+    // horizontal plane through the centre (exact in any view but edge-on).
+    Eigen::Vector3d origin, direction;
+    MouseRay(mouse.x, mouse.y, &origin, &direction);
+    if (std::abs(direction.z()) < 1e-9) return;
+    const double t = (g.center.z() - origin.z()) / direction.z();
+    const Eigen::Vector3d on_plane = origin + t * direction - g.center;
+    double angle = std::atan2(on_plane.y(), on_plane.x()) - gizmo_press_angle_;
+    angle = std::remainder(angle, 2 * M_PI);
+    drag_yaw_ = angle;
+    return;
+  }
+  // Along an axis: the mouse's travel projected on the arrow's screen
+  // direction, in metres by the arrow's screen length, both as they were at
+  // the press (the arrow moves with the stone and changes with perspective).
+  const int k = static_cast<int>(gizmo_active_);
+  const float sx = gizmo_press_axis_x_, sy = gizmo_press_axis_y_;
+  const float pixels = std::sqrt(sx * sx + sy * sy);
+  if (pixels < 1.0f) return;
+  const float along = ((mouse.x - gizmo_press_x_) * sx + (mouse.y - gizmo_press_y_) * sy) / pixels;
+  drag_offset_ = Eigen::Vector3d::Unit(k) * (along / pixels * gizmo_press_length_);
+}
+
+void StudioUi::DrawGizmo() const {
+  const Gizmo g = SelectedGizmo();
+  if (!g.shown) return;
+  ImDrawList* draw = ImGui::GetWindowDrawList();
+  const GizmoHandle lit = gizmo_active_ != GizmoHandle::kNone ? gizmo_active_ : gizmo_hover_;
+  const ImU32 ring_color =
+      lit == GizmoHandle::kYaw ? IM_COL32(250, 190, 30, 255) : IM_COL32(230, 160, 30, 200);
+  draw->AddPolyline(g.ring_px.data(), static_cast<int>(g.ring_px.size()), ring_color,
+                    ImDrawFlags_Closed, lit == GizmoHandle::kYaw ? 4.0f : 2.5f);
+  static const char* kNames[3] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k) {
+    const bool on = lit == static_cast<GizmoHandle>(k);
+    const ImU32 color = on ? IM_COL32(250, 190, 30, 255) : kAxisColors[k];
+    const ImVec2 a = g.center_px, b = g.tip_px[k];
+    draw->AddLine(a, b, color, on ? 5.0f : 3.0f);
+    const float dx = b.x - a.x, dy = b.y - a.y;
+    const float length = std::max(1.0f, std::sqrt(dx * dx + dy * dy));
+    const float ux = dx / length, uy = dy / length;
+    const float head = 11.0f;
+    draw->AddTriangleFilled(ImVec2(b.x + ux * head, b.y + uy * head),
+                            ImVec2(b.x - uy * head * 0.5f, b.y + ux * head * 0.5f),
+                            ImVec2(b.x + uy * head * 0.5f, b.y - ux * head * 0.5f), color);
+    draw->AddText(ImVec2(b.x + ux * (head + 6) - 3, b.y + uy * (head + 6) - 7), color, kNames[k]);
+  }
+  draw->AddCircleFilled(g.center_px, 4.0f, IM_COL32(250, 250, 250, 255));
+  if (gizmo_active_ != GizmoHandle::kNone) {
+    char text[96];
+    if (gizmo_active_ == GizmoHandle::kYaw) {
+      std::snprintf(text, sizeof(text), "turn %+.1f deg", drag_yaw_ * 180.0 / M_PI);
+    } else {
+      const Eigen::Vector3d mm = drag_offset_ * 1000.0;
+      std::snprintf(text, sizeof(text), "move %+.1f, %+.1f, %+.1f mm", mm.x(), mm.y(), mm.z());
+    }
+    draw->AddText(ImVec2(g.center_px.x + 12, g.center_px.y + 10), IM_COL32(20, 20, 25, 255), text);
+  }
+}
+
+bool StudioUi::GizmoDragPoints(GizmoHandle handle, double amount, float* press_x, float* press_y,
+                               float* release_x, float* release_y) const {
+  const Gizmo g = SelectedGizmo();
+  if (!g.shown || handle == GizmoHandle::kNone) return false;
+  if (handle == GizmoHandle::kYaw) {
+    // Grab the ring where it is farthest from every arrow on screen, release
+    // it `amount` degrees on.
+    size_t grab = 0;
+    float clearest = -1.0f;
+    for (size_t k = 0; k < g.ring_px.size(); ++k) {
+      float clear = 1e9f;
+      for (int axis = 0; axis < 3; ++axis) {
+        clear = std::min(clear, SegmentDistance(g.ring_px[k], g.center_px, g.tip_px[axis]));
+      }
+      if (clear > clearest) {
+        clearest = clear;
+        grab = k;
+      }
+    }
+    const double start = 2 * M_PI * static_cast<double>(grab) / kRingPoints;
+    const double end = start + amount * M_PI / 180.0;
+    *press_x = g.ring_px[grab].x;
+    *press_y = g.ring_px[grab].y;
+    return ToScreen(g.center + 0.8 * g.length * Eigen::Vector3d(std::cos(end), std::sin(end), 0),
+                    release_x, release_y);
+  }
+  const int k = static_cast<int>(handle);
+  // Grab half-way along the arrow (inside the ring), release moved along it.
+  const ImVec2 base = g.center_px, tip = g.tip_px[k];
+  *press_x = base.x + 0.5f * (tip.x - base.x);
+  *press_y = base.y + 0.5f * (tip.y - base.y);
+  const float scale = static_cast<float>(amount / g.length);
+  *release_x = *press_x + scale * (tip.x - base.x);
+  *release_y = *press_y + scale * (tip.y - base.y);
+  return true;
+}
+
 render::Scene StudioUi::BuildScene() {
   render::Scene scene;
   const project::DisplayToggles& toggles = state_.project().toggles;
@@ -777,7 +1039,7 @@ render::Scene StudioUi::BuildScene() {
     const stones::Stone* stone = state_.FindStone(p.stone_id);
     if (!stone || stone->mesh.vertices.empty()) continue;
     Eigen::Isometry3d pose = state_.DisplayPose(i);
-    if (dragging_stone_ && i == state_.selected()) pose.pretranslate(drag_offset_);
+    if (i == state_.selected()) pose = DragPreview(pose);
     const bool proposed = p.status == PlacementStatus::kProposed;
     if (proposed && !toggles.ghosts) continue;
     render::SceneMesh mesh;
@@ -844,7 +1106,14 @@ void StudioUi::RenderScene(int framebuffer_height) {
       framebuffer_height - static_cast<int>(std::lround(viewport_y_ * s)) - viewport.height;
   if (viewport.width <= 0 || viewport.height <= 0) return;
   const render::Scene scene = BuildScene();
-  const std::string key = ViewKey(scene, camera, viewport, render_options);
+  // While a background job shares the cores, the view drops to draft
+  // quality so frames keep coming; it renders in full again when the job ends.
+  render::RenderOptions options = render_options;
+  if (state_.job().running()) {
+    options.shadows = false;
+    options.msaa_samples = 1;
+  }
+  const std::string key = ViewKey(scene, camera, viewport, options);
   GLint target = 0;
   glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target);
   const bool cached = view_cache_framebuffer_ != 0 && view_cache_width_ == viewport.width &&
@@ -858,7 +1127,7 @@ void StudioUi::RenderScene(int framebuffer_height) {
     glBindFramebuffer(GL_FRAMEBUFFER, static_cast<GLuint>(target));
     return;
   }
-  renderer_->Render(scene, camera, viewport, render_options);
+  renderer_->Render(scene, camera, viewport, options);
   ++scene_renders_;
   // Keep the picture: a plain colour target of the viewport's size.
   if (view_cache_width_ != viewport.width || view_cache_height_ != viewport.height) {
@@ -1373,6 +1642,8 @@ void StudioUi::DrawHelp() {
   ImGui::BulletText("left drag: orbit, right or middle drag: pan, wheel: zoom");
   ImGui::BulletText("click: select a stone, hover: its details");
   ImGui::BulletText("shift + drag on the selected stone: move it over the ground plane");
+  ImGui::BulletText(
+      "drag the selected stone's arrows (x, y, z) or its ring (turn about the vertical)");
   ImGui::Separator();
   ImGui::TextUnformatted("Proposals are ghosts: accept or reject them in the Stack or Inspector.");
   ImGui::TextUnformatted(

@@ -20,6 +20,10 @@ struct UiAutomation {
   std::string pending_press;    ///< visible label of the button to press; "" for none
   bool press_consumed = false;  ///< set by the frame that pressed it
   std::map<std::string, std::string> pending_text;  ///< text field label -> text to put in it
+  /// A scripted mouse (ImGui screen pixels, left button) for the next frame.
+  bool mouse_override = false;
+  float mouse_x = 0, mouse_y = 0;
+  bool mouse_down = false;
 };
 
 /// The studio's panels over an AppState, drawn with Dear ImGui, and its 3-D
@@ -66,6 +70,17 @@ class StudioUi {
   void SetDraftRendering(bool draft);
   bool draft_rendering() const { return render_options.msaa_samples == 1; }
 
+  /// The move/rotate gizmo on the selected stone: three axis arrows (drag
+  /// to move along world x, y, z) and a ring (drag to turn about the vertical
+  /// through the centre of mass). A drag is one undo step.
+  enum class GizmoHandle { kNone = -1, kX = 0, kY = 1, kZ = 2, kYaw = 3 };
+  /// Where to press and where to release the mouse (ImGui screen pixels) to
+  /// drag `handle` of the selected stone by `amount` (metres; degrees for
+  /// kYaw) in the current view. False when no gizmo is shown (for scripts).
+  bool GizmoDragPoints(GizmoHandle handle, double amount, float* press_x, float* press_y,
+                       float* release_x, float* release_y) const;
+  GizmoHandle gizmo_hovered() const { return gizmo_hover_; }
+
   bool quit_requested() const { return quit_requested_; }
   /// Frames whose 3-D view was rendered; the others reused the last picture
   /// because nothing it shows had changed (the planner running, the user
@@ -96,6 +111,18 @@ class StudioUi {
   void DrawHelp();
   void HandleShortcuts();
   int PickPlacement(double mouse_x, double mouse_y) const;
+  /// The ray under a mouse position: from the eye, unit direction.
+  void MouseRay(double mouse_x, double mouse_y, Eigen::Vector3d* origin,
+                Eigen::Vector3d* direction) const;
+  /// Screen position (ImGui pixels) of a world point; false behind the eye.
+  bool ToScreen(const Eigen::Vector3d& point, float* x, float* y) const;
+  /// The gizmo of the selected stone in this frame's view (complete in the .cc).
+  struct Gizmo;
+  Gizmo SelectedGizmo() const;
+  void HandleGizmo(bool viewport_hovered);
+  void DrawGizmo() const;
+  /// The selected stone's pose while a drag (shift-drag or gizmo) previews a move.
+  Eigen::Isometry3d DragPreview(const Eigen::Isometry3d& pose) const;
   std::shared_ptr<const geometry::TriangleMesh> MeshOf(const stones::Stone& stone);
   std::shared_ptr<const geometry::TriangleMesh> CollisionMeshOf(const stones::Stone& stone);
   unsigned ThumbnailOf(const stones::Stone& stone, int* budget);
@@ -114,6 +141,13 @@ class StudioUi {
   bool dragging_stone_ = false;
   Eigen::Isometry3d drag_start_pose_ = Eigen::Isometry3d::Identity();
   Eigen::Vector3d drag_offset_ = Eigen::Vector3d::Zero();
+  double drag_yaw_ = 0.0;  ///< rad, about the vertical through the CoM (gizmo ring)
+  GizmoHandle gizmo_hover_ = GizmoHandle::kNone, gizmo_active_ = GizmoHandle::kNone;
+  float gizmo_press_x_ = 0, gizmo_press_y_ = 0;
+  float gizmo_press_axis_x_ = 0, gizmo_press_axis_y_ = 0;  ///< the arrow on screen at the press
+  double gizmo_press_length_ = 0.0;                        ///< m, its length then
+  double gizmo_press_angle_ = 0.0;
+  bool gizmo_released_ = false;  ///< a gizmo drag ended this frame (no pick on release)
   const stones::StoneLibrary* cached_library_ = nullptr;
   std::map<std::string, std::shared_ptr<const geometry::TriangleMesh>> meshes_, collision_meshes_;
   std::map<std::string, unsigned> thumbnails_;
