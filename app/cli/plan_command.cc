@@ -103,10 +103,13 @@ void RunPlan(const PlanArgs& args) {
   }
   std::vector<double> tops;  // top of the tower after each placed step
   int last_failed = -1;
+  int attempt = 0;
   const planning::Plan plan = planning::PlanTower(
       loaded.pool, request,
       [&](const planning::Placement& p, const planning::PlacementSearchResult& result) {
-        if (!args.quiet && last_failed >= 0) {
+        if (!args.quiet && result.tower_attempt != attempt) {
+          std::cout << "     no tower within the bound: the whole search again with a fresh seed\n";
+        } else if (!args.quiet && last_failed >= 0) {
           if (p.step < last_failed) {
             std::cout << "     back to step " << p.step << ": another stone there\n";
           } else {
@@ -118,6 +121,7 @@ void RunPlan(const PlanArgs& args) {
           tops.push_back(std::max(tops.empty() ? 0.0 : tops.back(), TopOfStone(loaded, p)));
         }
         last_failed = p.stone_id.empty() ? p.step : -1;
+        attempt = result.tower_attempt;
         if (!args.quiet) PrintPlacement(p, result, tops.empty() ? 0.0 : tops.back());
       });
   const double top = plan.placements.empty() ? 0.0 : tops[plan.placements.size() - 1];

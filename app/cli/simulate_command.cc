@@ -58,6 +58,7 @@ struct SimulateArgs {
   bool no_render = false;
   bool no_verify = false;
   bool lookahead = false;
+  bool greedy = false;
   bool sweep = false;
   std::string sweep_positions = "0,2,5";
   std::string sweep_rotations = "0,1,3";
@@ -243,6 +244,7 @@ void RunSimulate(const SimulateArgs& args) {
   settings.threads = args.threads;
   settings.verify_placements = !args.no_verify;
   settings.lookahead = args.lookahead;
+  settings.follow_plan = !args.greedy && !args.lookahead;
   settings.placement.error = execution::ParsePoseNoise(args.noise);
   settings.placement.release_height = args.release_height;
   settings.placement.impact_force = args.impact_force;
@@ -382,7 +384,11 @@ const CommandRegistration kSimulateCommand(50, [](CLI::App& root) {
       "execute the cheapest pose unchecked, as the paper did (default: verify in the model)");
   cmd->add_flag("--lookahead", args->lookahead,
                 "before each step, plan the whole remaining tower (with backtracking) and execute "
-                "its first placement (default: the greedy next best stone, as the paper)");
+                "its first placement, never following an earlier plan");
+  cmd->add_flag("--greedy", args->greedy,
+                "each step searches the next best stone alone, as the paper (default: plan the "
+                "whole tower first and follow it, each placement re-anchored on the measured "
+                "stone below, the rest planned again when a placement would not stand)");
   cmd->add_flag("--no-render", args->no_render, "skip the tower renders (no OpenGL needed)");
   cmd->add_flag("--sweep", args->sweep, "run the protocol for each placement noise of the grid");
   cmd->add_option("--sweep-pos", args->sweep_positions, "position sigmas of the sweep, mm")

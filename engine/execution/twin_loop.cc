@@ -78,6 +78,10 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
   std::vector<bool> known(static_cast<size_t>(n), false);
   std::vector<BelievedStackStone> stack;
   std::vector<bool> placed(static_cast<size_t>(n), false);
+  // follow_plan: the tower plan being followed; its placement k is for step
+  // tower_base + k.
+  planning::Plan tower;
+  int tower_base = 0;
 
   auto absorb = [&](const MeasuredScene& scene) {
     for (const MeasuredStone& s : scene.stones) {
@@ -113,12 +117,65 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
       // orientations) up to replan_rounds times.
       const planning::StackState planner_stack = BeliefStack(stack);
       if (observers.planner_input) observers.planner_input(step, planner_stack);
-      // Look ahead: the first placement of a whole plan of the remaining
-      // tower (a greedy choice can leave a top nothing rests on). Its search
-      // is the first round's; later rounds search its stone again.
+      planning::PlacementSearchResult search;
+      planning::CandidateOutcome best;
+      bool have_candidate = false;
+      // Follow the plan: its next placement, moved with the stone below from
+      // where the plan put it to where it was measured, if it stands there
+      // in the model.
+      const int k = step - tower_base;
+      if (settings.follow_plan && k >= 0 && k < static_cast<int>(tower.placements.size())) {
+        const planning::Placement& next = tower.placements[static_cast<size_t>(k)];
+        int index = -1;
+        for (int i : available) {
+          if (stones[static_cast<size_t>(i)]->id == next.stone_id) index = i;
+        }
+        if (index >= 0) {
+          Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+          if (k > 0 && !stack.empty()) {
+            motion = stack.back().measured_mesh_pose *
+                     tower.placements[static_cast<size_t>(k - 1)].settled_pose.inverse();
+          }
+          planning::CandidateOutcome planned;
+          planned.stone_index = index;
+          planned.valid = true;
+          planned.restart = next.restart;
+          planned.mesh_pose = motion * next.pose;
+          planned.center_of_mass =
+              planned.mesh_pose * stones[static_cast<size_t>(index)]->mass.center_of_mass;
+          planned.support = MoveSupport(next.support, motion);
+          planned.cost = next.cost;
+          planned.contact_count = next.contact_count;
+          planning::PlacementSearchResult from_plan;
+          from_plan.found = true;
+          from_plan.best = planned;
+          from_plan.candidates = {planned};
+          from_plan.summary = next.candidates;
+          const VerifiedChoice choice =
+              ChooseVerifiedPlacement(context, planner_stack, from_plan, settings.verification);
+          s.verification_checked += choice.checked;
+          s.verification_rejected += choice.rejected;
+          if (choice.verified) {
+            search = from_plan;
+            best = planned;
+            have_candidate = true;
+            s.verified = true;
+            s.followed_plan = true;
+          }
+        }
+      }
+      // Look ahead (or plan again): the first placement of a whole plan of
+      // the remaining tower (a greedy choice can leave a top nothing rests
+      // on). Its search is the first round's; later rounds search its stone
+      // again.
       planning::PlacementSearchResult ahead_search;
       bool have_ahead = false;
-      if (settings.lookahead && available.size() > 1 && step + 1 < settings.count) {
+      // Following a plan, its failure is planned again down to the last
+      // stone (with the tower search's retries); looking ahead needs a
+      // choice of stones.
+      if (!have_candidate && !available.empty() &&
+          (settings.follow_plan ||
+           (settings.lookahead && available.size() > 1 && step + 1 < settings.count))) {
         planning::TowerRequest rest;
         rest.count = std::min(settings.count - step, static_cast<int>(available.size()));
         rest.seed = planner_seed;
@@ -128,15 +185,16 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
         rest.evaluate_stability = false;
         const planning::Plan ahead = planning::PlanTowerOn(context, stones, rest, planner_stack,
                                                            available, {}, &ahead_search);
+        s.replanned = settings.follow_plan;
+        tower = ahead;
+        tower_base = step;
         if (!ahead.placements.empty()) {
           have_ahead = true;
           available = {ahead_search.best.stone_index};
         }
       }
-      planning::PlacementSearchResult search;
-      planning::CandidateOutcome best;
-      bool have_candidate = false;
-      for (int round = 0; !available.empty() && round <= settings.replan_rounds; ++round) {
+      for (int round = 0; !have_candidate && !available.empty() && round <= settings.replan_rounds;
+           ++round) {
         // The planner's draws depend on (seed, step, stone, restart): a new seed, new draws.
         const unsigned long long round_seed =
             round == 0

@@ -63,6 +63,14 @@ struct TwinSettings {
   /// stones per run on average, and looking ahead took 7.3 s per step
   /// instead of 0.26 s.
   bool lookahead = false;
+  /// Plan the whole tower first (planning::PlanTowerOn, with backtracking)
+  /// and follow it: each step takes the plan's next placement, re-anchored
+  /// on the measured pose of the stone below (the plan's pose relative to
+  /// it), checked in the model on the measured stack; only when that check
+  /// fails (or the plan ran out) is the rest of the tower planned again from
+  /// what was measured. Off: the search of each step alone decides (greedy
+  /// as in the paper, or `lookahead`).
+  bool follow_plan = true;
   int threads = 0;  ///< pose-search threads, 0: all cores
 };
 
@@ -89,6 +97,8 @@ struct StepRecord {
   int verification_checked = 0;   ///< candidates checked
   int verification_rejected = 0;  ///< of them, unstable in the planner's model
   int search_rounds = 0;          ///< searches run (1 + replanning rounds used)
+  bool followed_plan = false;     ///< follow_plan: the plan's placement, re-anchored, was used
+  bool replanned = false;         ///< follow_plan: the rest of the tower was planned at this step
   Eigen::Isometry3d target = Eigen::Isometry3d::Identity();  ///< planned mesh pose
   PlacementExecution execution;
   Eigen::Isometry3d true_pose = Eigen::Isometry3d::Identity();      ///< after settling and hold

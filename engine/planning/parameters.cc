@@ -37,6 +37,7 @@ const std::vector<Field>& Fields() {
       {"seat_restarts", nullptr, nullptr, &P::seat_restarts},
       {"max_searches_per_stone", nullptr, nullptr, &P::max_searches_per_stone},
       {"retry_rounds", nullptr, nullptr, &P::retry_rounds},
+      {"tower_restarts", nullptr, nullptr, &P::tower_restarts},
       {"area_scale", nullptr, &P::area_scale},
       {"energy_scale", nullptr, &P::energy_scale},
       {"distance_scale", nullptr, &P::distance_scale},
@@ -110,6 +111,7 @@ PlannerParameters PlannerParameters::Paper() {
   p.search_damping = 0.0;
   p.max_searches_per_stone = 1;
   p.retry_rounds = 0;
+  p.tower_restarts = 0;
   return p;
 }
 
@@ -159,6 +161,7 @@ void PlannerParameters::Validate() const {
   require(search_damping >= 0 && search_damping <= 1, "search_damping", "must be in [0, 1]");
   require(max_searches_per_stone >= 1, "max_searches_per_stone", "must be >= 1");
   require(retry_rounds >= 0, "retry_rounds", "must be >= 0");
+  require(tower_restarts >= 0, "tower_restarts", "must be >= 0");
   require(seat_restarts >= 0, "seat_restarts", "must be >= 0");
   require(rest_orientations >= 1 && rest_orientations <= 6, "rest_orientations", "must be in 1..6");
   require(area_scale > 0, "area_scale", "must be > 0");

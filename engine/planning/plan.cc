@@ -230,6 +230,7 @@ json PlanToJson(const Plan& plan) {
               {"seed", plan.seed},
               {"requested_count", plan.requested_count},
               {"backtracks", plan.backtracks},
+              {"tower_restarts", plan.tower_restarts},
               {"outcome", plan.outcome},
               {"parameters", ParametersToJson(plan.parameters)},
               {"stones", stones},
@@ -254,6 +255,9 @@ Plan PlanFromJson(const json& j, const std::string& source) {
   plan.outcome = Text(j, "outcome", source);
   if (j.contains("backtracks")) {
     plan.backtracks = static_cast<int>(Integer(j, "backtracks", source));
+  }
+  if (j.contains("tower_restarts")) {
+    plan.tower_restarts = static_cast<int>(Integer(j, "tower_restarts", source));
   }
   plan.parameters = ParametersFromJson(Member(j, "parameters", source),
                                        PlannerParameters::Default(), source + ": parameters");

@@ -116,6 +116,9 @@ struct Plan {
   /// Times the tower search gave up a placed stone and searched its level
   /// again (0: the greedy paper loop's result).
   int backtracks = 0;
+  /// Times the tower search started over from the base with a fresh seed
+  /// (PlannerParameters::tower_restarts).
+  int tower_restarts = 0;
   /// Write time_s fields. Off, the document depends only on inputs and seed.
   bool record_timing = true;
 };

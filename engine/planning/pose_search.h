@@ -147,6 +147,8 @@ struct PlacementSearchResult {
   double time_s = 0.0;
   long long simulation_steps = 0;
   bool cancelled = false;  ///< stopped by the cancel flag: nothing found
+  /// Set by the tower search: which of its fresh starts (0: the first) ran it.
+  int tower_attempt = 0;
 };
 
 /// Searches every stone in `available` (pool indices) × restarts in parallel

@@ -69,6 +69,10 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
   // its stone (the stone, not just the pose: its other poses rank lower for
   // the same reasons) and searches again among the rest. The greedy paper
   // loop is the first branch of this search; `max_searches` bounds it.
+  // When a whole search ends without a tower, it starts over from the base
+  // with a fresh seed, up to `tower_restarts` times: which base poses lead
+  // to a tower is a lottery with a heavy tail, and a fresh start escapes a
+  // hopeless first choice sooner than backing up to it does.
   struct Level {
     StackState before;             // the stack this level builds on
     std::vector<int> excluded;     // stones given up at this level
@@ -79,76 +83,88 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
   };
   const PlannerParameters& parameters = context.parameters();
   const std::vector<int>& all = available_stones;
-  std::vector<Level> levels;
   std::vector<Level> deepest;  // the longest path found, reported if none completes
   int failed_step = -1;
-  int searches = 0;
   bool cancelled = false;
-  levels.push_back(Level{});
-  levels.back().before = base;
-  while (true) {
-    const int level_index = static_cast<int>(levels.size()) - 1;
-    const int step = first_step + level_index;
-    Level& level = levels.back();
-    std::vector<int> available;
-    for (int i : all) {
-      bool used =
-          std::find(level.excluded.begin(), level.excluded.end(), i) != level.excluded.end();
-      for (size_t k = 0; k + 1 < levels.size(); ++k) used = used || levels[k].stone == i;
-      if (!used) available.push_back(i);
-    }
-    PlacementSearchResult result;
-    if (!available.empty()) {
-      // Round 0 draws from the request's seed; a retry on the same stack
-      // from a seed mixed with its round number (new initial poses).
-      const unsigned long long seed =
-          level.round == 0
-              ? request.seed
-              : CandidateRandom::FromKeys({request.seed, static_cast<uint64_t>(level.round)})
-                    .NextBits();
-      result = SearchNextPlacement(context, level.before, available, step, seed, request.threads,
-                                   level_index + 1 == request.count, request.cancel);
-      ++searches;
-    }
-    if (result.cancelled) {
-      if (levels.size() - 1 > deepest.size()) deepest.assign(levels.begin(), levels.end() - 1);
-      cancelled = true;
-      break;
-    }
-    if (!result.found) {
-      if (levels.size() - 1 > deepest.size() ||
-          (levels.size() - 1 == deepest.size() && failed_step < 0)) {
-        deepest.assign(levels.begin(), levels.end() - 1);
-        failed_step = step;
+  for (int attempt = 0; attempt <= parameters.tower_restarts && !cancelled; ++attempt) {
+    const unsigned long long attempt_seed =
+        attempt == 0
+            ? request.seed
+            : CandidateRandom::FromKeys({request.seed, 0x70E4ULL, static_cast<uint64_t>(attempt)})
+                  .NextBits();
+    std::vector<Level> levels;
+    int searches = 0;
+    bool complete = false;
+    levels.push_back(Level{});
+    levels.back().before = base;
+    while (true) {
+      const int level_index = static_cast<int>(levels.size()) - 1;
+      const int step = first_step + level_index;
+      Level& level = levels.back();
+      std::vector<int> available;
+      for (int i : all) {
+        bool used =
+            std::find(level.excluded.begin(), level.excluded.end(), i) != level.excluded.end();
+        for (size_t k = 0; k + 1 < levels.size(); ++k) used = used || levels[k].stone == i;
+        if (!used) available.push_back(i);
       }
-      Placement failed;
-      failed.step = step;
-      failed.candidates = result.summary;
-      if (observer) observer(failed, result);
-      if (searches >= parameters.max_searches_per_stone * request.count) break;
-      if (!available.empty() && level.round < parameters.retry_rounds) {
-        ++level.round;  // the same stack once more, new draws
+      PlacementSearchResult result;
+      if (!available.empty()) {
+        // Round 0 draws from the attempt's seed; a retry on the same stack
+        // from a seed mixed with its round number (new initial poses).
+        const unsigned long long seed =
+            level.round == 0
+                ? attempt_seed
+                : CandidateRandom::FromKeys({attempt_seed, static_cast<uint64_t>(level.round)})
+                      .NextBits();
+        result = SearchNextPlacement(context, level.before, available, step, seed, request.threads,
+                                     level_index + 1 == request.count, request.cancel);
+        ++searches;
+      }
+      result.tower_attempt = attempt;
+      if (result.cancelled) {
+        if (levels.size() - 1 > deepest.size()) deepest.assign(levels.begin(), levels.end() - 1);
+        cancelled = true;
+        break;
+      }
+      if (!result.found) {
+        if (levels.size() - 1 > deepest.size() ||
+            (levels.size() - 1 == deepest.size() && failed_step < 0)) {
+          deepest.assign(levels.begin(), levels.end() - 1);
+          failed_step = step;
+        }
+        Placement failed;
+        failed.step = step;
+        failed.candidates = result.summary;
+        if (observer) observer(failed, result);
+        if (searches >= parameters.max_searches_per_stone * request.count) break;
+        if (!available.empty() && level.round < parameters.retry_rounds) {
+          ++level.round;  // the same stack once more, new draws
+          continue;
+        }
+        if (level_index == 0) break;
+        levels.pop_back();
+        ++plan.backtracks;
+        levels.back().excluded.push_back(levels.back().stone);
         continue;
       }
-      if (level_index == 0) break;
-      levels.pop_back();
-      ++plan.backtracks;
-      levels.back().excluded.push_back(levels.back().stone);
-      continue;
+      Placement placement = PlacementFromSearch(result, level.before, pool, step);
+      level.stone = result.best.stone_index;
+      level.result = result;
+      placement.settled_pose = result.settled.stones.back().mesh_pose;
+      level.placement = placement;
+      if (observer) observer(placement, result);
+      if (level_index + 1 == request.count) {
+        deepest = levels;
+        failed_step = -1;
+        complete = true;
+        break;
+      }
+      levels.push_back(Level{});
+      levels.back().before = levels[levels.size() - 2].result.settled;
     }
-    Placement placement = PlacementFromSearch(result, level.before, pool, step);
-    level.stone = result.best.stone_index;
-    level.result = result;
-    placement.settled_pose = result.settled.stones.back().mesh_pose;
-    level.placement = placement;
-    if (observer) observer(placement, result);
-    if (level_index + 1 == request.count) {
-      deepest = levels;
-      failed_step = -1;
-      break;
-    }
-    levels.push_back(Level{});
-    levels.back().before = levels[levels.size() - 2].result.settled;
+    if (complete) break;
+    if (!cancelled && attempt < parameters.tower_restarts) ++plan.tower_restarts;
   }
   StackState stack = base;
   if (!deepest.empty()) stack = deepest.back().result.settled;

@@ -211,6 +211,7 @@ TEST(TwinLoop, StacksTheSlabsWithTruthMeasurementAndIsReproducible) {
 TEST(TwinLoop, LookAheadExecutesThePlansFirstPlacement) {
   const Slabs slabs;
   TwinSettings settings = FastSettings(3);
+  settings.follow_plan = false;
   settings.lookahead = true;
   TruthMeasurement sensor(PoseNoise{0.001, 0.5 * kDeg});
   const RunRecord run = RunTwin(slabs.all(), settings, sensor, 0, 11);
@@ -220,6 +221,46 @@ TEST(TwinLoop, LookAheadExecutesThePlansFirstPlacement) {
   ASSERT_EQ(run.steps.size(), 3u);
   EXPECT_EQ(run.steps[0].stone_id, "large");
   ExpectSameRunAgain(slabs, settings, run);
+}
+
+// Following the plan, the tower is planned once at the first step; the
+// later steps take the plan's placements, re-anchored on the measured stone
+// below, without searching again.
+TEST(TwinLoop, FollowingThePlanPlansOnceAndReanchorsOnTheMeasuredStack) {
+  const Slabs slabs;
+  TwinSettings settings = FastSettings(3);
+  settings.follow_plan = true;
+  TruthMeasurement sensor(PoseNoise{0.001, 0.5 * kDeg});
+  const RunRecord run = RunTwin(slabs.all(), settings, sensor, 0, 11);
+  EXPECT_EQ(run.outcome, "complete") << run.outcome;
+  ASSERT_EQ(run.steps.size(), 3u);
+  EXPECT_TRUE(run.steps[0].replanned);
+  EXPECT_FALSE(run.steps[0].followed_plan);
+  for (size_t k = 1; k < 3; ++k) {
+    SCOPED_TRACE(k);
+    EXPECT_TRUE(run.steps[k].followed_plan);
+    EXPECT_FALSE(run.steps[k].replanned);
+    EXPECT_EQ(run.steps[k].search_rounds, 0);
+    EXPECT_TRUE(run.steps[k].verified);
+  }
+  ExpectSameRunAgain(slabs, settings, run);
+
+  // Re-anchored: a known error in the measurement of the first stone moves
+  // the plan's second placement by exactly that error.
+  TruthMeasurement exact(PoseNoise{});
+  const RunRecord clean = RunTwin(slabs.all(), settings, exact, 0, 21);
+  ASSERT_GE(clean.steps.size(), 2u);
+  const Eigen::Vector3d offset(0.004, -0.003, 0.0);
+  OffsetMeasurement biased(std::make_unique<TruthMeasurement>(PoseNoise{}),
+                           {{clean.steps[0].stone_id, offset}});
+  const RunRecord shifted = RunTwin(slabs.all(), settings, biased, 0, 21);
+  ASSERT_GE(shifted.steps.size(), 2u);
+  ASSERT_TRUE(shifted.steps[1].followed_plan);
+  EXPECT_EQ(shifted.steps[1].stone_id, clean.steps[1].stone_id);
+  const Eigen::Vector3d moved =
+      shifted.steps[1].target.translation() - clean.steps[1].target.translation();
+  EXPECT_LT((moved - offset).norm(), 1e-9) << "moved by " << moved.transpose();
+  EXPECT_TRUE(shifted.steps[1].target.linear().isApprox(clean.steps[1].target.linear(), 1e-12));
 }
 
 // The planner must plan on what was measured, not on reality: a known error

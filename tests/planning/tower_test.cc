@@ -326,5 +326,35 @@ TEST(TowerPlanner, BacktracksWhenNothingRestsOnTheGreedyChoice) {
   EXPECT_EQ(PlanFromJson(PlanToJson(searched), "plan").backtracks, 1);
 }
 
+// Nothing rests on a pyramid's point: no tower of two exists. The bounded
+// search ends without one, starts over with a fresh seed tower_restarts
+// times, and reports the deepest tower (one stone) and how often it began.
+TEST(TowerPlanner, AFailedTowerSearchStartsOverWithFreshSeeds) {
+  geometry::TriangleMesh pyramid;
+  pyramid.vertices = {
+      {-0.06, -0.06, 0}, {0.06, -0.06, 0}, {0.06, 0.06, 0}, {-0.06, 0.06, 0}, {0, 0, 0.08}};
+  pyramid.faces = {{0, 2, 1}, {0, 3, 2}, {0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {3, 0, 4}};
+  const std::vector<stones::Stone> stones{testing::MakeAnalyticStone("pyramid_a", pyramid),
+                                          testing::MakeAnalyticStone("pyramid_b", pyramid)};
+  const std::vector<const stones::Stone*> pool{&stones[0], &stones[1]};
+  TowerRequest request = Request(1);
+  request.count = 2;
+  request.parameters.max_searches_per_stone = 2;
+  request.parameters.retry_rounds = 0;
+  request.parameters.tower_restarts = 2;
+  std::vector<int> attempts;
+  const Plan plan = PlanTower(pool, request, [&](const Placement&, const PlacementSearchResult& r) {
+    if (attempts.empty() || attempts.back() != r.tower_attempt) attempts.push_back(r.tower_attempt);
+  });
+  EXPECT_EQ(plan.outcome, "no feasible pose at step 1");
+  EXPECT_EQ(plan.placements.size(), 1u);
+  EXPECT_EQ(plan.tower_restarts, 2);
+  EXPECT_EQ(attempts, (std::vector<int>{0, 1, 2}));
+  EXPECT_EQ(PlanFromJson(PlanToJson(plan), "plan").tower_restarts, 2);
+
+  request.parameters.tower_restarts = 0;
+  EXPECT_EQ(PlanTower(pool, request).tower_restarts, 0);
+}
+
 }  // namespace
 }  // namespace cairn::planning
