@@ -312,8 +312,8 @@ int RunStudioBenchmark(const StudioOptions& options) {
     ui.SetDraftRendering(true);
     ui.always_render_scene = false;
     // Warm up what planning draws (the reused view, the progress bar, the
-    // Cancel button): llvmpipe compiles a shader variant the first time each
-    // is drawn, a one-off stall of up to a quarter second per variant.
+    // Cancel button), so first-use costs (shader variants, buffers) fall
+    // outside the measurement.
     state.SetTowerCount(3);
     state.PlanTower();
     for (int i = 0; i < 10; ++i) frame(1.0 / 60.0);
