@@ -185,9 +185,11 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
         rest.evaluate_stability = false;
         const planning::Plan ahead = planning::PlanTowerOn(context, stones, rest, planner_stack,
                                                            available, {}, &ahead_search);
-        s.replanned = settings.follow_plan;
-        tower = ahead;
-        tower_base = step;
+        if (settings.follow_plan) {
+          s.replanned = true;
+          tower = ahead;
+          tower_base = step;
+        }
         if (!ahead.placements.empty()) {
           have_ahead = true;
           available = {ahead_search.best.stone_index};

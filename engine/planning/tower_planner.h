@@ -39,9 +39,11 @@ using PlacementObserver = std::function<void(const Placement&, const PlacementSe
 /// next step is planned on). When a step finds no feasible pose, the search
 /// backs up one step and gives that step's stone up for the next best
 /// (depth first, at most `max_searches_per_stone` × `count` searches; 1 is
-/// the paper's greedy loop). Stops after `count` stones or, when no order
-/// works within the bound, with the deepest tower found (`outcome` says at
-/// which step it failed). Then the stability verdict.
+/// the paper's greedy loop). A search that ends without a tower starts over
+/// from the base with a fresh seed, up to `tower_restarts` times, each with
+/// the full bound. Stops after `count` stones or, when no order works, with
+/// the deepest tower found (`outcome` says at which step it failed; on a
+/// cancel, "cancelled"). Then the stability verdict.
 /// Deterministic in (pool, request) for any thread count.
 /// @throws InputError when count < 1, count > pool size, or a stone or the
 ///   parameters are unusable.

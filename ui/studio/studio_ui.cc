@@ -742,6 +742,19 @@ void StudioUi::MouseRay(double mouse_x, double mouse_y, Eigen::Vector3d* origin,
                    .normalized();
 }
 
+bool StudioUi::MouseAngleAbout(const Eigen::Vector3d& center, double mouse_x, double mouse_y,
+                               double* angle) const {
+  // Where the mouse ray meets the horizontal plane through `center` (exact
+  // in any view but edge-on).
+  Eigen::Vector3d origin, direction;
+  MouseRay(mouse_x, mouse_y, &origin, &direction);
+  if (std::abs(direction.z()) < 1e-9) return false;
+  const Eigen::Vector3d on_plane =
+      origin + (center.z() - origin.z()) / direction.z() * direction - center;
+  *angle = std::atan2(on_plane.y(), on_plane.x());
+  return true;
+}
+
 bool StudioUi::ToScreen(const Eigen::Vector3d& point, float* x, float* y) const {
   const Eigen::Vector3d d = point - camera.Eye();
   const double depth = d.dot(-camera.Direction());
@@ -908,12 +921,8 @@ void StudioUi::HandleGizmo(bool viewport_hovered) {
       }
       drag_offset_.setZero();
       drag_yaw_ = 0.0;
-      Eigen::Vector3d origin, direction;
-      MouseRay(mouse.x, mouse.y, &origin, &direction);
-      const double t =
-          std::abs(direction.z()) > 1e-9 ? (g.center.z() - origin.z()) / direction.z() : 0.0;
-      const Eigen::Vector3d on_plane = origin + t * direction - g.center;
-      gizmo_press_angle_ = std::atan2(on_plane.y(), on_plane.x());
+      gizmo_press_angle_ = 0.0;
+      MouseAngleAbout(g.center, mouse.x, mouse.y, &gizmo_press_angle_);
     }
     return;
   }
@@ -933,16 +942,10 @@ void StudioUi::HandleGizmo(bool viewport_hovered) {
   }
   if (!g.shown) return;
   if (gizmo_active_ == GizmoHandle::kYaw) {
-    // The angle swept about the vertical, read where the mouse ray meets the
-    // horizontal plane through the centre (exact in any view but edge-on).
-    Eigen::Vector3d origin, direction;
-    MouseRay(mouse.x, mouse.y, &origin, &direction);
-    if (std::abs(direction.z()) < 1e-9) return;
-    const double t = (g.center.z() - origin.z()) / direction.z();
-    const Eigen::Vector3d on_plane = origin + t * direction - g.center;
-    double angle = std::atan2(on_plane.y(), on_plane.x()) - gizmo_press_angle_;
-    angle = std::remainder(angle, 2 * M_PI);
-    drag_yaw_ = angle;
+    double angle = 0.0;
+    if (MouseAngleAbout(g.center, mouse.x, mouse.y, &angle)) {
+      drag_yaw_ = std::remainder(angle - gizmo_press_angle_, 2 * M_PI);
+    }
     return;
   }
   // Along an axis: the mouse's travel projected on the arrow's screen

@@ -114,6 +114,10 @@ class StudioUi {
   /// The ray under a mouse position: from the eye, unit direction.
   void MouseRay(double mouse_x, double mouse_y, Eigen::Vector3d* origin,
                 Eigen::Vector3d* direction) const;
+  /// The angle (rad, from +x) about the vertical through `center` at which
+  /// the mouse ray meets the horizontal plane through it; false edge-on.
+  bool MouseAngleAbout(const Eigen::Vector3d& center, double mouse_x, double mouse_y,
+                       double* angle) const;
   /// Screen position (ImGui pixels) of a world point; false behind the eye.
   bool ToScreen(const Eigen::Vector3d& point, float* x, float* y) const;
   /// The gizmo of the selected stone in this frame's view (complete in the .cc).
