@@ -27,6 +27,7 @@
 #include "engine/perception/library_models.h"
 #include "engine/planning/parameters.h"
 #include "engine/planning/plan.h"
+#include "engine/planning/stackability.h"
 #include "engine/stones/stone_library.h"
 
 namespace cairn::cli {
@@ -42,6 +43,7 @@ struct SimulateArgs {
   std::string unit = "cm";
   int pool = 6;
   std::string pool_ids;
+  std::string pool_select = "stackable";
   int stones = 4;
   int runs = 11;
   unsigned long long seed = 1;
@@ -92,7 +94,8 @@ std::vector<double> ParseNumberList(const std::string& text, const std::string& 
   return values;
 }
 
-// The stones a protocol draws from: --pool-ids, or --pool usable stones drawn by the seed.
+// The stones a protocol draws from: --pool-ids, or --pool usable stones,
+// the most stackable ones or drawn by the seed (--pool-select).
 std::vector<const stones::Stone*> ChoosePool(const stones::StoneLibrary& library,
                                              const SimulateArgs& args) {
   std::vector<const stones::Stone*> usable;
@@ -119,6 +122,13 @@ std::vector<const stones::Stone*> ChoosePool(const stones::StoneLibrary& library
   if (static_cast<int>(usable.size()) < args.pool) {
     throw InputError(args.library + ": " + std::to_string(usable.size()) +
                      " usable stones, fewer than --pool " + std::to_string(args.pool));
+  }
+  if (args.pool_select == "stackable") {
+    const planning::PlanningContext context(usable, planning::PlannerParameters::Default());
+    for (int index : planning::MostStackable(context, args.pool)) {
+      pool.push_back(usable[static_cast<size_t>(index)]);
+    }
+    return pool;
   }
   for (int index : execution::DrawPool(static_cast<int>(usable.size()), args.pool, args.seed)) {
     pool.push_back(usable[static_cast<size_t>(index)]);
@@ -288,6 +298,7 @@ void RunSimulate(const SimulateArgs& args) {
   json pool_ids = json::array();
   for (const auto* stone : pool) pool_ids.push_back(stone->id);
   header["pool"] = pool_ids;
+  header["pool_select"] = args.pool_ids.empty() ? args.pool_select : "ids";
 
   if (!args.sweep) {
     header["settings"] = execution::SettingsToJson(settings);
@@ -353,9 +364,15 @@ const CommandRegistration kSimulateCommand(50, [](CLI::App& root) {
       ->required();
   cmd->add_option("--unit", args->unit, "unit of bare mesh files: mm, cm or m")
       ->capture_default_str();
-  cmd->add_option("--pool", args->pool, "stones drawn from the library by the seed")
+  cmd->add_option("--pool", args->pool, "stones in the pool (see --pool-select)")
       ->capture_default_str();
-  cmd->add_option("--pool-ids", args->pool_ids, "the pool as id,id,… instead of drawing it");
+  cmd->add_option("--pool-select", args->pool_select,
+                  "how --pool stones are chosen: stackable (the most stackable of the library: "
+                  "the larger the smaller of a stone's flat bottom and flat top) or random "
+                  "(drawn by the seed)")
+      ->check(CLI::IsMember({"stackable", "random"}))
+      ->capture_default_str();
+  cmd->add_option("--pool-ids", args->pool_ids, "the pool as id,id,… instead of choosing it");
   cmd->add_option("--stones", args->stones, "stones per run (a subset of the pool)")
       ->capture_default_str();
   cmd->add_option("--runs", args->runs, "runs of the protocol")->capture_default_str();

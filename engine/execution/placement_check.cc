@@ -23,6 +23,12 @@ VerifiedChoice ChooseVerifiedPlacement(const planning::PlanningContext& context,
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
     return search.candidates[a].cost.total < search.candidates[b].cost.total;
   });
+  // The planner's own choice first (with robust_trials it need not be the
+  // cheapest, and a tower plan continues from it), then the others by cost.
+  std::stable_partition(order.begin(), order.end(), [&](size_t i) {
+    return search.candidates[i].stone_index == search.best.stone_index &&
+           search.candidates[i].restart == search.best.restart;
+  });
   for (size_t i : order) {
     if (choice.checked >= tolerance.max_candidates) break;
     const planning::CandidateOutcome& candidate = search.candidates[i];

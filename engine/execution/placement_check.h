@@ -34,10 +34,10 @@ struct VerifiedChoice {
   int rejected = 0;  ///< of them, judged unstable
 };
 
-/// The cheapest valid candidate of `search` that stands in the planner's
-/// model on `stack`; when none of the first max_candidates does, the
-/// cheapest one, unverified. Deterministic (candidates in cost order, ties
-/// by index).
+/// The first valid candidate of `search` that stands in the planner's model
+/// on `stack`, trying the planner's choice (`search.best`) first and then the
+/// others in cost order; when none of the first max_candidates does, the
+/// planner's choice, unverified. Deterministic (ties by index).
 VerifiedChoice ChooseVerifiedPlacement(const planning::PlanningContext& context,
                                        const planning::StackState& stack,
                                        const planning::PlacementSearchResult& search,

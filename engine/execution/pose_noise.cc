@@ -80,29 +80,9 @@ std::string FormatPoseNoise(const PoseNoise& noise) {
   return buffer;
 }
 
-double StandardNormal(planning::CandidateRandom& random) {
-  // 1 − U lies in (0, 1], so the logarithm is finite.
-  const double u1 = 1.0 - random.Uniform();
-  const double u2 = random.Uniform();
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-}
-
 Eigen::Isometry3d PerturbPose(const Eigen::Isometry3d& pose, const PoseNoise& noise,
                               planning::CandidateRandom& random, const Eigen::Vector3d& pivot) {
-  if (noise.IsZero()) return pose;
-  Eigen::Vector3d shift, rotation_vector;
-  for (int k = 0; k < 3; ++k) shift[k] = noise.position_sigma * StandardNormal(random);
-  for (int k = 0; k < 3; ++k) rotation_vector[k] = noise.rotation_sigma * StandardNormal(random);
-  const double angle = rotation_vector.norm();
-  const Eigen::Matrix3d turn =
-      angle > 0.0 ? Eigen::AngleAxisd(angle, rotation_vector / angle).toRotationMatrix()
-                  : Eigen::Matrix3d::Identity();
-  const Eigen::Vector3d pivot_world = pose * pivot;
-  Eigen::Isometry3d result = pose;
-  result.linear() = turn * pose.linear();
-  // The pivot stays where it was, then everything moves by the shift.
-  result.translation() = pivot_world - result.linear() * pivot + shift;
-  return result;
+  return planning::PerturbedPose(pose, noise.position_sigma, noise.rotation_sigma, random, pivot);
 }
 
 double PositionDifference(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {

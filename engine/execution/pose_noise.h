@@ -31,15 +31,12 @@ PoseNoise ParsePoseNoise(const std::string& text);
 /// "pos=2mm,rot=1deg" (the inverse of ParsePoseNoise, up to rounding to 0.01).
 std::string FormatPoseNoise(const PoseNoise& noise);
 
-/// A standard normal deviate (Box–Muller on two uniforms of `random`).
-double StandardNormal(planning::CandidateRandom& random);
-
 /// `pose` with a random error applied in the world frame: turned by the
 /// rotation vector N(0, rotation_sigma²) per axis about `pivot` (a point in
 /// the pose's own frame, e.g. the stone's centre of mass — a scanned mesh's
 /// origin may lie far outside the stone, and turning about it would swing
 /// the stone by centimetres), then moved by N(0, position_sigma²) per axis.
-/// Zero noise returns `pose` unchanged and draws nothing.
+/// Zero noise returns `pose` unchanged and draws nothing (planning::PerturbedPose).
 Eigen::Isometry3d PerturbPose(const Eigen::Isometry3d& pose, const PoseNoise& noise,
                               planning::CandidateRandom& random,
                               const Eigen::Vector3d& pivot = Eigen::Vector3d::Zero());

@@ -146,6 +146,8 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
           planned.support = MoveSupport(next.support, motion);
           planned.cost = next.cost;
           planned.contact_count = next.contact_count;
+          planned.robust_trials = next.robust_trials;
+          planned.robust_passed = next.robust_passed;
           planning::PlacementSearchResult from_plan;
           from_plan.found = true;
           from_plan.best = planned;
@@ -245,6 +247,8 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
       s.stone_id = stones[static_cast<size_t>(chosen)]->id;
       s.cost = best.cost;
       s.restart = best.restart;
+      s.robust_trials = best.robust_trials;
+      s.robust_passed = best.robust_passed;
       s.target = best.mesh_pose;
 
       // Place it in reality. The judge below reads the truth; the planner never does.

@@ -92,6 +92,8 @@ struct StepRecord {
   planning::CostBreakdown cost;
   planning::CandidateSummary candidates;
   int restart = 0;
+  int robust_trials = 0;          ///< the planner's robustness estimate of the chosen pose:
+  int robust_passed = 0;          ///< of robust_trials model placements with error, how many stayed
   int available = 0;              ///< stones the planner could choose from
   bool verified = false;          ///< the chosen pose stood in the planner's model
   int verification_checked = 0;   ///< candidates checked

@@ -57,6 +57,7 @@ json StepToJson(const StepRecord& s) {
   const PlacementExecution& e = s.execution;
   step.update(json{{"stone", s.stone_id},
                    {"restart", s.restart},
+                   {"robustness", {{"trials", s.robust_trials}, {"survived", s.robust_passed}}},
                    {"verified", s.verified},
                    {"verification_checked", s.verification_checked},
                    {"verification_rejected", s.verification_rejected},
@@ -260,6 +261,8 @@ planning::Plan TowerPlan(const RunRecord& run, const std::vector<const stones::S
         s.success ? planning::PlacementStatus::kExecuted : planning::PlacementStatus::kFailed;
     p.supported_by = below;
     p.restart = s.restart;
+    p.robust_trials = s.robust_trials;
+    p.robust_passed = s.robust_passed;
     p.cost = s.cost;
     p.candidates = s.candidates;
     p.time_s = s.times.pose_search;

@@ -38,11 +38,20 @@ const std::vector<Field>& Fields() {
       {"max_searches_per_stone", nullptr, nullptr, &P::max_searches_per_stone},
       {"retry_rounds", nullptr, nullptr, &P::retry_rounds},
       {"tower_restarts", nullptr, nullptr, &P::tower_restarts},
+      {"robust_trials", nullptr, nullptr, &P::robust_trials},
+      {"robust_candidates", nullptr, nullptr, &P::robust_candidates},
+      {"w_robust", nullptr, &P::w_robust},
+      {"robust_retry_below", nullptr, nullptr, &P::robust_retry_below},
+      {"tower_candidates", nullptr, nullptr, &P::tower_candidates},
+      {"tower_rollouts", nullptr, nullptr, &P::tower_rollouts},
+      {"robust_position_sigma", nullptr, &P::robust_position_sigma},
+      {"robust_rotation_sigma", nullptr, &P::robust_rotation_sigma},
       {"area_scale", nullptr, &P::area_scale},
       {"energy_scale", nullptr, &P::energy_scale},
       {"distance_scale", nullptr, &P::distance_scale},
       {"angle_scale", nullptr, &P::angle_scale},
       {"restarts", "x", nullptr, &P::restarts},
+      {"min_candidates", nullptr, nullptr, &P::min_candidates},
       {"min_support_area", "A_min", &P::min_support_area},
       {"attraction_force", "F", &P::attraction_force},
       {"search_damping", nullptr, &P::search_damping},
@@ -112,6 +121,8 @@ PlannerParameters PlannerParameters::Paper() {
   p.max_searches_per_stone = 1;
   p.retry_rounds = 0;
   p.tower_restarts = 0;
+  p.robust_trials = 0;
+  p.min_candidates = 0;
   return p;
 }
 
@@ -163,6 +174,15 @@ void PlannerParameters::Validate() const {
   require(retry_rounds >= 0, "retry_rounds", "must be >= 0");
   require(tower_restarts >= 0, "tower_restarts", "must be >= 0");
   require(seat_restarts >= 0, "seat_restarts", "must be >= 0");
+  require(robust_trials >= 0, "robust_trials", "must be >= 0");
+  require(min_candidates >= 0, "min_candidates", "must be >= 0");
+  require(tower_candidates >= 1, "tower_candidates", "must be >= 1");
+  require(tower_rollouts >= 0, "tower_rollouts", "must be >= 0");
+  require(robust_candidates >= 1, "robust_candidates", "must be >= 1");
+  require(w_robust >= 0, "w_robust", "must be >= 0");
+  require(robust_retry_below >= 0, "robust_retry_below", "must be >= 0");
+  require(robust_position_sigma >= 0, "robust_position_sigma", "must be >= 0");
+  require(robust_rotation_sigma >= 0, "robust_rotation_sigma", "must be >= 0");
   require(rest_orientations >= 1 && rest_orientations <= 6, "rest_orientations", "must be in 1..6");
   require(area_scale > 0, "area_scale", "must be > 0");
   require(energy_scale > 0, "energy_scale", "must be > 0");

@@ -68,13 +68,46 @@ struct PlannerParameters {
   /// full bound); the deepest tower of all is the result. On 22 draws of 4
   /// of 4 stones, 2 fresh starts built 16 towers instead of 12.
   int tower_restarts = 2;
-  double area_scale = 2.0e-3;    ///< m², area that gives an area term of 1
+  /// Placement robustness (Cairn's, not the paper's): each verified
+  /// candidate is placed `robust_trials` more times in the model the way the
+  /// robot will place it — its pose off by N(0, robust_position_sigma²) per
+  /// axis and turned by N(0, robust_rotation_sigma²) per axis about its CoM,
+  /// lowered until it touches, let go and settled (PlaceWithError) — and the
+  /// step takes, among the first `robust_candidates` verified ones in cost
+  /// order, the one with the lowest cost + w_robust × (share of trials it
+  /// failed) (one that passes every trial ends the comparison). 0 trials:
+  /// the cheapest verified candidate, as the paper.
+  int robust_trials = 6;
+  int robust_candidates = 4;
+  /// How much robustness weighs against the cost: the candidates compared are
+  /// ranked by cost + w_robust × (share of trials failed). At 1 (robustness
+  /// first) the scanned protocol lost a tower (9 of 11): the cheaper pose's
+  /// flat top for the next stone still counts.
+  double w_robust = 0.3;
+  /// In the tower search, a step whose choice survives fewer trials than
+  /// this is searched again with fresh draws (up to retry_rounds) and the
+  /// most robust choice of its rounds is taken.
+  int robust_retry_below = 4;
+  /// Complete towers the tower search compares (each from a fresh start) by
+  /// `tower_rollouts` open-loop rollouts of the whole plan with the robot's
+  /// error (TowerRollouts); the plan is the one that survives the most (one
+  /// that survives all ends the comparison). 1: the first complete tower.
+  int tower_candidates = 1;
+  int tower_rollouts = 8;
+  double robust_position_sigma = 0.002;                 ///< m, the robot's placement error
+  double robust_rotation_sigma = 0.017453292519943295;  ///< rad (1°)
+  double area_scale = 2.0e-3;                           ///< m², area that gives an area term of 1
   double energy_scale = 1.0e-3;  ///< J, kinetic energy that gives an energy term of 1
   double distance_scale = 0.03;  ///< m, CoM distance that gives a distance term of 1
   double angle_scale = 0.35;     ///< rad, tilt that gives a normal term of 1
 
   // ---- search ----
-  int restarts = 5;                ///< x, random initial orientations per stone
+  int restarts = 5;  ///< x, random initial orientations per stone
+  /// With few stones left, each gets more restarts so that a step searches
+  /// at least this many candidates (stones × restarts; 0: always `restarts`).
+  /// The last stones of a tower otherwise get 5 or 10 tries on the narrowest
+  /// tops, where most roll off.
+  int min_candidates = 20;
   double min_support_area = 1e-5;  ///< A_min, m²: smaller support is infeasible
   double attraction_force = 10.0;  ///< F, N, pulls the stone along the thrust line
   /// Velocity damping of the candidate during the valid pose search

@@ -207,6 +207,7 @@ json PlanToJson(const Plan& plan) {
                    {"support_polygon", SupportToJson(p.support)},
                    {"center_of_mass", Vec(p.center_of_mass)},
                    {"contact_count", p.contact_count},
+                   {"robustness", {{"trials", p.robust_trials}, {"survived", p.robust_passed}}},
                    {"candidates", candidates},
                    {"simulation_steps", p.simulation_steps}};
     if (plan.record_timing) placement["time_s"] = p.time_s;
@@ -231,6 +232,7 @@ json PlanToJson(const Plan& plan) {
               {"requested_count", plan.requested_count},
               {"backtracks", plan.backtracks},
               {"tower_restarts", plan.tower_restarts},
+              {"rollouts", {{"runs", plan.rollouts}, {"survived", plan.rollouts_survived}}},
               {"outcome", plan.outcome},
               {"parameters", ParametersToJson(plan.parameters)},
               {"stones", stones},
@@ -255,6 +257,11 @@ Plan PlanFromJson(const json& j, const std::string& source) {
   plan.outcome = Text(j, "outcome", source);
   if (j.contains("backtracks")) {
     plan.backtracks = static_cast<int>(Integer(j, "backtracks", source));
+  }
+  if (j.contains("rollouts")) {  // optional: plans before it have none
+    const json& rj = Member(j, "rollouts", source);
+    plan.rollouts = static_cast<int>(Integer(rj, "runs", source + ".rollouts"));
+    plan.rollouts_survived = static_cast<int>(Integer(rj, "survived", source + ".rollouts"));
   }
   if (j.contains("tower_restarts")) {
     plan.tower_restarts = static_cast<int>(Integer(j, "tower_restarts", source));
@@ -293,6 +300,15 @@ Plan PlanFromJson(const json& j, const std::string& source) {
     p.support = SupportFromJson(Member(pj, "support_polygon", where), where + ".support_polygon");
     p.center_of_mass = VecFrom(Member(pj, "center_of_mass", where), where + ".center_of_mass");
     p.contact_count = static_cast<int>(Integer(pj, "contact_count", where));
+    if (pj.contains("robustness")) {  // optional: plans before it have none
+      const json& rj = Member(pj, "robustness", where);
+      const std::string rw = where + ".robustness";
+      p.robust_trials = static_cast<int>(Integer(rj, "trials", rw));
+      p.robust_passed = static_cast<int>(Integer(rj, "survived", rw));
+      if (p.robust_trials < 0 || p.robust_passed < 0 || p.robust_passed > p.robust_trials) {
+        throw InputError(rw + ": 'survived' must be in 0..trials");
+      }
+    }
     const json& cj = Member(pj, "candidates", where);
     const std::string cw = where + ".candidates";
     p.candidates.tried = static_cast<int>(Integer(cj, "tried", cw));

@@ -77,6 +77,12 @@ struct Placement {
   geometry::SupportPolygon support;
   Eigen::Vector3d center_of_mass = Eigen::Vector3d::Zero();  ///< world, m
   int contact_count = 0;  ///< contact points with the stone below (before simplification)
+  /// Of `robust_trials` placements in the model with the robot's error
+  /// (PlannerParameters::robust_trials), how many stayed where planned: an
+  /// estimate of how likely the real placement is to succeed. 0 trials: not
+  /// estimated.
+  int robust_trials = 0;
+  int robust_passed = 0;
   CandidateSummary candidates;
   double time_s = 0.0;  ///< wall time of the step's search (not written when timing is off)
   long long simulation_steps = 0;  ///< physics steps the search took, all candidates
@@ -119,6 +125,11 @@ struct Plan {
   /// Times the tower search started over from the base with a fresh seed
   /// (PlannerParameters::tower_restarts).
   int tower_restarts = 0;
+  /// Open-loop rollouts of the whole plan with the robot's error
+  /// (PlannerParameters::tower_candidates) and how many placed every stone;
+  /// 0 rollouts: not compared.
+  int rollouts = 0;
+  int rollouts_survived = 0;
   /// Write time_s fields. Off, the document depends only on inputs and seed.
   bool record_timing = true;
 };

@@ -564,8 +564,12 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
                                           const std::atomic<bool>* cancel) {
   const auto started = std::chrono::steady_clock::now();
   const PlannerParameters& p = context.parameters();
-  const int restarts = context.parameters().restarts;
-  const int count = static_cast<int>(available.size()) * restarts;
+  const int stones_available = static_cast<int>(available.size());
+  const int restarts =
+      stones_available == 0
+          ? p.restarts
+          : std::max(p.restarts, (p.min_candidates + stones_available - 1) / stones_available);
+  const int count = stones_available * restarts;
   PlacementSearchResult result;
   result.candidates.resize(static_cast<size_t>(count));
   const int concurrency = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
@@ -678,25 +682,60 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
     return result.candidates[static_cast<size_t>(a)].cost.total <
            result.candidates[static_cast<size_t>(b)].cost.total;
   });
+  // Robustness (robust_trials > 0): the verified candidates are compared by
+  // their cost plus w_robust × the share of placements with the robot's
+  // error they did not survive; the comparison ends at robust_candidates
+  // verified ones or one that survives them all.
+  const int trials = p.robust_trials;
+  int compared = 0;
+  bool deciding = true;
   for (int i : order) {
-    const CandidateOutcome& c = result.candidates[static_cast<size_t>(i)];
-    if (result.found) {
+    CandidateOutcome& c = result.candidates[static_cast<size_t>(i)];
+    if (!deciding) {
       ++result.summary.valid;
       continue;
     }
     if (stopped()) {
       result.cancelled = true;
+      result.found = false;
       break;
     }
     long long steps = 0;
-    if (VerifyPlacement(context, stack, c, &result.settled, &steps)) {
-      result.found = true;
-      result.best = c;
-      ++result.summary.valid;
-    } else {
+    StackState settled;
+    if (!VerifyPlacement(context, stack, c, &settled, &steps)) {
       ++result.summary.rejections["unstable"];
+      result.simulation_steps += steps;
+      continue;
     }
     result.simulation_steps += steps;
+    ++result.summary.valid;
+    if (trials > 0) {
+      std::vector<char> survived(static_cast<size_t>(trials), 0);
+      run(trials, [&](int t) {
+        CandidateRandom random = CandidateRandom::FromKeys(
+            {seed, static_cast<uint64_t>(step), static_cast<uint64_t>(c.stone_index),
+             static_cast<uint64_t>(c.restart), static_cast<uint64_t>(t), 0x70B057ULL});
+        survived[static_cast<size_t>(t)] =
+            PlaceWithError(context, stack, c.stone_index, c.mesh_pose, c.support, random).survived;
+      });
+      c.robust_trials = trials;
+      c.robust_passed = static_cast<int>(std::count(survived.begin(), survived.end(), 1));
+    }
+    // Cost plus w_robust for each failed trial's share: a sturdier pose may
+    // cost a little more, but a flat top for the next stone still counts.
+    auto score = [&](const CandidateOutcome& o) {
+      return o.cost.total +
+             (trials > 0 ? p.w_robust * (1.0 - static_cast<double>(o.robust_passed) / trials)
+                         : 0.0);
+    };
+    if (!result.found || score(c) < score(result.best)) {
+      result.found = true;
+      result.best = c;
+      result.settled = settled;
+    }
+    ++compared;
+    // Later candidates cost more: once the best survived every trial, none can beat it.
+    deciding = trials > 0 && compared < p.robust_candidates && result.best.robust_passed < trials;
   }
   result.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return result;
@@ -781,6 +820,72 @@ bool VerifyPlacement(const PlanningContext& context, const StackState& stack,
   if (settled != nullptr) *settled = result;
   if (steps != nullptr) *steps = taken;
   return stands;
+}
+
+PlacementTrial PlaceWithError(const PlanningContext& context, const StackState& stack,
+                              int stone_index, const Eigen::Isometry3d& target_mesh_pose,
+                              const geometry::SupportPolygon& support, CandidateRandom& random) {
+  const PlannerParameters& p = context.parameters();
+  constexpr double kStartAbove = 0.006, kDescentStep = 0.0004, kReleaseAbove = 0.002;
+  constexpr double kImpactForce = 4.0, kHoldTime = 0.5;
+  constexpr double kDisplacement = 0.005, kRotation = 3.0 * M_PI / 180.0;
+  constexpr double kStackDisplacement = 0.003;
+  const stones::Stone& stone = context.stone(stone_index);
+  const Eigen::Isometry3d commanded =
+      PerturbedPose(target_mesh_pose, p.robust_position_sigma, p.robust_rotation_sigma, random,
+                    stone.mass.center_of_mass);
+  World world(context.world_options());
+  AddStack(world, context, stack);
+  const BodyId id = world.AddStone(context.model(stone_index), commanded, context.material());
+  world.SetMobile(id, false);
+  const int descent = static_cast<int>(std::ceil((kStartAbove - kReleaseAbove) / kDescentStep));
+  for (int s = 0; s <= descent; ++s) {
+    Eigen::Isometry3d held = commanded;
+    held.translation().z() += kStartAbove - (kStartAbove - kReleaseAbove) * s / descent;
+    world.SetMeshPose(id, held);
+    world.Step(1);
+    double impulse = 0.0;
+    for (const physics::Contact& contact : world.ContactsOf(id)) impulse += contact.impulse;
+    double lowest = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3d& point : world.WorldPoints(id)) lowest = std::min(lowest, point.z());
+    if (impulse / p.time_step > kImpactForce || lowest <= 0.0) break;
+  }
+  world.SetMobile(id, true);
+  world.SetVelocity(id, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  world.Step(p.settle_steps);
+  PlacementTrial trial;
+  trial.after = stack;
+  trial.after.stones.push_back(StackStone{stone_index, target_mesh_pose, support});
+  for (size_t k = 0; k < trial.after.stones.size(); ++k) {
+    trial.after.stones[k].mesh_pose = world.MeshPose(static_cast<BodyId>(k));
+  }
+  // Judged against the target, not where the robot let it go: a seat that
+  // centres the stone again despite the error is worth more than one where
+  // it stays wherever it landed (on the scanned protocol, 9 of 11 towers
+  // against 7 when judged from the release pose).
+  const Eigen::Isometry3d after = world.MeshPose(id);
+  trial.survived =
+      (after * stone.mass.center_of_mass - target_mesh_pose * stone.mass.center_of_mass).norm() <
+          kDisplacement &&
+      std::abs(Eigen::AngleAxisd(after.linear().transpose() * target_mesh_pose.linear()).angle()) <
+          kRotation;
+  // The stones below must not move or tip: a thin stone rocking under the
+  // new load turns by degrees while its CoM moves a millimetre.
+  for (size_t k = 0; trial.survived && k < stack.stones.size(); ++k) {
+    const Eigen::Vector3d com = context.stone(stack.stones[k].pool_index).mass.center_of_mass;
+    const Eigen::Isometry3d& now = trial.after.stones[k].mesh_pose;
+    const Eigen::Isometry3d& before = stack.stones[k].mesh_pose;
+    trial.survived =
+        (now * com - before * com).norm() < kStackDisplacement &&
+        std::abs(Eigen::AngleAxisd(now.linear().transpose() * before.linear()).angle()) <
+            p.verdict_max_rotation;
+  }
+  if (trial.survived) {
+    trial.survived =
+        StaysPut(world, BodyPoses(world), static_cast<int>(std::ceil(kHoldTime / p.time_step)),
+                 p.verdict_max_displacement, p.verdict_max_rotation);
+  }
+  return trial;
 }
 
 // ------------------------------------------------------- stack physics ----

@@ -17,6 +17,8 @@ struct Stone;
 
 namespace cairn::planning {
 
+class CandidateRandom;
+
 /// The stones the planner may use, prepared once (collision models built,
 /// parameters validated) and shared read-only by every search task.
 class PlanningContext {
@@ -94,6 +96,10 @@ struct CandidateOutcome {
   int contact_count = 0;
   int descent_iterations = 0;
   int evaluations = 0;  ///< valid-pose searches run (initial, gradients, steps)
+  /// Placement robustness (PlannerParameters::robust_trials): of
+  /// `robust_trials` placements with the robot's error, how many stayed put.
+  int robust_trials = 0;
+  int robust_passed = 0;
   long long simulation_steps = 0;
 };
 
@@ -152,9 +158,13 @@ struct PlacementSearchResult {
 };
 
 /// Searches every stone in `available` (pool indices) × restarts in parallel
-/// on `threads` threads (0: all cores), one Bullet world per task, then
+/// (restarts raised so that at least min_candidates are searched) on
+/// `threads` threads (0: all cores), one Bullet world per task, then
 /// verifies the valid ones in cost order (VerifyPlacement) and takes the
-/// first that stands ("unstable" counts the others). The random
+/// first that stands ("unstable" counts the others) — or, with
+/// robust_trials > 0, of the first robust_candidates that stand the one with
+/// the lowest cost + w_robust × share of failed placements with the robot's
+/// error (PlaceWithError; recorded in robust_trials/robust_passed). The random
 /// stream of each candidate depends only on (seed, step, stone index,
 /// restart) and results are combined in a fixed order (lowest cost, ties to
 /// the lower candidate index), so any thread count gives the same result.
@@ -176,6 +186,26 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
 bool VerifyPlacement(const PlanningContext& context, const StackState& stack,
                      const CandidateOutcome& candidate, StackState* settled, long long* steps);
 
+/// What one placement with the robot's error did (PlaceWithError).
+struct PlacementTrial {
+  bool survived = false;
+  StackState after;  ///< the stack with the stone, where everything came to rest
+};
+/// One placement of stone `stone_index` at `target_mesh_pose` on `stack` the
+/// way the robot makes it, in the model: the pose off by the robot's error
+/// (robust_position_sigma, robust_rotation_sigma about the CoM, drawn from
+/// `random`), lowered from 6 mm above at 0.4 mm per step until the contact
+/// force exceeds 4 N or it is 2 mm above that pose (the twin's placement
+/// defaults), let go, settled for settle_steps, then held 0.5 s. Survived:
+/// the stone ends within 5 mm and 3° of the target despite the error (a seat
+/// that centres it again counts; 2 mm of error alone leaves a flat stone
+/// more than 5 mm off in about 4 % of trials), no stack stone moved 3 mm or
+/// turned by verdict_max_rotation, and nothing moves past the verdict's
+/// limits during the hold.
+/// `support` is recorded with the stone in `after`.
+PlacementTrial PlaceWithError(const PlanningContext& context, const StackState& stack,
+                              int stone_index, const Eigen::Isometry3d& target_mesh_pose,
+                              const geometry::SupportPolygon& support, CandidateRandom& random);
 /// Settles the stack with `next` added at `next_mesh_pose` (all mobile,
 /// settle_steps), returning every stone's settled pose (velocities dropped, as
 /// a measurement would). `next` < 0 settles the stack alone.

@@ -1,5 +1,8 @@
 #include "engine/planning/tower_planner.h"
 
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include <algorithm>
 
 #include "engine/core/error.h"
@@ -24,10 +27,43 @@ Placement PlacementFromSearch(const PlacementSearchResult& result, const StackSt
   placement.support = best.support;
   placement.center_of_mass = best.center_of_mass;
   placement.contact_count = best.contact_count;
+  placement.robust_trials = best.robust_trials;
+  placement.robust_passed = best.robust_passed;
   placement.candidates = result.summary;
   placement.time_s = result.time_s;
   placement.simulation_steps = result.simulation_steps;
   return placement;
+}
+
+int TowerRollouts(const PlanningContext& context, const StackState& base,
+                  const std::vector<Placement>& placements, const std::vector<int>& stones,
+                  int rollouts, unsigned long long seed, int threads) {
+  std::vector<char> survived(static_cast<size_t>(std::max(rollouts, 0)), 0);
+  auto rollout = [&](int r) {
+    StackState stack = base;
+    bool ok = true;
+    for (size_t k = 0; ok && k < placements.size(); ++k) {
+      // Re-anchored on where the stone below really came to rest, as the
+      // twin follows a plan.
+      Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+      if (k > 0) motion = stack.stones.back().mesh_pose * placements[k - 1].settled_pose.inverse();
+      CandidateRandom random = CandidateRandom::FromKeys(
+          {seed, 0x4011ULL, static_cast<uint64_t>(r), static_cast<uint64_t>(k)});
+      PlacementTrial trial = PlaceWithError(context, stack, stones[k], motion * placements[k].pose,
+                                            placements[k].support, random);
+      ok = trial.survived;
+      stack = std::move(trial.after);
+    }
+    survived[static_cast<size_t>(r)] = ok;
+  };
+  const int concurrency = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
+  if (concurrency <= 1) {
+    for (int r = 0; r < rollouts; ++r) rollout(r);
+  } else {
+    tbb::task_arena arena(concurrency);
+    arena.execute([&] { tbb::parallel_for(0, rollouts, 1, rollout); });
+  }
+  return static_cast<int>(std::count(survived.begin(), survived.end(), 1));
 }
 
 Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest& request,
@@ -80,13 +116,23 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
     PlacementSearchResult result;  // the search that chose it; .settled: the stack with it
     int stone = -1;
     int round = 0;  // fresh random draws tried on this stack
+    // The most robust fragile choice of its rounds so far (robust_retry_below).
+    PlacementSearchResult fragile;
   };
   const PlannerParameters& parameters = context.parameters();
   const std::vector<int>& all = available_stones;
   std::vector<Level> deepest;  // the longest path found, reported if none completes
   int failed_step = -1;
   bool cancelled = false;
-  for (int attempt = 0; attempt <= parameters.tower_restarts && !cancelled; ++attempt) {
+  // tower_candidates > 1: complete towers are compared by open-loop rollouts
+  // with the robot's error (TowerRollouts); the one that survives the most
+  // is the plan. Each comparison costs a fresh start of its own.
+  const bool compare = parameters.tower_candidates > 1 && parameters.tower_rollouts > 0;
+  int towers = 0;
+  int best_survived = -1;
+  const int attempts =
+      1 + parameters.tower_restarts + (compare ? parameters.tower_candidates - 1 : 0);
+  for (int attempt = 0; attempt < attempts && !cancelled; ++attempt) {
     const unsigned long long attempt_seed =
         attempt == 0
             ? request.seed
@@ -122,14 +168,37 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
         ++searches;
       }
       result.tower_attempt = attempt;
+      // A choice that survives fewer than robust_retry_below of its
+      // placements with the robot's error is searched again with fresh
+      // draws (up to retry_rounds); the most robust of the rounds is taken.
+      if (parameters.robust_trials > 0 && !result.cancelled) {
+        const bool fragile =
+            result.found && result.best.robust_passed < parameters.robust_retry_below;
+        if (fragile && (!level.fragile.found ||
+                        result.best.robust_passed > level.fragile.best.robust_passed)) {
+          level.fragile = result;
+        }
+        if (fragile || (!result.found && level.fragile.found)) {
+          // These retries look for a sturdier pose, not for any pose: they
+          // do not use up the bound that backing up needs.
+          if (level.round < parameters.retry_rounds) {
+            ++level.round;
+            --searches;
+            continue;
+          }
+          result = level.fragile;
+        }
+      }
       if (result.cancelled) {
-        if (levels.size() - 1 > deepest.size()) deepest.assign(levels.begin(), levels.end() - 1);
+        if (best_survived < 0 && levels.size() - 1 > deepest.size()) {
+          deepest.assign(levels.begin(), levels.end() - 1);
+        }
         cancelled = true;
         break;
       }
       if (!result.found) {
-        if (levels.size() - 1 > deepest.size() ||
-            (levels.size() - 1 == deepest.size() && failed_step < 0)) {
+        if (best_survived < 0 && (levels.size() - 1 > deepest.size() ||
+                                  (levels.size() - 1 == deepest.size() && failed_step < 0))) {
           deepest.assign(levels.begin(), levels.end() - 1);
           failed_step = step;
         }
@@ -146,6 +215,7 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
         levels.pop_back();
         ++plan.backtracks;
         levels.back().excluded.push_back(levels.back().stone);
+        levels.back().fragile = PlacementSearchResult{};  // its stone is given up
         continue;
       }
       Placement placement = PlacementFromSearch(result, level.before, pool, step);
@@ -155,16 +225,37 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
       level.placement = placement;
       if (observer) observer(placement, result);
       if (level_index + 1 == request.count) {
-        deepest = levels;
-        failed_step = -1;
-        complete = true;
+        if (compare) {
+          std::vector<Placement> placements;
+          std::vector<int> stones;
+          for (const Level& l : levels) {
+            placements.push_back(l.placement);
+            stones.push_back(l.stone);
+          }
+          const int survived =
+              TowerRollouts(context, base, placements, stones, parameters.tower_rollouts,
+                            attempt_seed, request.threads);
+          ++towers;
+          if (survived > best_survived) {
+            best_survived = survived;
+            deepest = levels;
+            failed_step = -1;
+            plan.rollouts = parameters.tower_rollouts;
+            plan.rollouts_survived = survived;
+          }
+          complete = survived == parameters.tower_rollouts || towers >= parameters.tower_candidates;
+        } else {
+          deepest = levels;
+          failed_step = -1;
+          complete = true;
+        }
         break;
       }
       levels.push_back(Level{});
       levels.back().before = levels[levels.size() - 2].result.settled;
     }
     if (complete) break;
-    if (!cancelled && attempt < parameters.tower_restarts) ++plan.tower_restarts;
+    if (!cancelled && attempt + 1 < attempts) ++plan.tower_restarts;
   }
   StackState stack = base;
   if (!deepest.empty()) stack = deepest.back().result.settled;

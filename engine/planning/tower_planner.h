@@ -62,6 +62,14 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
                  const std::vector<int>& available, const PlacementObserver& observer = {},
                  PlacementSearchResult* first_search = nullptr);
 
+/// Open-loop rollouts of `placements` (on `base`, stones[k] the pool index of
+/// placement k) in the model with the robot's error (PlaceWithError): each
+/// target re-anchored on where the stone below came to rest, as the twin
+/// follows a plan. Returns how many of `rollouts` placed every stone.
+/// Deterministic in `seed` for any thread count.
+int TowerRollouts(const PlanningContext& context, const StackState& base,
+                  const std::vector<Placement>& placements, const std::vector<int>& stones,
+                  int rollouts, unsigned long long seed, int threads);
 /// The plan record of a search's chosen candidate on `stack` (the stack it
 /// was searched on, before the new stone settles): step, stone id, target
 /// pose, cost and terms, support polygon, candidates tried, time. The caller

@@ -4,3 +4,4 @@ cairn_add_test(planning_scanned_tower_test SOURCES scanned_tower_test.cc LIBS ca
 cairn_add_test(planning_cli_test SOURCES cli_plan_test.cc LIBS cairn_engine LABELS planning)
 add_dependencies(planning_cli_test cairn)
 cairn_add_test(planning_seating_test SOURCES seating_test.cc LIBS cairn_engine LABELS planning)
+cairn_add_test(planning_robustness_test SOURCES robustness_test.cc LIBS cairn_engine LABELS planning)

@@ -74,7 +74,8 @@ TEST(PoseSearch, SphereOnBoxIsRejectedOrFarCostlierThanABox) {
   // The full search (restarts, descent) finds nothing, or only poses far
   // costlier than the box's.
   const PlacementSearchResult result = SearchNextPlacement(f.context, f.stack, {2}, 1, 7, 1);
-  EXPECT_EQ(result.summary.tried, f.context.parameters().restarts);
+  // One stone left: it gets min_candidates restarts.
+  EXPECT_EQ(result.summary.tried, f.context.parameters().min_candidates);
   if (result.found) {
     EXPECT_GT(result.best.cost.total, 5.0 * box.cost.total)
         << "ball area " << result.best.support.area << " box area " << box.support.area;

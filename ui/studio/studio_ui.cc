@@ -707,6 +707,10 @@ void StudioUi::DrawViewport() {
     ImGui::Text("#%d %s  (%s)", hovered_, p.stone_id.c_str(), planning::ToString(p.status));
     if (stone) ImGui::Text("mass %.2f kg, friction %.2f", stone->mass.mass, stone->friction);
     ImGui::Text("cost %.3f, on %s", p.cost.total, p.supported_by.c_str());
+    if (p.robust_trials > 0) {
+      ImGui::Text("stayed in %d of %d placements with the robot's error", p.robust_passed,
+                  p.robust_trials);
+    }
     const Eigen::Vector3d t = state_.DisplayPose(hovered_).translation() * 1000.0;
     ImGui::Text("at (%.0f, %.0f, %.0f) mm", t.x(), t.y(), t.z());
     ImGui::EndTooltip();
@@ -1296,12 +1300,16 @@ void StudioUi::DrawStack() {
         ImGui::SetTooltip(
             "cost %.3f = %.3f area + %.3f energy + %.3f distance + %.3f normal\n"
             "support %.1f cm2, E_kin %.2g J, CoM offset %.1f mm, tilt %.1f deg\n"
-            "%d contacts, %d of %d candidates valid",
+            "%d contacts, %d of %d candidates valid\n%s",
             p.cost.total, w.w_area * p.cost.area_term, w.w_energy * p.cost.energy_term,
             w.w_distance * p.cost.distance_term, w.w_normal * p.cost.normal_term,
             p.cost.support_area * 1e4, p.cost.kinetic_energy, p.cost.com_distance * 1000,
-            p.cost.normal_tilt * 180 / kPi, p.contact_count, p.candidates.valid,
-            p.candidates.tried);
+            p.cost.normal_tilt * 180 / kPi, p.contact_count, p.candidates.valid, p.candidates.tried,
+            p.robust_trials > 0
+                ? ("stayed in " + std::to_string(p.robust_passed) + " of " +
+                   std::to_string(p.robust_trials) + " placements with the robot's error")
+                      .c_str()
+                : "robustness not estimated");
       }
       ImGui::TableNextColumn();
       ImGui::TextColored(StatusColor(p.status), "%s", planning::ToString(p.status));
