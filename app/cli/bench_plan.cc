@@ -9,6 +9,7 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "app/cli/commands.h"
@@ -75,7 +76,9 @@ void RunBench(const BenchArgs& args) {
   std::cout << "cairn bench plan: one placement step on a settled base stone\n"
             << "  library " << dir << " (" << loaded.pool.size() << " stones, mean "
             << faces / loaded.pool.size() << "-face simulation meshes), preset "
-            << parameters.preset << ", " << parameters.restarts << " restarts per stone\n"
+            << parameters.preset << ", " << parameters.restarts << " restarts per stone (at least "
+            << parameters.min_candidates << " candidates a step), " << parameters.robust_trials
+            << " robustness trials per compared candidate\n"
             << "  median of " << args.repeats << " seeds; " << all_threads
             << " threads available; the paper's pose search: " << Fixed(kPaperSeconds, 1)
             << " s per step\n\n";
@@ -87,6 +90,7 @@ void RunBench(const BenchArgs& args) {
     }
     std::vector<double> times;
     long long steps = 0;
+    int searched = 0;
     for (int r = 0; r < args.repeats; ++r) {
       const auto started = std::chrono::steady_clock::now();
       const auto result = planning::SearchNextPlacement(
@@ -94,8 +98,9 @@ void RunBench(const BenchArgs& args) {
       times.push_back(
           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
       steps += result.simulation_steps;
+      searched = result.summary.tried;  // min_candidates may raise it above stones × restarts
     }
-    return std::make_pair(Median(times), steps / args.repeats);
+    return std::make_tuple(Median(times), steps / args.repeats, searched);
   };
 
   std::printf("%-12s %-10s %-14s %-14s %-9s %-12s %s\n", "candidates", "searches", "1 thread s",
@@ -106,13 +111,14 @@ void RunBench(const BenchArgs& args) {
   double headline = 0.0;
   for (int candidates : sizes) {
     if (candidates + 1 > static_cast<int>(loaded.pool.size())) continue;
-    const auto [one, steps] = measure(candidates, 1);
-    const auto [many, unused] = measure(candidates, all_threads);
+    const auto [one, steps, searched] = measure(candidates, 1);
+    const auto [many, unused, also_searched] = measure(candidates, all_threads);
     (void)unused;
+    (void)also_searched;
     if (candidates == 4) headline = many;
-    std::printf("%-12d %-10d %-14s %-14s %-9s %-12lld %sx faster\n", candidates,
-                candidates * parameters.restarts, Fixed(one, 3).c_str(), Fixed(many, 3).c_str(),
-                Fixed(one / many, 2).c_str(), steps, Fixed(kPaperSeconds / many, 0).c_str());
+    std::printf("%-12d %-10d %-14s %-14s %-9s %-12lld %sx faster\n", candidates, searched,
+                Fixed(one, 3).c_str(), Fixed(many, 3).c_str(), Fixed(one / many, 2).c_str(), steps,
+                Fixed(kPaperSeconds / many, 0).c_str());
   }
   std::cout << "\nMedian step, 4 stones x " << parameters.restarts << " restarts, " << all_threads
             << " threads: " << Fixed(headline, 3) << " s (target < 1 s; paper "
