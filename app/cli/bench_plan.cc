@@ -112,9 +112,7 @@ void RunBench(const BenchArgs& args) {
   for (int candidates : sizes) {
     if (candidates + 1 > static_cast<int>(loaded.pool.size())) continue;
     const auto [one, steps, searched] = measure(candidates, 1);
-    const auto [many, unused, also_searched] = measure(candidates, all_threads);
-    (void)unused;
-    (void)also_searched;
+    const double many = std::get<0>(measure(candidates, all_threads));
     if (candidates == 4) headline = many;
     std::printf("%-12d %-10d %-14s %-14s %-9s %-12lld %sx faster\n", candidates, searched,
                 Fixed(one, 3).c_str(), Fixed(many, 3).c_str(), Fixed(one / many, 2).c_str(), steps,

@@ -1,7 +1,6 @@
 #include "engine/planning/pose_search.h"
 
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <chrono>
@@ -11,6 +10,7 @@
 #include <stdexcept>
 
 #include "engine/core/error.h"
+#include "engine/planning/parallel.h"
 #include "engine/planning/random.h"
 #include "engine/planning/seating.h"
 #include "engine/stones/stone.h"
@@ -572,15 +572,7 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
   const int count = stones_available * restarts;
   PlacementSearchResult result;
   result.candidates.resize(static_cast<size_t>(count));
-  const int concurrency = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
-  auto run = [&](int n, const auto& body) {
-    if (concurrency <= 1) {
-      for (int i = 0; i < n; ++i) body(i);
-    } else {
-      tbb::task_arena arena(concurrency);
-      arena.execute([&] { tbb::parallel_for(0, n, 1, [&](int i) { body(i); }); });
-    }
-  };
+  auto run = [&](int n, const auto& body) { RunParallel(n, threads, body); };
   // Cairn's seats (planning/seating.h): the first seat_restarts restarts of
   // each stone start where its underside fits the top, drawn from the best
   // seats with weights falling with rank, so a fresh seed draws others.

@@ -1,11 +1,9 @@
 #include "engine/planning/tower_planner.h"
 
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include <algorithm>
 
 #include "engine/core/error.h"
+#include "engine/planning/parallel.h"
 #include "engine/planning/random.h"
 #include "engine/stones/stone.h"
 
@@ -56,13 +54,7 @@ int TowerRollouts(const PlanningContext& context, const StackState& base,
     }
     survived[static_cast<size_t>(r)] = ok;
   };
-  const int concurrency = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
-  if (concurrency <= 1) {
-    for (int r = 0; r < rollouts; ++r) rollout(r);
-  } else {
-    tbb::task_arena arena(concurrency);
-    arena.execute([&] { tbb::parallel_for(0, rollouts, 1, rollout); });
-  }
+  RunParallel(rollouts, threads, rollout);
   return static_cast<int>(std::count(survived.begin(), survived.end(), 1));
 }
 

@@ -10,11 +10,7 @@
 namespace cairn::planning {
 namespace {
 
-Eigen::Isometry3d At(double x, double y, double z) {
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.translation() = Eigen::Vector3d(x, y, z);
-  return pose;
-}
+using testing::At;
 
 // A 12 x 12 x 5 cm base box resting on the ground at the origin, its support
 // polygon the 12 x 12 cm bottom face.

@@ -13,11 +13,7 @@
 namespace cairn::planning {
 namespace {
 
-Eigen::Isometry3d At(double x, double y, double z) {
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.translation() = Eigen::Vector3d(x, y, z);
-  return pose;
-}
+using testing::At;
 
 // A 12 x 12 x 5 cm box on the ground and an 8 x 8 x 4 cm box to put on it.
 struct BoxOnBox {

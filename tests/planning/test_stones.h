@@ -22,6 +22,13 @@ inline stones::Stone MakeAnalyticStone(const std::string& id, geometry::Triangle
   return stone;
 }
 
+/// A translation-only pose.
+inline Eigen::Isometry3d At(double x, double y, double z) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = Eigen::Vector3d(x, y, z);
+  return pose;
+}
+
 /// A box of `size` (m), centred on its mesh frame.
 inline stones::Stone MakeBoxStone(const std::string& id, const Eigen::Vector3d& size) {
   return MakeAnalyticStone(id, geometry::MakeBox(size));
