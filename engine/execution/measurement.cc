@@ -50,21 +50,12 @@ MeasuredScene OffsetMeasurement::Measure(const RealityWorld& reality,
   return scene;
 }
 
-geometry::SupportPolygon MoveSupport(const geometry::SupportPolygon& polygon,
-                                     const Eigen::Isometry3d& motion) {
-  geometry::SupportPolygon moved = polygon;
-  for (Eigen::Vector3d& p : moved.points) p = motion * p;
-  moved.centroid = motion * polygon.centroid;
-  moved.normal = (motion.linear() * polygon.normal).normalized();
-  return moved;
-}
-
 planning::StackState BeliefStack(const std::vector<BelievedStackStone>& stack) {
   planning::StackState state;
   for (const BelievedStackStone& s : stack) {
     const Eigen::Isometry3d motion = s.measured_mesh_pose * s.planned_mesh_pose.inverse();
-    state.stones.push_back(planning::StackStone{s.pool_index, s.measured_mesh_pose,
-                                                MoveSupport(s.planned_support, motion)});
+    state.stones.push_back(
+        planning::StackStone{s.pool_index, s.measured_mesh_pose, s.planned_support.Moved(motion)});
   }
   return state;
 }

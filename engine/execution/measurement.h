@@ -102,8 +102,4 @@ struct BelievedStackStone {
 /// and planned quantities go in.
 planning::StackState BeliefStack(const std::vector<BelievedStackStone>& stack);
 
-/// `polygon` moved by the rigid transform `motion` (points, centroid, normal).
-geometry::SupportPolygon MoveSupport(const geometry::SupportPolygon& polygon,
-                                     const Eigen::Isometry3d& motion);
-
 }  // namespace cairn::execution

@@ -115,7 +115,12 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
       // Plan on the measured stack. A search that finds no pose standing
       // in the model is repeated with fresh random streams (new initial
       // orientations) up to replan_rounds times.
-      const planning::StackState planner_stack = BeliefStack(stack);
+      // The support polygons measured again at the measured poses: carried
+      // rigidly from the plan, a polygon of a stone that came to rest a few
+      // millimetres off on the one below marks where it does not bear, and
+      // the next stone's load check rejects poses that stand.
+      const planning::StackState planner_stack =
+          planning::RemeasureSupports(context, BeliefStack(stack));
       if (observers.planner_input) observers.planner_input(step, planner_stack);
       planning::PlacementSearchResult search;
       planning::CandidateOutcome best;
@@ -143,7 +148,7 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
           planned.mesh_pose = motion * next.pose;
           planned.center_of_mass =
               planned.mesh_pose * stones[static_cast<size_t>(index)]->mass.center_of_mass;
-          planned.support = MoveSupport(next.support, motion);
+          planned.support = next.support.Moved(motion);
           planned.cost = next.cost;
           planned.contact_count = next.contact_count;
           planned.robust_trials = next.robust_trials;

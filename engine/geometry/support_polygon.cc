@@ -18,6 +18,14 @@ using Delaunay = CGAL::Delaunay_triangulation_2<Kernel>;
 using Point2 = Kernel::Point_2;
 }  // namespace
 
+SupportPolygon SupportPolygon::Moved(const Eigen::Isometry3d& motion) const {
+  SupportPolygon moved = *this;
+  for (Eigen::Vector3d& p : moved.points) p = motion * p;
+  moved.centroid = motion * centroid;
+  moved.normal = (motion.linear() * normal).normalized();
+  return moved;
+}
+
 bool SupportPolygon::ContainsProjection(const Eigen::Vector3d& point,
                                         const Eigen::Vector3d& direction, double tolerance) const {
   if (!(area > 0.0) || points.size() < 3) return false;

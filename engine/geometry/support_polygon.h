@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <vector>
 
 namespace cairn::geometry {
@@ -21,6 +22,10 @@ struct SupportPolygon {
   /// A degenerate polygon (area 0) contains nothing.
   bool ContainsProjection(const Eigen::Vector3d& point, const Eigen::Vector3d& direction,
                           double tolerance = 0.0) const;
+
+  /// The polygon carried along with its stone by the rigid `motion` (world
+  /// frame): a stone measured or settled away from where it was planned.
+  SupportPolygon Moved(const Eigen::Isometry3d& motion) const;
 };
 
 /// Builds the support polygon of `contacts` (world points, metres): merges

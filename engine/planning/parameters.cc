@@ -44,8 +44,12 @@ const std::vector<Field>& Fields() {
       {"robust_retry_below", nullptr, nullptr, &P::robust_retry_below},
       {"tower_candidates", nullptr, nullptr, &P::tower_candidates},
       {"tower_rollouts", nullptr, nullptr, &P::tower_rollouts},
+      {"last_fit_trials", nullptr, nullptr, &P::last_fit_trials},
+      {"last_fit_rounds", nullptr, nullptr, &P::last_fit_rounds},
       {"robust_position_sigma", nullptr, &P::robust_position_sigma},
       {"robust_rotation_sigma", nullptr, &P::robust_rotation_sigma},
+      {"robust_hold_time", nullptr, &P::robust_hold_time},
+      {"robust_creep", nullptr, &P::robust_creep},
       {"area_scale", nullptr, &P::area_scale},
       {"energy_scale", nullptr, &P::energy_scale},
       {"distance_scale", nullptr, &P::distance_scale},
@@ -123,6 +127,7 @@ PlannerParameters PlannerParameters::Paper() {
   p.tower_restarts = 0;
   p.robust_trials = 0;
   p.min_candidates = 0;
+  p.last_fit_trials = 0;
   return p;
 }
 
@@ -178,11 +183,15 @@ void PlannerParameters::Validate() const {
   require(min_candidates >= 0, "min_candidates", "must be >= 0");
   require(tower_candidates >= 1, "tower_candidates", "must be >= 1");
   require(tower_rollouts >= 0, "tower_rollouts", "must be >= 0");
+  require(last_fit_trials >= 0, "last_fit_trials", "must be >= 0");
+  require(last_fit_rounds >= 0, "last_fit_rounds", "must be >= 0");
   require(robust_candidates >= 1, "robust_candidates", "must be >= 1");
   require(w_robust >= 0, "w_robust", "must be >= 0");
   require(robust_retry_below >= 0, "robust_retry_below", "must be >= 0");
   require(robust_position_sigma >= 0, "robust_position_sigma", "must be >= 0");
   require(robust_rotation_sigma >= 0, "robust_rotation_sigma", "must be >= 0");
+  require(robust_hold_time >= 0, "robust_hold_time", "must be >= 0");
+  require(robust_creep > 0, "robust_creep", "must be > 0");
   require(rest_orientations >= 1 && rest_orientations <= 6, "rest_orientations", "must be in 1..6");
   require(area_scale > 0, "area_scale", "must be > 0");
   require(energy_scale > 0, "energy_scale", "must be > 0");

@@ -86,17 +86,36 @@ struct PlannerParameters {
   double w_robust = 0.3;
   /// In the tower search, a step whose choice survives fewer trials than
   /// this is searched again with fresh draws (up to retry_rounds) and the
-  /// most robust choice of its rounds is taken.
-  int robust_retry_below = 4;
+  /// most robust choice of its rounds is taken. At 6 (= robust_trials) every
+  /// failed trial is a reason to look again: on the twin's protocol 9 of 11
+  /// towers on seeds 1 and 4 instead of 8 and 6, at about twice the search
+  /// time (docs/digital-twin.md).
+  int robust_retry_below = 6;
   /// Complete towers the tower search compares (each from a fresh start) by
   /// `tower_rollouts` open-loop rollouts of the whole plan with the robot's
   /// error (TowerRollouts); the plan is the one that survives the most (one
   /// that survives all ends the comparison). 1: the first complete tower.
   int tower_candidates = 1;
+  /// The last stone must still fit where the robot really leaves the one
+  /// before it: when a tower is complete, the penultimate placement is made
+  /// `last_fit_trials` more times in the model with the robot's error and
+  /// the last stone is searched again on each stack it leaves; it fits when
+  /// a pose is found that survives robust_retry_below of its own trials.
+  /// While it fits fewer than all, the penultimate step is searched again
+  /// with fresh draws, up to `last_fit_rounds` times, and the tower whose
+  /// last stone fits most often is kept. 0 trials: off (the paper).
+  int last_fit_trials = 0;
+  int last_fit_rounds = 3;
   int tower_rollouts = 8;
   double robust_position_sigma = 0.002;                 ///< m, the robot's placement error
   double robust_rotation_sigma = 0.017453292519943295;  ///< rad (1°)
-  double area_scale = 2.0e-3;                           ///< m², area that gives an area term of 1
+  /// After a trial's placement settled, the stack is held this long (s) and
+  /// no stone may move farther than `robust_creep` (m) or turn by
+  /// verdict_max_rotation meanwhile: a stone still sliding a millimetre a
+  /// second does not stand, however slowly it goes.
+  double robust_hold_time = 0.5;
+  double robust_creep = 0.005;
+  double area_scale = 2.0e-3;    ///< m², area that gives an area term of 1
   double energy_scale = 1.0e-3;  ///< J, kinetic energy that gives an energy term of 1
   double distance_scale = 0.03;  ///< m, CoM distance that gives a distance term of 1
   double angle_scale = 0.35;     ///< rad, tilt that gives a normal term of 1

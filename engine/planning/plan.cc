@@ -2,6 +2,9 @@
 
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <tuple>
+#include <utility>
 
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
@@ -34,6 +37,23 @@ long long Integer(const json& object, const char* key, const std::string& where)
   const json& value = Member(object, key, where);
   if (!value.is_number_integer()) throw InputError(where + ": '" + key + "' must be an integer");
   return value.get<long long>();
+}
+
+// An optional {"trials": N, `counted`: k} member of a placement, 0 of 0 when
+// absent (plans written before it have none); k must be in 0..N and N at
+// least `min_trials`.
+std::pair<int, int> TrialCount(const json& placement, const char* key, const char* counted,
+                               int min_trials, const std::string& where) {
+  if (!placement.contains(key)) return {0, 0};
+  const std::string w = where + "." + key;
+  const json& object = Member(placement, key, where);
+  const long long trials = Integer(object, "trials", w);
+  const long long count = Integer(object, counted, w);
+  if (trials < min_trials || trials > 1000000 || count < 0 || count > trials) {
+    throw InputError(w + ": '" + counted + "' must be in 0..trials" +
+                     (min_trials > 0 ? " and trials at least " + std::to_string(min_trials) : ""));
+  }
+  return {static_cast<int>(trials), static_cast<int>(count)};
 }
 
 std::string Text(const json& object, const char* key, const std::string& where) {
@@ -210,6 +230,9 @@ json PlanToJson(const Plan& plan) {
                    {"robustness", {{"trials", p.robust_trials}, {"survived", p.robust_passed}}},
                    {"candidates", candidates},
                    {"simulation_steps", p.simulation_steps}};
+    if (p.last_fit_trials > 0) {
+      placement["last_stone_fit"] = {{"trials", p.last_fit_trials}, {"fitted", p.last_fit_passed}};
+    }
     if (plan.record_timing) placement["time_s"] = p.time_s;
     placements.push_back(placement);
   }
@@ -300,15 +323,9 @@ Plan PlanFromJson(const json& j, const std::string& source) {
     p.support = SupportFromJson(Member(pj, "support_polygon", where), where + ".support_polygon");
     p.center_of_mass = VecFrom(Member(pj, "center_of_mass", where), where + ".center_of_mass");
     p.contact_count = static_cast<int>(Integer(pj, "contact_count", where));
-    if (pj.contains("robustness")) {  // optional: plans before it have none
-      const json& rj = Member(pj, "robustness", where);
-      const std::string rw = where + ".robustness";
-      p.robust_trials = static_cast<int>(Integer(rj, "trials", rw));
-      p.robust_passed = static_cast<int>(Integer(rj, "survived", rw));
-      if (p.robust_trials < 0 || p.robust_passed < 0 || p.robust_passed > p.robust_trials) {
-        throw InputError(rw + ": 'survived' must be in 0..trials");
-      }
-    }
+    std::tie(p.robust_trials, p.robust_passed) = TrialCount(pj, "robustness", "survived", 0, where);
+    std::tie(p.last_fit_trials, p.last_fit_passed) =
+        TrialCount(pj, "last_stone_fit", "fitted", 1, where);
     const json& cj = Member(pj, "candidates", where);
     const std::string cw = where + ".candidates";
     p.candidates.tried = static_cast<int>(Integer(cj, "tried", cw));

@@ -83,6 +83,12 @@ struct Placement {
   /// estimated.
   int robust_trials = 0;
   int robust_passed = 0;
+  /// The penultimate placement of a tower only (last_fit_trials): of
+  /// `last_fit_trials` placements of it with the robot's error, on how many
+  /// stacks it left the last stone still found a sturdy pose. 0 trials: not
+  /// checked.
+  int last_fit_trials = 0;
+  int last_fit_passed = 0;
   CandidateSummary candidates;
   double time_s = 0.0;  ///< wall time of the step's search (not written when timing is off)
   long long simulation_steps = 0;  ///< physics steps the search took, all candidates

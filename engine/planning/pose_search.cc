@@ -702,16 +702,8 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
     result.simulation_steps += steps;
     ++result.summary.valid;
     if (trials > 0) {
-      std::vector<char> survived(static_cast<size_t>(trials), 0);
-      run(trials, [&](int t) {
-        CandidateRandom random = CandidateRandom::FromKeys(
-            {seed, static_cast<uint64_t>(step), static_cast<uint64_t>(c.stone_index),
-             static_cast<uint64_t>(c.restart), static_cast<uint64_t>(t), 0x70B057ULL});
-        survived[static_cast<size_t>(t)] =
-            PlaceWithError(context, stack, c.stone_index, c.mesh_pose, c.support, random).survived;
-      });
       c.robust_trials = trials;
-      c.robust_passed = static_cast<int>(std::count(survived.begin(), survived.end(), 1));
+      c.robust_passed = CountSurvivals(context, stack, c, step, seed, threads);
     }
     // Cost plus w_robust for each failed trial's share: a sturdier pose may
     // cost a little more, but a flat top for the next stone still counts.
@@ -753,6 +745,24 @@ bool StaysPut(World& world, const std::vector<Eigen::Isometry3d>& start, int ste
   return true;
 }
 
+// Each stack stone's contact points on the one below (the ground for the
+// first), gathered over steps.
+using SupportRegions = std::vector<std::vector<Eigen::Vector3d>>;
+void GatherSupportRegions(const World& world, double band, SupportRegions& regions) {
+  for (size_t i = 0; i < regions.size(); ++i) {
+    const BodyId below = i == 0 ? physics::kGround : static_cast<BodyId>(i - 1);
+    const auto region = world.ContactRegion(static_cast<BodyId>(i), below, band);
+    regions[i].insert(regions[i].end(), region.begin(), region.end());
+  }
+}
+// A stone keeps its support polygon where it touches nothing below.
+void ApplySupportRegions(const SupportRegions& regions, double merge, StackState& stack) {
+  for (size_t i = 0; i < regions.size(); ++i) {
+    const geometry::SupportPolygon measured = geometry::ComputeSupportPolygon(regions[i], merge);
+    if (measured.area > 0.0) stack.stones[i].support = measured;
+  }
+}
+
 std::vector<Eigen::Isometry3d> BodyPoses(const World& world) {
   std::vector<Eigen::Isometry3d> poses;
   for (BodyId id = 0; id < world.body_count(); ++id) poses.push_back(world.Pose(id));
@@ -787,20 +797,12 @@ bool VerifyPlacement(const PlanningContext& context, const StackState& stack,
     World still(context.world_options());
     AddStack(still, context, result);
     const std::vector<Eigen::Isometry3d> start = BodyPoses(still);
-    std::vector<std::vector<Eigen::Vector3d>> regions(result.stones.size());
+    SupportRegions regions(result.stones.size());
     for (int s = 0; s < p.cost_steps && stands; ++s) {
       stands = StaysPut(still, start, 1, p.verdict_max_displacement, p.verdict_max_rotation);
-      for (size_t i = 0; i < result.stones.size(); ++i) {
-        const BodyId below = i == 0 ? physics::kGround : static_cast<BodyId>(i - 1);
-        const auto region = still.ContactRegion(static_cast<BodyId>(i), below, p.contact_band);
-        regions[i].insert(regions[i].end(), region.begin(), region.end());
-      }
+      GatherSupportRegions(still, p.contact_band, regions);
     }
-    for (size_t i = 0; i < result.stones.size(); ++i) {
-      const geometry::SupportPolygon measured =
-          geometry::ComputeSupportPolygon(regions[i], p.contact_merge_distance);
-      if (measured.area > 0.0) result.stones[i].support = measured;
-    }
+    ApplySupportRegions(regions, p.contact_merge_distance, result);
     const int remaining =
         static_cast<int>(std::ceil(p.verify_duration / p.time_step)) - p.cost_steps;
     if (stands && remaining > 0) {
@@ -814,12 +816,43 @@ bool VerifyPlacement(const PlanningContext& context, const StackState& stack,
   return stands;
 }
 
+StackState RemeasureSupports(const PlanningContext& context, const StackState& stack) {
+  const PlannerParameters& p = context.parameters();
+  StackState result = stack;
+  World world(context.world_options());
+  AddStack(world, context, stack);
+  SupportRegions regions(stack.stones.size());
+  for (int s = 0; s < p.cost_steps; ++s) {
+    world.Step(1);
+    GatherSupportRegions(world, p.contact_band, regions);
+  }
+  ApplySupportRegions(regions, p.contact_merge_distance, result);
+  return result;
+}
+
+int CountSurvivals(const PlanningContext& context, const StackState& stack,
+                   const CandidateOutcome& candidate, int step, unsigned long long seed,
+                   int threads) {
+  const int trials = context.parameters().robust_trials;
+  std::vector<char> survived(static_cast<size_t>(std::max(trials, 0)), 0);
+  RunParallel(trials, threads, [&](int t) {
+    CandidateRandom random = CandidateRandom::FromKeys(
+        {seed, static_cast<uint64_t>(step), static_cast<uint64_t>(candidate.stone_index),
+         static_cast<uint64_t>(candidate.restart), static_cast<uint64_t>(t), 0x70B057ULL});
+    survived[static_cast<size_t>(t)] =
+        PlaceWithError(context, stack, candidate.stone_index, candidate.mesh_pose,
+                       candidate.support, random)
+            .survived;
+  });
+  return static_cast<int>(std::count(survived.begin(), survived.end(), 1));
+}
+
 PlacementTrial PlaceWithError(const PlanningContext& context, const StackState& stack,
                               int stone_index, const Eigen::Isometry3d& target_mesh_pose,
                               const geometry::SupportPolygon& support, CandidateRandom& random) {
   const PlannerParameters& p = context.parameters();
   constexpr double kStartAbove = 0.006, kDescentStep = 0.0004, kReleaseAbove = 0.002;
-  constexpr double kImpactForce = 4.0, kHoldTime = 0.5;
+  constexpr double kImpactForce = 4.0;
   constexpr double kDisplacement = 0.005, kRotation = 3.0 * M_PI / 180.0;
   constexpr double kStackDisplacement = 0.003;
   const stones::Stone& stone = context.stone(stone_index);
@@ -849,7 +882,10 @@ PlacementTrial PlaceWithError(const PlanningContext& context, const StackState& 
   trial.after = stack;
   trial.after.stones.push_back(StackStone{stone_index, target_mesh_pose, support});
   for (size_t k = 0; k < trial.after.stones.size(); ++k) {
-    trial.after.stones[k].mesh_pose = world.MeshPose(static_cast<BodyId>(k));
+    const Eigen::Isometry3d now = world.MeshPose(static_cast<BodyId>(k));
+    StackStone& moved = trial.after.stones[k];
+    moved.support = moved.support.Moved(now * moved.mesh_pose.inverse());
+    moved.mesh_pose = now;
   }
   // Judged against the target, not where the robot let it go: a seat that
   // centres the stone again despite the error is worth more than one where
@@ -873,9 +909,9 @@ PlacementTrial PlaceWithError(const PlanningContext& context, const StackState& 
             p.verdict_max_rotation;
   }
   if (trial.survived) {
-    trial.survived =
-        StaysPut(world, BodyPoses(world), static_cast<int>(std::ceil(kHoldTime / p.time_step)),
-                 p.verdict_max_displacement, p.verdict_max_rotation);
+    trial.survived = StaysPut(world, BodyPoses(world),
+                              static_cast<int>(std::ceil(p.robust_hold_time / p.time_step - 1e-9)),
+                              p.robust_creep, p.verdict_max_rotation);
   }
   return trial;
 }

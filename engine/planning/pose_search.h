@@ -196,16 +196,30 @@ struct PlacementTrial {
 /// (robust_position_sigma, robust_rotation_sigma about the CoM, drawn from
 /// `random`), lowered from 6 mm above at 0.4 mm per step until the contact
 /// force exceeds 4 N or it is 2 mm above that pose (the twin's placement
-/// defaults), let go, settled for settle_steps, then held 0.5 s. Survived:
+/// defaults), let go, settled for settle_steps, then held robust_hold_time. Survived:
 /// the stone ends within 5 mm and 3° of the target despite the error (a seat
 /// that centres it again counts; 2 mm of error alone leaves a flat stone
 /// more than 5 mm off in about 4 % of trials), no stack stone moved 3 mm or
-/// turned by verdict_max_rotation, and nothing moves past the verdict's
-/// limits during the hold.
-/// `support` is recorded with the stone in `after`.
+/// turned by verdict_max_rotation, and nothing moves robust_creep or turns
+/// verdict_max_rotation during the hold.
+/// In `after` each stone's support polygon moved with it (`support` is the
+/// new stone's at the target).
 PlacementTrial PlaceWithError(const PlanningContext& context, const StackState& stack,
                               int stone_index, const Eigen::Isometry3d& target_mesh_pose,
                               const geometry::SupportPolygon& support, CandidateRandom& random);
+/// `stack` with each stone's support polygon measured again in the model
+/// from its contacts with the one below at these poses (the stack mobile for
+/// cost_steps; the poses are not changed). A stone that touches nothing
+/// below keeps its polygon. A polygon carried rigidly with a stone that came
+/// to rest elsewhere on the one below no longer outlines where it bears.
+StackState RemeasureSupports(const PlanningContext& context, const StackState& stack);
+/// How many of robust_trials placements of `candidate` on `stack` with the
+/// robot's error survive (PlaceWithError), its trials drawn from (seed,
+/// step, stone, restart, trial) as SearchNextPlacement draws them; the same
+/// for any thread count.
+int CountSurvivals(const PlanningContext& context, const StackState& stack,
+                   const CandidateOutcome& candidate, int step, unsigned long long seed,
+                   int threads);
 /// Settles the stack with `next` added at `next_mesh_pose` (all mobile,
 /// settle_steps), returning every stone's settled pose (velocities dropped, as
 /// a measurement would). `next` < 0 settles the stack alone.

@@ -50,12 +50,56 @@ int TowerRollouts(const PlanningContext& context, const StackState& base,
       PlacementTrial trial = PlaceWithError(context, stack, stones[k], motion * placements[k].pose,
                                             placements[k].support, random);
       ok = trial.survived;
-      stack = std::move(trial.after);
+      stack = RemeasureSupports(context, trial.after);
     }
     survived[static_cast<size_t>(r)] = ok;
   };
   RunParallel(rollouts, threads, rollout);
   return static_cast<int>(std::count(survived.begin(), survived.end(), 1));
+}
+
+int LastStoneFits(const PlanningContext& context, const StackState& before,
+                  const CandidateOutcome& penultimate, const CandidateOutcome& last,
+                  const Eigen::Isometry3d& penultimate_under_last, int step,
+                  unsigned long long seed, int threads, const std::atomic<bool>* cancel,
+                  int to_beat) {
+  const PlannerParameters& p = context.parameters();
+  const int sturdy = std::min(p.robust_retry_below, p.robust_trials);
+  int fits = 0;
+  for (int t = 0; t < p.last_fit_trials; ++t) {
+    if (cancel != nullptr && cancel->load()) break;
+    if (fits + (p.last_fit_trials - t) <= to_beat) break;  // cannot beat it any more
+    CandidateRandom random = CandidateRandom::FromKeys(
+        {seed, 0x1A57F17ULL, static_cast<uint64_t>(step),
+         static_cast<uint64_t>(penultimate.stone_index), static_cast<uint64_t>(penultimate.restart),
+         static_cast<uint64_t>(t)});
+    PlacementTrial trial = PlaceWithError(context, before, penultimate.stone_index,
+                                          penultimate.mesh_pose, penultimate.support, random);
+    if (!trial.survived) continue;  // the penultimate stone itself did not stay
+    trial.after = RemeasureSupports(context, trial.after);
+    const unsigned long long trial_seed = random.NextBits();
+    // First the planned last pose, carried with the stone below as the twin
+    // follows a plan; only when it fails there, a search of its own.
+    if (last.valid) {
+      const Eigen::Isometry3d motion =
+          trial.after.stones.back().mesh_pose * penultimate_under_last.inverse();
+      CandidateOutcome moved = last;
+      moved.mesh_pose = motion * last.mesh_pose;
+      moved.center_of_mass = motion * last.center_of_mass;
+      moved.support = last.support.Moved(motion);
+      if (VerifyPlacement(context, trial.after, moved, nullptr, nullptr) &&
+          (p.robust_trials == 0 ||
+           CountSurvivals(context, trial.after, moved, step + 1, trial_seed, threads) >= sturdy)) {
+        ++fits;
+        continue;
+      }
+    }
+    const PlacementSearchResult searched =
+        SearchNextPlacement(context, trial.after, {last.stone_index}, step + 1, trial_seed, threads,
+                            /*final_stone=*/true, cancel);
+    if (searched.found && searched.best.robust_passed >= sturdy) ++fits;
+  }
+  return fits;
 }
 
 Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest& request,
@@ -110,6 +154,7 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
     int round = 0;  // fresh random draws tried on this stack
     // The most robust fragile choice of its rounds so far (robust_retry_below).
     PlacementSearchResult fragile;
+    int last_fit_rounds = 0;  // searched again for the last stone's sake (last_fit_trials)
   };
   const PlannerParameters& parameters = context.parameters();
   const std::vector<int>& all = available_stones;
@@ -133,6 +178,9 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
     std::vector<Level> levels;
     int searches = 0;
     bool complete = false;
+    // last_fit_trials: the complete tower whose last stone fitted most often.
+    std::vector<Level> best_ending;
+    int best_ending_fits = -1;
     levels.push_back(Level{});
     levels.back().before = base;
     while (true) {
@@ -188,7 +236,11 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
         cancelled = true;
         break;
       }
-      if (!result.found) {
+      // A search after a complete tower (the penultimate step again, for the
+      // last stone's sake) found nothing: the best complete tower stands.
+      bool finish = !result.found && !best_ending.empty();
+      if (finish) levels = best_ending;
+      if (!result.found && !finish) {
         if (best_survived < 0 && (levels.size() - 1 > deepest.size() ||
                                   (levels.size() - 1 == deepest.size() && failed_step < 0))) {
           deepest.assign(levels.begin(), levels.end() - 1);
@@ -210,13 +262,43 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
         levels.back().fragile = PlacementSearchResult{};  // its stone is given up
         continue;
       }
-      Placement placement = PlacementFromSearch(result, level.before, pool, step);
-      level.stone = result.best.stone_index;
-      level.result = result;
-      placement.settled_pose = result.settled.stones.back().mesh_pose;
-      level.placement = placement;
-      if (observer) observer(placement, result);
-      if (level_index + 1 == request.count) {
+      if (!finish) {
+        Placement placement = PlacementFromSearch(result, level.before, pool, step);
+        level.stone = result.best.stone_index;
+        level.result = result;
+        placement.settled_pose = result.settled.stones.back().mesh_pose;
+        level.placement = placement;
+        if (observer) observer(placement, result);
+      }
+      if (!finish && level_index + 1 == request.count && level_index >= 1 &&
+          parameters.last_fit_trials > 0) {
+        Level& penultimate = levels[static_cast<size_t>(level_index - 1)];
+        const int fits =
+            LastStoneFits(context, penultimate.before, penultimate.result.best, level.result.best,
+                          level.before.stones.back().mesh_pose, step - 1, attempt_seed,
+                          request.threads, request.cancel, best_ending_fits);
+        penultimate.placement.last_fit_trials = parameters.last_fit_trials;
+        penultimate.placement.last_fit_passed = fits;
+        if (fits > best_ending_fits) {
+          best_ending = levels;
+          best_ending_fits = fits;
+        }
+        if (fits < parameters.last_fit_trials &&
+            penultimate.last_fit_rounds < parameters.last_fit_rounds &&
+            !(request.cancel != nullptr && request.cancel->load())) {
+          // Search the penultimate step again with fresh draws; these
+          // rounds look for a sturdier ending, not for any tower, so they
+          // do not use up the backtracking bound.
+          ++penultimate.last_fit_rounds;
+          ++penultimate.round;
+          penultimate.fragile = PlacementSearchResult{};
+          searches -= 2;
+          levels.pop_back();
+          continue;
+        }
+        levels = best_ending;
+      }
+      if (finish || level_index + 1 == request.count) {
         if (compare) {
           std::vector<Placement> placements;
           std::vector<int> stones;

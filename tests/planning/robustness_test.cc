@@ -2,6 +2,9 @@
 // their use in choosing candidates and towers, and stackability.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <string>
+
 #include "engine/core/error.h"
 #include "engine/geometry/support_polygon.h"
 #include "engine/planning/pose_search.h"
@@ -150,21 +153,126 @@ TEST(TowerRollouts, ABoxTowerSurvivesEveryRolloutTheSameOnAnyThreadCount) {
   }
 }
 
-TEST(RobustChoice, ParametersAreValidatedByName) {
+TEST(RemeasureSupports, APolygonCarriedAwayFromWhereTheStoneBearsIsMeasuredAgain) {
+  BoxOnBox f;
+  StackState stack = f.stack;
+  // The top box rests centred on the base, but its polygon says 3 cm aside
+  // (as one carried rigidly from a plan when the stone came to rest elsewhere).
+  const geometry::SupportPolygon centred = geometry::ComputeSupportPolygon(
+      {{-0.04, -0.04, 0.05}, {0.04, -0.04, 0.05}, {0.04, 0.04, 0.05}, {-0.04, 0.04, 0.05}}, 0.002);
+  stack.stones.push_back(
+      StackStone{1, f.TopAt(0.0), centred.Moved(Eigen::Isometry3d(At(0.03, 0, 0)))});
+  const StackState measured = RemeasureSupports(f.context, stack);
+  ASSERT_EQ(measured.stones.size(), 2u);
+  EXPECT_NEAR(measured.stones[1].support.centroid.x(), 0.0, 0.003);
+  EXPECT_NEAR(measured.stones[1].support.area, 0.08 * 0.08, 0.0015);
+  EXPECT_TRUE(measured.stones[1].mesh_pose.isApprox(stack.stones[1].mesh_pose));
+  // The base on the ground gets its footprint.
+  EXPECT_NEAR(measured.stones[0].support.area, 0.12 * 0.12, 0.003);
+  // A stone 2 cm above the base touches nothing below: it keeps its polygon.
+  stack.stones[1].mesh_pose = f.TopAt(0.0) * Eigen::Isometry3d(At(0, 0, 0.02));
+  const StackState hovering = RemeasureSupports(f.context, stack);
+  EXPECT_NEAR(hovering.stones[1].support.centroid.x(), 0.03, 1e-9);
+}
+
+TEST(LastStoneFits, ACentredPenultimateLeavesRoomEveryTimeAndOneOnTheEdgeDoesNot) {
+  BoxOnBox f;
+  const stones::Stone last = testing::MakeBoxStone("last", {0.07, 0.07, 0.03});
+  PlannerParameters p = PlannerParameters::Default();
+  p.last_fit_trials = 4;
+  const PlanningContext context({&f.base, &f.top, &last}, p);
+  CandidateOutcome centred;
+  centred.stone_index = 1;
+  centred.valid = true;
+  centred.mesh_pose = f.TopAt(0.0);
+  centred.support = geometry::ComputeSupportPolygon(
+      {{-0.04, -0.04, 0.05}, {0.04, -0.04, 0.05}, {0.04, 0.04, 0.05}, {-0.04, 0.04, 0.05}}, 0.002);
+  // No planned last pose: the last stone is searched on every stack.
+  CandidateOutcome search_only;
+  search_only.stone_index = 2;
+  const Eigen::Isometry3d& under = centred.mesh_pose;
+  const int fits = LastStoneFits(context, f.stack, centred, search_only, under, 1, 7, 1);
+  EXPECT_EQ(fits, 4);
+  EXPECT_EQ(LastStoneFits(context, f.stack, centred, search_only, under, 1, 7, 2), fits);
+  // A planned last pose centred on it: carried along, it stands every time.
+  CandidateOutcome planned = search_only;
+  planned.valid = true;
+  planned.mesh_pose = At(0, 0, 0.05 + 0.04 + 0.015 + 5 * context.parameters().collision_margin);
+  planned.center_of_mass = planned.mesh_pose.translation();
+  planned.support = geometry::ComputeSupportPolygon(
+      {{-0.035, -0.035, 0.09}, {0.035, -0.035, 0.09}, {0.035, 0.035, 0.09}, {-0.035, 0.035, 0.09}},
+      0.002);
+  EXPECT_EQ(LastStoneFits(context, f.stack, centred, planned, under, 1, 7, 1), 4);
+  // With its CoM 1 mm inside the base's edge the penultimate box tips off in
+  // some of its placements, and the last stone cannot fit where it fell.
+  CandidateOutcome edge = centred;
+  edge.mesh_pose = f.TopAt(0.059);
+  EXPECT_LT(LastStoneFits(context, f.stack, edge, search_only, edge.mesh_pose, 1, 7, 1), 4);
+  std::atomic<bool> cancel{true};
+  EXPECT_EQ(LastStoneFits(context, f.stack, centred, search_only, under, 1, 7, 1, &cancel), 0);
+  // Told to beat 4 of 4, it gives up at once.
+  EXPECT_EQ(LastStoneFits(context, f.stack, centred, planned, under, 1, 7, 1, nullptr, 4), 0);
+}
+
+TEST(LastStoneFits, APlanRecordsItOnThePenultimatePlacementAndReadsItBack) {
+  const stones::Stone a = testing::MakeBoxStone("a", {0.14, 0.12, 0.05});
+  const stones::Stone b = testing::MakeBoxStone("b", {0.11, 0.10, 0.05});
+  const stones::Stone c = testing::MakeBoxStone("c", {0.09, 0.08, 0.04});
+  TowerRequest request;
+  request.count = 3;
+  request.seed = 5;
+  request.threads = 2;
+  request.parameters.last_fit_trials = 3;
+  const Plan plan = PlanTower({&a, &b, &c}, request);
+  ASSERT_EQ(plan.outcome, "complete");
+  ASSERT_EQ(plan.placements.size(), 3u);
+  EXPECT_EQ(plan.placements[0].last_fit_trials, 0);
+  EXPECT_EQ(plan.placements[1].last_fit_trials, 3);
+  EXPECT_EQ(plan.placements[1].last_fit_passed, 3);  // boxes on boxes: room every time
+  EXPECT_EQ(plan.placements[2].last_fit_trials, 0);
+  const Plan read = PlanFromJson(PlanToJson(plan), "plan");
+  EXPECT_EQ(read.placements[1].last_fit_trials, 3);
+  EXPECT_EQ(read.placements[1].last_fit_passed, 3);
+  EXPECT_FALSE(PlanToJson(plan)["placements"][0].contains("last_stone_fit"));
+
+  nlohmann::json broken = PlanToJson(plan);
+  broken["placements"][1]["last_stone_fit"]["fitted"] = 4;
+  try {
+    PlanFromJson(broken, "plan");
+    FAIL() << "more fits than trials was accepted";
+  } catch (const InputError& error) {
+    EXPECT_STREQ(error.what(),
+                 "plan: placements[1].last_stone_fit: 'fitted' must be in 0..trials and trials "
+                 "at least 1");
+  }
+}
+
+// The message Validate() throws for `key`=`value`, or "" when it passes.
+std::string ValidationError(const std::string& key, const std::string& value) {
   PlannerParameters p;
-  p.robust_candidates = 0;
+  p.Set(key, value);
   try {
     p.Validate();
-    FAIL();
   } catch (const InputError& error) {
-    EXPECT_STREQ(error.what(), "parameter 'robust_candidates': must be >= 1");
+    return error.what();
   }
-  p = PlannerParameters{};
-  p.Set("robust_trials", "-1");
-  EXPECT_THROW(p.Validate(), InputError);
+  return "";
+}
+
+TEST(RobustChoice, ParametersAreValidatedByName) {
+  EXPECT_EQ(ValidationError("robust_candidates", "0"),
+            "parameter 'robust_candidates': must be >= 1");
+  EXPECT_EQ(ValidationError("robust_trials", "-1"), "parameter 'robust_trials': must be >= 0");
+  EXPECT_EQ(ValidationError("robust_creep", "0"), "parameter 'robust_creep': must be > 0");
+  EXPECT_EQ(ValidationError("robust_hold_time", "-1"),
+            "parameter 'robust_hold_time': must be >= 0");
+  EXPECT_EQ(ValidationError("last_fit_trials", "-1"), "parameter 'last_fit_trials': must be >= 0");
+  EXPECT_EQ(ValidationError("last_fit_rounds", "-2"), "parameter 'last_fit_rounds': must be >= 0");
+  EXPECT_EQ(ValidationError("last_fit_trials", "4"), "");
   EXPECT_EQ(PlannerParameters::Paper().robust_trials, 0);
   EXPECT_EQ(PlannerParameters::Paper().min_candidates, 0);
   EXPECT_EQ(PlannerParameters::Paper().tower_candidates, 1);
+  EXPECT_EQ(PlannerParameters::Paper().last_fit_trials, 0);
 }
 
 TEST(Stackability, ABoxScoresItsSmallerFaceAndAnEllipsoidFarLess) {

@@ -711,6 +711,10 @@ void StudioUi::DrawViewport() {
       ImGui::Text("stayed in %d of %d placements with the robot's error", p.robust_passed,
                   p.robust_trials);
     }
+    if (p.last_fit_trials > 0) {
+      ImGui::Text("the last stone still fitted on %d of %d more such placements", p.last_fit_passed,
+                  p.last_fit_trials);
+    }
     const Eigen::Vector3d t = state_.DisplayPose(hovered_).translation() * 1000.0;
     ImGui::Text("at (%.0f, %.0f, %.0f) mm", t.x(), t.y(), t.z());
     ImGui::EndTooltip();
@@ -1305,11 +1309,15 @@ void StudioUi::DrawStack() {
             w.w_distance * p.cost.distance_term, w.w_normal * p.cost.normal_term,
             p.cost.support_area * 1e4, p.cost.kinetic_energy, p.cost.com_distance * 1000,
             p.cost.normal_tilt * 180 / kPi, p.contact_count, p.candidates.valid, p.candidates.tried,
-            p.robust_trials > 0
-                ? ("stayed in " + std::to_string(p.robust_passed) + " of " +
-                   std::to_string(p.robust_trials) + " placements with the robot's error")
-                      .c_str()
-                : "robustness not estimated");
+            (p.robust_trials > 0
+                 ? "stayed in " + std::to_string(p.robust_passed) + " of " +
+                       std::to_string(p.robust_trials) + " placements with the robot's error" +
+                       (p.last_fit_trials > 0 ? "; the last stone still fitted on " +
+                                                    std::to_string(p.last_fit_passed) + " of " +
+                                                    std::to_string(p.last_fit_trials) + " more"
+                                              : std::string())
+                 : std::string("robustness not estimated"))
+                .c_str());
       }
       ImGui::TableNextColumn();
       ImGui::TextColored(StatusColor(p.status), "%s", planning::ToString(p.status));
