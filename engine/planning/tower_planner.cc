@@ -279,7 +279,8 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
                           request.threads, request.cancel, best_ending_fits);
         penultimate.placement.last_fit_trials = parameters.last_fit_trials;
         penultimate.placement.last_fit_passed = fits;
-        if (fits > best_ending_fits) {
+        const bool best_so_far = fits > best_ending_fits;
+        if (best_so_far) {
           best_ending = levels;
           best_ending_fits = fits;
         }
@@ -296,7 +297,7 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
           levels.pop_back();
           continue;
         }
-        levels = best_ending;
+        if (!best_so_far) levels = best_ending;
       }
       if (finish || level_index + 1 == request.count) {
         if (compare) {

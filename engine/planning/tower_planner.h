@@ -64,9 +64,9 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
 
 /// Open-loop rollouts of `placements` (on `base`, stones[k] the pool index of
 /// placement k) in the model with the robot's error (PlaceWithError): each
-/// target re-anchored on where the stone below came to rest, as the twin
-/// follows a plan. Returns how many of `rollouts` placed every stone.
-/// Deterministic in `seed` for any thread count.
+/// target re-anchored on where the stone below came to rest (its support
+/// polygon measured again there), as the twin follows a plan. Returns how many of `rollouts` placed
+/// every stone. Deterministic in `seed` for any thread count.
 int TowerRollouts(const PlanningContext& context, const StackState& base,
                   const std::vector<Placement>& placements, const std::vector<int>& stones,
                   int rollouts, unsigned long long seed, int threads);

@@ -19,15 +19,7 @@ struct BoxStack {
   stones::Stone top = testing::MakeBoxStone("top", {0.08, 0.08, 0.04});
   stones::Stone ball = testing::MakeEllipsoidStone("ball", {0.04, 0.04, 0.04});
   PlanningContext context{{&base, &top, &ball}, PlannerParameters::Default()};
-  StackState stack;
-  BoxStack() {
-    StackStone s;
-    s.pool_index = 0;
-    s.mesh_pose = At(0, 0, 0.025 + context.parameters().collision_margin);
-    s.support = geometry::ComputeSupportPolygon(
-        {{-0.06, -0.06, 0}, {0.06, -0.06, 0}, {0.06, 0.06, 0}, {-0.06, 0.06, 0}}, 0.002);
-    stack.stones.push_back(s);
-  }
+  StackState stack = testing::GroundBoxStack(context.parameters().collision_margin);
 };
 
 TEST(PoseSearch, BoxOnBoxSupportIsTheContactFaceAlongZAtRest) {

@@ -18,19 +18,22 @@ namespace {
 
 using testing::At;
 
+// The message reading `plan` throws, or "" when it is read.
+std::string PlanReadError(const nlohmann::json& plan) {
+  try {
+    PlanFromJson(plan, "plan");
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return "";
+}
+
 // A 12 x 12 x 5 cm box on the ground and an 8 x 8 x 4 cm box to put on it.
 struct BoxOnBox {
   stones::Stone base = testing::MakeBoxStone("base", {0.12, 0.12, 0.05});
   stones::Stone top = testing::MakeBoxStone("top", {0.08, 0.08, 0.04});
   PlanningContext context{{&base, &top}, PlannerParameters::Default()};
-  StackState stack;
-  BoxOnBox() {
-    const double margin = context.parameters().collision_margin;
-    stack.stones.push_back(StackStone{
-        0, At(0, 0, 0.025 + margin),
-        geometry::ComputeSupportPolygon(
-            {{-0.06, -0.06, 0}, {0.06, -0.06, 0}, {0.06, 0.06, 0}, {-0.06, 0.06, 0}}, 0.002)});
-  }
+  StackState stack = testing::GroundBoxStack(context.parameters().collision_margin);
   // The top box resting on the base with its centre at (x, 0).
   Eigen::Isometry3d TopAt(double x) const {
     return At(x, 0, 0.05 + 0.02 + 3 * context.parameters().collision_margin);
@@ -145,12 +148,8 @@ TEST(TowerRollouts, ABoxTowerSurvivesEveryRolloutTheSameOnAnyThreadCount) {
 
   nlohmann::json broken = PlanToJson(compared);
   broken["placements"][0]["robustness"]["survived"] = 99;
-  try {
-    PlanFromJson(broken, "plan");
-    FAIL() << "a survival count above the trials was accepted";
-  } catch (const InputError& error) {
-    EXPECT_STREQ(error.what(), "plan: placements[0].robustness: 'survived' must be in 0..trials");
-  }
+  EXPECT_EQ(PlanReadError(broken),
+            "plan: placements[0].robustness: 'survived' must be in 0..trials");
 }
 
 TEST(RemeasureSupports, APolygonCarriedAwayFromWhereTheStoneBearsIsMeasuredAgain) {
@@ -237,14 +236,9 @@ TEST(LastStoneFits, APlanRecordsItOnThePenultimatePlacementAndReadsItBack) {
 
   nlohmann::json broken = PlanToJson(plan);
   broken["placements"][1]["last_stone_fit"]["fitted"] = 4;
-  try {
-    PlanFromJson(broken, "plan");
-    FAIL() << "more fits than trials was accepted";
-  } catch (const InputError& error) {
-    EXPECT_STREQ(error.what(),
-                 "plan: placements[1].last_stone_fit: 'fitted' must be in 0..trials and trials "
-                 "at least 1");
-  }
+  EXPECT_EQ(PlanReadError(broken),
+            "plan: placements[1].last_stone_fit: 'fitted' must be in 0..trials and trials at "
+            "least 1");
 }
 
 // The message Validate() throws for `key`=`value`, or "" when it passes.

@@ -4,7 +4,9 @@
 #include <string>
 
 #include "engine/geometry/mass_properties.h"
+#include "engine/geometry/support_polygon.h"
 #include "engine/geometry/triangle_mesh.h"
+#include "engine/planning/pose_search.h"
 #include "engine/stones/stone.h"
 
 namespace cairn::testing {
@@ -32,6 +34,18 @@ inline Eigen::Isometry3d At(double x, double y, double z) {
 /// A box of `size` (m), centred on its mesh frame.
 inline stones::Stone MakeBoxStone(const std::string& id, const Eigen::Vector3d& size) {
   return MakeAnalyticStone(id, geometry::MakeBox(size));
+}
+
+/// A stack of one 12 x 12 x 5 cm box (pool index 0, MakeBoxStone of that
+/// size) resting on the ground at the origin, its support polygon its bottom
+/// face.
+inline planning::StackState GroundBoxStack(double collision_margin) {
+  planning::StackState stack;
+  stack.stones.push_back(planning::StackStone{
+      0, At(0, 0, 0.025 + collision_margin),
+      geometry::ComputeSupportPolygon(
+          {{-0.06, -0.06, 0}, {0.06, -0.06, 0}, {0.06, 0.06, 0}, {-0.06, 0.06, 0}}, 0.002)});
+  return stack;
 }
 
 /// An ellipsoid of `radii` (m), centred on its mesh frame.
