@@ -271,6 +271,25 @@ TowerRenderer::~TowerRenderer() = default;
 void TowerRenderer::Render(const execution::RunRecord& run,
                            const std::vector<const stones::Stone*>& stones,
                            const std::string& path) {
+  CellPicture picture;
+  picture.stones = stones;
+  picture.poses = run.final_true_poses;
+  picture.poses.resize(stones.size(), Eigen::Isometry3d::Identity());
+  picture.framed = run.stack;
+  for (const auto& step : run.steps) {
+    if (!step.planned || step.success) continue;
+    for (size_t i = 0; i < stones.size(); ++i) {
+      if (stones[i]->id == step.stone_id) {
+        picture.ghosts.push_back({static_cast<int>(i), step.target});
+      }
+    }
+  }
+  picture.label = "run " + std::to_string(run.run + 1) + ": " + std::to_string(run.stacked) +
+                  " of " + std::to_string(run.requested) + " stacked - " + run.outcome;
+  RenderCell(picture, path);
+}
+
+void TowerRenderer::RenderCell(const CellPicture& picture, const std::string& path) {
   Impl& m = *impl_;
   if (!m.backend) {
     render::BackendOptions options;
@@ -285,31 +304,29 @@ void TowerRenderer::Render(const execution::RunRecord& run,
     if (!mesh) mesh = std::make_shared<const geometry::TriangleMesh>(stone.mesh);
     return mesh;
   };
-  for (size_t i = 0; i < stones.size() && i < run.final_true_poses.size(); ++i) {
+  const auto& stones = picture.stones;
+  for (size_t i = 0; i < stones.size() && i < picture.poses.size(); ++i) {
     render::SceneMesh item;
     item.mesh = mesh_of(*stones[i]);
-    item.pose = run.final_true_poses[i];
+    item.pose = picture.poses[i];
     item.color = stones[i]->color;
-    const bool on_stack =
-        std::find(run.stack.begin(), run.stack.end(), static_cast<int>(i)) != run.stack.end();
     item.selected = false;
     scene.meshes.push_back(item);
-    if (on_stack) {
+    const bool framed = std::find(picture.framed.begin(), picture.framed.end(),
+                                  static_cast<int>(i)) != picture.framed.end();
+    if (framed) {
       for (const auto& v : stones[i]->mesh.vertices) framing.push_back(item.pose * v);
     }
   }
-  for (const auto& step : run.steps) {
-    if (!step.planned || step.success) continue;
-    for (size_t i = 0; i < stones.size(); ++i) {
-      if (stones[i]->id != step.stone_id) continue;
-      render::SceneMesh ghost;
-      ghost.mesh = mesh_of(*stones[i]);
-      ghost.pose = step.target;
-      ghost.ghost = true;
-      ghost.color = Eigen::Vector3f(0.9f, 0.25f, 0.2f);
-      scene.meshes.push_back(ghost);
-      for (const auto& v : stones[i]->mesh.vertices) framing.push_back(ghost.pose * v);
-    }
+  for (const CellPicture::Ghost& g : picture.ghosts) {
+    const stones::Stone& stone = *stones.at(static_cast<size_t>(g.stone));
+    render::SceneMesh ghost;
+    ghost.mesh = mesh_of(stone);
+    ghost.pose = g.pose;
+    ghost.ghost = true;
+    ghost.color = g.color;
+    scene.meshes.push_back(ghost);
+    for (const auto& v : stone.mesh.vertices) framing.push_back(ghost.pose * v);
   }
   if (framing.empty()) framing = scene.FramingPoints();
   render::OverlayLabel label;
@@ -317,8 +334,7 @@ void TowerRenderer::Render(const execution::RunRecord& run,
   label.screen_px = Eigen::Vector2f(16.0f, 14.0f);
   label.centered = false;
   label.size_px = 18.0f;
-  label.text = "run " + std::to_string(run.run + 1) + ": " + std::to_string(run.stacked) + " of " +
-               std::to_string(run.requested) + " stacked - " + run.outcome;
+  label.text = picture.label;
   if (label.text.size() > 90) label.text = label.text.substr(0, 87) + "...";
   scene.labels.push_back(label);
 

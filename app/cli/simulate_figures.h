@@ -3,6 +3,7 @@
 // Pictures of `cairn simulate`: the Fig. 7-like cost plot (drawn on the CPU
 // into an image, no OpenGL needed) and the render of each final tower.
 
+#include <Eigen/Geometry>
 #include <memory>
 #include <string>
 #include <vector>
@@ -24,12 +25,30 @@ namespace cairn::cli {
 render::Image DrawCostPlot(const std::vector<execution::RunRecord>& runs, int requested,
                            const std::string& title, int width = 960, int height = 600);
 
+/// A picture of the cell: each stone at a pose, some of them framed, and
+/// ghosts (a stone's mesh at another pose, tinted).
+struct CellPicture {
+  std::vector<const stones::Stone*> stones;
+  std::vector<Eigen::Isometry3d> poses;  ///< one per stone
+  std::vector<int> framed;               ///< indices the camera frames (all when empty)
+  struct Ghost {
+    int stone = 0;
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    Eigen::Vector3f color{0.9f, 0.25f, 0.2f};
+  };
+  std::vector<Ghost> ghosts;  ///< always framed
+  std::string label;          ///< top-left caption
+};
+
 /// Renders final towers with the shared OpenGL renderer, headless. Starts
 /// its backend on first use.
 class TowerRenderer {
  public:
   TowerRenderer();
   ~TowerRenderer();
+  /// Renders `picture` at 960 × 720 from the iso view into `path` (PNG).
+  /// @throws as Render.
+  void RenderCell(const CellPicture& picture, const std::string& path);
   /// The run's stones at their final true poses (table stones included),
   /// the planned target of a failed placement as a ghost, framed on the
   /// stacking site, written to `path` as PNG.

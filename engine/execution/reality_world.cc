@@ -63,6 +63,7 @@ struct RealityWorld::Impl {
   std::vector<Eigen::Vector2d> slots;
   std::unique_ptr<World> world;
   double time_step = 1.0 / 240.0;
+  int held = -1;  // the stone in the gripper
 
   int Steps(double seconds) const {
     return std::max(0, static_cast<int>(std::ceil(seconds / time_step - 1e-9)));
@@ -209,6 +210,28 @@ double RealityWorld::TopHeight() const {
 PlacementExecution RealityWorld::Place(int index, const Eigen::Isometry3d& target_mesh_pose,
                                        const PlacementSettings& settings,
                                        planning::CandidateRandom& random) {
+  impl_->Check(index);
+  const long long steps_before = impl_->world->steps_taken();
+  Grasp(index);
+  PlacementExecution result = Carry(index, target_mesh_pose, settings, random);
+  Descend(index, settings, result);
+  Release(index);
+  Simulate(settings.settle_time);
+  result.settled = TrueMeshPose(index);
+  result.physics_steps = impl_->world->steps_taken() - steps_before;
+  return result;
+}
+
+void RealityWorld::Grasp(int index) {
+  impl_->Check(index);
+  // The gripper holds the stone rigidly (immobile: moved by poses, not forces).
+  impl_->world->SetMobile(index, false);
+  impl_->held = index;
+}
+
+PlacementExecution RealityWorld::Carry(int index, const Eigen::Isometry3d& target_mesh_pose,
+                                       const PlacementSettings& settings,
+                                       planning::CandidateRandom& random) {
   Impl& m = *impl_;
   m.Check(index);
   World& world = *m.world;
@@ -218,14 +241,10 @@ PlacementExecution RealityWorld::Place(int index, const Eigen::Isometry3d& targe
   // is held), not about the mesh file's origin.
   result.commanded = PerturbPose(target_mesh_pose, settings.error, random,
                                  m.stones[static_cast<size_t>(index)]->mass.center_of_mass);
-  const long long steps_before = world.steps_taken();
-
-  // Pick: the gripper holds the stone rigidly (immobile: moved by poses, not forces).
-  const Eigen::Isometry3d pick = world.MeshPose(index);
-  world.SetMobile(index, false);
   // Transfer: lift, move over the target, lower to the approach height. Held
   // above everything else, the stone meets nothing, so only the timing is
   // simulated; the stone is put straight at the start of the descent.
+  const Eigen::Isometry3d pick = world.MeshPose(index);
   double others_top = 0.0;
   for (BodyId id = 0; id < world.body_count(); ++id) {
     if (id == index) continue;
@@ -239,7 +258,15 @@ PlacementExecution RealityWorld::Place(int index, const Eigen::Isometry3d& targe
   const double across = (approach.translation().head<2>() - pick.translation().head<2>()).norm();
   const double lower = std::max(0.0, transfer_z - approach.translation().z());
   result.robot_time = settings.grasp_time + (lift + across + lower) / settings.transfer_speed;
+  world.SetMeshPose(index, approach);
+  return result;
+}
 
+bool RealityWorld::Descend(int index, const PlacementSettings& settings,
+                           PlacementExecution& result, const std::atomic<bool>* stop) {
+  Impl& m = *impl_;
+  m.Check(index);
+  World& world = *m.world;
   // Descent along −z with the physics running: the stack is mobile and may
   // be pushed; the F/T sensor is the contact force on the carried stone.
   // The table is static like the held stone, so Bullet makes no contact
@@ -247,9 +274,13 @@ PlacementExecution RealityWorld::Place(int index, const Eigen::Isometry3d& targe
   const double descent_length = settings.approach_height - settings.release_height;
   const int descent_steps =
       std::max(1, static_cast<int>(std::ceil(descent_length / settings.descent_step)));
-  Eigen::Isometry3d held = approach;
+  bool completed = true;
   for (int s = 1; s <= descent_steps; ++s) {
-    held = result.commanded;
+    if (stop != nullptr && stop->load()) {
+      completed = false;
+      break;
+    }
+    Eigen::Isometry3d held = result.commanded;
     held.translation().z() +=
         settings.approach_height - descent_length * static_cast<double>(s) / descent_steps;
     world.SetMeshPose(index, held);
@@ -265,14 +296,33 @@ PlacementExecution RealityWorld::Place(int index, const Eigen::Isometry3d& targe
   result.released = world.MeshPose(index);
   result.stopped_above_commanded =
       result.released.translation().z() - result.commanded.translation().z();
+  return completed;
+}
 
-  // Release: the gripper opens; the stone falls free from rest.
-  world.SetMobile(index, true);
-  world.SetVelocity(index, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
-  world.Step(m.Steps(settings.settle_time));
-  result.settled = world.MeshPose(index);
-  result.physics_steps = world.steps_taken() - steps_before;
-  return result;
+void RealityWorld::Release(int index) {
+  impl_->Check(index);
+  // The gripper opens; the stone falls free from rest.
+  impl_->world->SetMobile(index, true);
+  impl_->world->SetVelocity(index, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  if (impl_->held == index) impl_->held = -1;
+}
+
+int RealityWorld::held_stone() const {
+  return impl_->held;
+}
+
+long long RealityWorld::steps_taken() const {
+  return impl_->world->steps_taken();
+}
+
+physics::WorldState RealityWorld::SaveState() const {
+  return impl_->world->SaveState();
+}
+
+void RealityWorld::RestoreState(const physics::WorldState& state, int held_stone) {
+  if (held_stone >= 0) impl_->Check(held_stone);
+  impl_->world->RestoreState(state);
+  impl_->held = held_stone;
 }
 
 void RealityWorld::Simulate(double seconds) {

@@ -7,6 +7,7 @@
 // (engine/execution/measurement.h).
 
 #include <Eigen/Geometry>
+#include <atomic>
 #include <memory>
 #include <string>
 #include <vector>
@@ -127,8 +128,34 @@ class RealityWorld {
   /// commanded pose or earlier when the contact force exceeds
   /// `impact_force`, releases (mobile, at rest) and lets the world settle
   /// for `settle_time`. Draws the error from `random`.
+  /// It is exactly Grasp, Carry, Descend, Release and Simulate(settle_time)
+  /// in that order — the phases the sim driver runs one call at a time.
   PlacementExecution Place(int index, const Eigen::Isometry3d& target_mesh_pose,
                            const PlacementSettings& settings, planning::CandidateRandom& random);
+
+  /// The gripper closes on stone `index`: from now on it is immobile, moved by poses.
+  void Grasp(int index);
+  /// Draws the placement error from `random`, computes the transfer's robot
+  /// time and puts the held stone `approach_height` above the commanded pose.
+  /// The returned record is filled further by Descend.
+  PlacementExecution Carry(int index, const Eigen::Isometry3d& target_mesh_pose,
+                           const PlacementSettings& settings, planning::CandidateRandom& random);
+  /// The final descent with the physics running, until the release height or
+  /// the impact. Returns false when `stop` turned true first (the stone is
+  /// then still held where the descent stopped).
+  bool Descend(int index, const PlacementSettings& settings, PlacementExecution& placement,
+               const std::atomic<bool>* stop = nullptr);
+  /// The gripper opens: the stone is mobile again, at rest.
+  void Release(int index);
+  /// The stone in the gripper, -1 for none.
+  int held_stone() const;
+  /// Physics steps taken since the world was made.
+  long long steps_taken() const;
+  /// Every body bit for bit (physics::World::SaveState) and, on restore,
+  /// which stone the gripper holds: what the sim driver persists between
+  /// processes. @throws std::invalid_argument for another body count.
+  physics::WorldState SaveState() const;
+  void RestoreState(const physics::WorldState& state, int held_stone);
 
   /// Advances the world by `seconds` of simulated time.
   void Simulate(double seconds);

@@ -19,7 +19,7 @@ std::string Printf(const char* format, double a, double b = 0.0) {
   return buffer;
 }
 
-json CostToJson(const planning::CostBreakdown& c) {
+json TwinCostToJson(const planning::CostBreakdown& c) {
   return json{{"total", c.total},
               {"area_term", c.area_term},
               {"energy_term", c.energy_term},
@@ -64,7 +64,7 @@ json StepToJson(const StepRecord& s) {
                    {"search_rounds", s.search_rounds},
                    {"followed_plan", s.followed_plan},
                    {"replanned", s.replanned},
-                   {"cost", CostToJson(s.cost)},
+                   {"cost", TwinCostToJson(s.cost)},
                    {"success", s.success},
                    {"failure", s.failure},
                    {"target_pose", planning::PoseToJson(s.target)},

@@ -82,6 +82,8 @@ const json& ArrayMember(const json& object, const char* key, const std::string& 
   return value;
 }
 
+}  // namespace
+
 json CostToJson(const CostBreakdown& c) {
   return json{{"total", c.total},
               {"terms",
@@ -147,7 +149,6 @@ geometry::SupportPolygon SupportFromJson(const json& j, const std::string& where
   return s;
 }
 
-}  // namespace
 
 const char* ToString(PlacementStatus status) {
   switch (status) {

@@ -153,6 +153,14 @@ Plan ReadPlan(const std::filesystem::path& path);
 /// @throws InputError naming the file when it cannot be written.
 void WritePlan(const Plan& plan, const std::filesystem::path& path);
 
+/// A placement's cost and support polygon as the plan document writes them
+/// (the journal of an execution reuses them). The readers @throw InputError
+/// prefixed by `where` when malformed.
+nlohmann::json CostToJson(const CostBreakdown& cost);
+CostBreakdown CostFromJson(const nlohmann::json& json, const std::string& where);
+nlohmann::json SupportToJson(const geometry::SupportPolygon& support);
+geometry::SupportPolygon SupportFromJson(const nlohmann::json& json, const std::string& where);
+
 /// Pose ↔ {"position":[x,y,z],"quaternion":[w,x,y,z]} (quaternion with w >= 0).
 nlohmann::json PoseToJson(const Eigen::Isometry3d& pose);
 /// @throws InputError (prefixed by `source`) when malformed.

@@ -13,3 +13,5 @@ add_test(NAME execution_simulate_cli_refuses_unknown_pool_select
          COMMAND sh -c "out=$(\"$0\" simulate --library \"$1\" --pool-select best -o /tmp/never 2>&1); test $? -ne 0 && echo \"$out\" | grep -q -- '--pool-select: best not in {stackable,random}'"
                  $<TARGET_FILE:cairn> ${CAIRN_SHARED_DIR}/stones/scanned/clean)
 set_tests_properties(execution_simulate_cli_refuses_unknown_pool_select PROPERTIES LABELS execution TIMEOUT 30)
+
+cairn_add_test(execution_executor_test SOURCES executor_test.cc LIBS cairn_engine LABELS execution)

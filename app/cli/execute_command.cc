@@ -1,0 +1,534 @@
+// `cairn execute`: builds an approved plan (or a project's plan) with a
+// robot, asking the operator before every placement, journalling every
+// transition so that a crash is resumed with --resume (docs/execution.md).
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "app/cli/commands.h"
+#include "app/cli/simulate_figures.h"
+#include "engine/core/atomic_file.h"
+#include "engine/core/error.h"
+#include "engine/execution/detector_measurement.h"
+#include "engine/execution/executor.h"
+#include "engine/execution/journal.h"
+#include "engine/execution/measurement.h"
+#include "engine/execution/pose_noise.h"
+#include "engine/execution/sim_driver.h"
+#include "engine/execution/twin_report.h"
+#include "engine/perception/library_models.h"
+#include "engine/planning/plan.h"
+#include "engine/project/project.h"
+#include "engine/stones/stone_library.h"
+
+namespace cairn::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using execution::ExecutorStatus;
+using nlohmann::json;
+
+struct ExecuteArgs {
+  std::string input;  // plan or project
+  std::string library;
+  std::string unit = "cm";
+  std::string robot = "sim";
+  std::string journal;
+  bool resume = false;
+  std::string approve = "each";
+  std::string operator_name;
+  std::string measure = "detect";
+  std::string measure_noise = "pos=1mm,rot=0.5deg";
+  std::string noise = "pos=2mm,rot=1deg";
+  unsigned long long seed = 1;
+  int threads = 0;
+  std::string output;
+  bool no_render = false;
+};
+
+std::string DefaultOperator() {
+  if (const char* user = std::getenv("USER"); user != nullptr && *user != '\0') return user;
+  if (const char* login = getlogin(); login != nullptr) return login;
+  return "operator";
+}
+
+// The plan to build: a cairn.plan/1 file, or the plan inside a cairn.project/1.
+planning::Plan ReadPlanOrProject(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path.string() + ": cannot read the plan or project");
+  json document;
+  try {
+    document = json::parse(in);
+  } catch (const json::exception&) {
+    throw InputError(path.string() + ": not valid JSON");
+  }
+  if (document.is_object() && document.value("schema", "") == project::kProjectSchema) {
+    return project::ReadProject(path).plan;
+  }
+  return planning::ReadPlan(path);
+}
+
+// The stones of the plan, from the library, refusing a plan made for another
+// library: every stone must be there and weigh what the plan says.
+std::vector<const stones::Stone*> PlanStones(const planning::Plan& plan,
+                                             const stones::StoneLibrary& library,
+                                             const std::string& plan_file,
+                                             const std::string& library_dir) {
+  std::vector<const stones::Stone*> stones;
+  for (const planning::PlanStone& planned : plan.stones) {
+    const stones::Stone* found = nullptr;
+    for (const stones::Stone& stone : library.stones()) {
+      if (stone.id == planned.id) found = &stone;
+    }
+    if (found == nullptr) {
+      throw InputError(plan_file + ": unknown stone '" + planned.id + "': not in library " +
+                       library_dir);
+    }
+    if (found->status == stones::StoneStatus::kRefused) {
+      throw InputError(plan_file + ": stone '" + planned.id + "' was refused by library " +
+                       library_dir + ": " + found->refusal);
+    }
+    const double mass = found->mass.mass;
+    if (planned.mass > 0.0 && std::abs(mass - planned.mass) > 0.01 * planned.mass) {
+      char why[256];
+      std::snprintf(why, sizeof why,
+                    ": made for another library: stone '%s' weighs %.3f kg in the plan, %.3f kg "
+                    "in %s",
+                    planned.id.c_str(), planned.mass, mass, library_dir.c_str());
+      throw InputError(plan_file + why);
+    }
+    stones.push_back(found);
+  }
+  for (const planning::Placement& p : plan.placements) {
+    bool in_pool = false;
+    for (const stones::Stone* stone : stones) in_pool = in_pool || stone->id == p.stone_id;
+    if (!in_pool) {
+      throw InputError(plan_file + ": unknown stone '" + p.stone_id + "' in placement " +
+                       std::to_string(p.step) + " (not in the plan's stones)");
+    }
+  }
+  return stones;
+}
+
+std::string LibraryFingerprint(const std::vector<const stones::Stone*>& stones) {
+  std::string text;
+  for (const stones::Stone* stone : stones) {
+    char entry[160];
+    std::snprintf(entry, sizeof entry, "%s:%.6f;", stone->id.c_str(), stone->mass.mass);
+    text += entry;
+  }
+  return execution::Fingerprint(text);
+}
+
+// The operator's answers: a terminal is asked, a pipe or file is read one
+// answer per line (scripts and tests drive it that way).
+class OperatorConsole {
+ public:
+  explicit OperatorConsole(bool approve_all) : approve_all_(approve_all), tty_(isatty(0) != 0) {}
+
+  // "a", "r", "s", or "" when standard input ended.
+  std::string Ask(const std::string& question) {
+    if (tty_) std::cout << question << std::flush;
+    std::string line;
+    if (!std::getline(std::cin, line)) return "";
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+    while (!line.empty() && line.front() == ' ') line.erase(line.begin());
+    if (!tty_) std::cout << question << line << "\n";
+    return line;
+  }
+  bool approve_all() const { return approve_all_; }
+
+ private:
+  bool approve_all_;
+  bool tty_;
+};
+
+std::string Fixed(double value, int decimals) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.*f", decimals, value);
+  return text;
+}
+
+class ExecuteSession {
+ public:
+  explicit ExecuteSession(const ExecuteArgs& args) : args_(args) {}
+  int Run();
+
+ private:
+  void CheckArgs() const;
+  void OpenJournal(const execution::JournalHeader& header);
+  void Preview(const execution::ApprovalRequest& request);
+  bool Decide(execution::Executor& executor);
+  void WriteReport(const execution::Executor& executor);
+
+  const ExecuteArgs& args_;
+  fs::path output_;
+  planning::Plan plan_;
+  std::vector<const stones::Stone*> stones_;
+  std::optional<execution::JournalReplay> replay_;
+  std::optional<execution::JournalWriter> journal_;
+  std::unique_ptr<execution::SimDriver> robot_;
+  std::unique_ptr<TowerRenderer> renderer_;
+  std::string render_problem_;
+  std::string operator_;
+  std::unique_ptr<OperatorConsole> console_;
+};
+
+void ExecuteSession::CheckArgs() const {
+  if (args_.robot.rfind("ur://", 0) == 0) {
+    if (args_.approve == "all") {
+      throw InputError("--approve all: simulation only; a real robot (" + args_.robot +
+                       ") needs --approve each");
+    }
+    throw InputError("--robot " + args_.robot +
+                     ": the UR driver is not built yet (RTDE + URScript, issue 17); use --robot "
+                     "sim");
+  }
+  if (args_.robot != "sim") {
+    throw InputError("--robot '" + args_.robot + "': must be sim or ur://HOST");
+  }
+  if (args_.approve != "each" && args_.approve != "all") {
+    throw InputError("--approve '" + args_.approve + "': must be each or all");
+  }
+  if (args_.measure != "detect" && args_.measure != "truth") {
+    throw InputError("--measure '" + args_.measure + "': must be detect or truth");
+  }
+}
+
+void ExecuteSession::OpenJournal(const execution::JournalHeader& header) {
+  const fs::path path = args_.journal;
+  if (!args_.resume) {
+    journal_.emplace(execution::JournalWriter::Create(path, header));
+    return;
+  }
+  if (!fs::exists(path)) throw InputError(args_.journal + ": no journal to resume");
+  replay_ = execution::ReadJournal(path);
+  if (!replay_->warning.empty()) std::cerr << "cairn execute: warning: " << replay_->warning << "\n";
+  const execution::JournalHeader& was = replay_->header;
+  auto canonical = [](const std::string& p) {
+    std::error_code error;
+    const fs::path c = fs::weakly_canonical(p, error);
+    return error ? p : c.string();
+  };
+  if (canonical(was.plan_file) != canonical(header.plan_file)) {
+    throw InputError(args_.journal + ": written for plan " + was.plan_file + ", not " +
+                     header.plan_file);
+  }
+  if (was.plan_hash != header.plan_hash) {
+    throw InputError(header.plan_file + ": changed since it was approved (journal " +
+                     args_.journal + " has fingerprint " + was.plan_hash + ", the file now " +
+                     header.plan_hash + ")");
+  }
+  if (was.library_hash != header.library_hash) {
+    throw InputError(args_.journal + ": written for another library (" + was.library +
+                     "), not " + header.library);
+  }
+  if (was.robot != header.robot) {
+    throw InputError(args_.journal + ": written for robot " + was.robot + ", not " +
+                     header.robot);
+  }
+  journal_.emplace(execution::JournalWriter::Continue(path));
+}
+
+void ExecuteSession::Preview(const execution::ApprovalRequest& request) {
+  const std::string row =
+      "step " + std::to_string(request.step) + "  " + request.stone_id + "  cost " +
+      Fixed(request.cost.total, 3) + " (area " + Fixed(request.cost.area_term, 2) + ", energy " +
+      Fixed(request.cost.energy_term, 2) + ", distance " + Fixed(request.cost.distance_term, 2) +
+      ", normal " + Fixed(request.cost.normal_term, 2) + ", mass " +
+      Fixed(request.cost.mass_term, 2) + ", top " + Fixed(request.cost.top_term, 2) +
+      ")  margin " + std::to_string(request.robust_passed) + "/" +
+      std::to_string(request.robust_trials) + (request.verified ? "  verified" : "  UNVERIFIED") +
+      (request.followed_plan ? "  from the plan" : "  planned again") + "  target (" +
+      Fixed(request.target.translation().x() * 1e3, 1) + ", " +
+      Fixed(request.target.translation().y() * 1e3, 1) + ", " +
+      Fixed(request.target.translation().z() * 1e3, 1) + ") mm  on " +
+      std::to_string(request.measured_stack.size()) + " measured stones  state " +
+      request.state_hash.substr(0, 8);
+  std::cout << row << "\n";
+  if (args_.no_render || !render_problem_.empty()) return;
+  CellPicture picture;
+  picture.stones = stones_;
+  const execution::RealityWorld& reality = robot_->reality();
+  for (int i = 0; i < reality.stone_count(); ++i) picture.poses.push_back(reality.TrueMeshPose(i));
+  for (const auto& [id, pose] : request.measured_stack) {
+    for (size_t i = 0; i < stones_.size(); ++i) {
+      if (stones_[i]->id == id) picture.framed.push_back(static_cast<int>(i));
+    }
+  }
+  picture.ghosts.push_back({request.stone_index, request.target, {0.2f, 0.75f, 0.35f}});
+  picture.label = "step " + std::to_string(request.step) + ": " + request.stone_id + " - cost " +
+                  Fixed(request.cost.total, 2) + ", margin " +
+                  std::to_string(request.robust_passed) + "/" +
+                  std::to_string(request.robust_trials);
+  const fs::path path = output_ / ("preview-step-" + std::to_string(request.step) + ".png");
+  try {
+    if (!renderer_) renderer_ = std::make_unique<TowerRenderer>();
+    renderer_->RenderCell(picture, path.string());
+    std::cout << "  preview " << path.string() << "\n";
+  } catch (const EnvironmentError& error) {
+    render_problem_ = error.what();
+    std::cerr << "cairn execute: no previews: " << error.what() << "\n";
+  }
+}
+
+// Asks about the pending placement. Returns false when the operator stopped.
+bool ExecuteSession::Decide(execution::Executor& executor) {
+  const execution::ApprovalRequest request = *executor.pending();
+  Preview(request);
+  if (console_->approve_all()) {
+    executor.Approve(execution::ApprovalOf(request, operator_));
+    return true;
+  }
+  while (true) {
+    const std::string answer = console_->Ask("[a]pprove / [r]eject / [s]top: ");
+    if (answer == "a" || answer == "approve") {
+      executor.Approve(execution::ApprovalOf(request, operator_));
+      return true;
+    }
+    if (answer == "s" || answer == "stop" || answer.empty()) {
+      if (answer.empty()) std::cout << "standard input ended: stopping\n";
+      executor.Reject(request.step, execution::RejectChoice::kStop, operator_);
+      return false;
+    }
+    if (answer == "r" || answer == "reject") {
+      const std::string choice =
+          console_->Ask("rejected: [k] skip this stone / [p] re-plan without it / [s]top: ");
+      if (choice == "k" || choice == "skip") {
+        executor.Reject(request.step, execution::RejectChoice::kSkip, operator_);
+        return true;
+      }
+      if (choice == "p" || choice == "replan") {
+        executor.Reject(request.step, execution::RejectChoice::kReplanWithout, operator_);
+        return true;
+      }
+      executor.Reject(request.step, execution::RejectChoice::kStop, operator_);
+      return false;
+    }
+    std::cout << "answer a, r or s\n";
+  }
+}
+
+void ExecuteSession::WriteReport(const execution::Executor& executor) {
+  const execution::RunRecord& record = executor.record();
+  json steps = json::array();
+  for (const execution::StepRecord& s : record.steps) {
+    steps.push_back(json{{"step", s.step},
+                         {"stone", s.stone_id},
+                         {"state", execution::ToString(s.state)},
+                         {"success", s.success},
+                         {"failure", s.failure},
+                         {"approved_by", s.approved_by},
+                         {"reconciled", s.reconciled},
+                         {"followed_plan", s.followed_plan},
+                         {"replanned", s.replanned},
+                         {"cost", s.cost.total},
+                         {"target", planning::PoseToJson(s.target)},
+                         {"measured_pose", planning::PoseToJson(s.measured_pose)},
+                         {"placed_displacement_m", s.placed_displacement},
+                         {"robot_time_s", s.robot_time},
+                         {"times_s",
+                          {{"pose_search", s.times.pose_search},
+                           {"manipulation", s.times.manipulation},
+                           {"detection", s.times.detection},
+                           {"other", s.times.other}}}});
+  }
+  const std::vector<int>& picks = robot_->pick_counts();
+  json stack = json::array();
+  for (int index : executor.StackIndices()) stack.push_back(stones_[static_cast<size_t>(index)]->id);
+  json pick_counts = json::object();
+  for (size_t i = 0; i < stones_.size(); ++i) pick_counts[stones_[i]->id] = picks[i];
+  const json report{{"schema", "cairn.execution-report/1"},
+                    {"plan", args_.input},
+                    {"robot", args_.robot},
+                    {"measurement", args_.measure},
+                    {"operator", operator_},
+                    {"journal", args_.journal},
+                    {"outcome", record.outcome},
+                    {"placed", record.stacked},
+                    {"requested", record.requested},
+                    {"stack", stack},
+                    {"pick_counts", pick_counts},
+                    {"steps", steps}};
+  WriteFileAtomically(output_ / "report.json", report.dump(2) + "\n");
+  if (args_.no_render || !render_problem_.empty()) return;
+  // As built (where the stones really are) beside the plan (ghosts, 0.35 m
+  // along +x).
+  CellPicture picture;
+  picture.stones = stones_;
+  const execution::RealityWorld& reality = robot_->reality();
+  for (int i = 0; i < reality.stone_count(); ++i) picture.poses.push_back(reality.TrueMeshPose(i));
+  picture.framed = executor.StackIndices();
+  Eigen::Isometry3d beside = Eigen::Isometry3d::Identity();
+  beside.translation().x() = 0.35;
+  for (const planning::Placement& p : plan_.placements) {
+    for (size_t i = 0; i < stones_.size(); ++i) {
+      if (stones_[i]->id == p.stone_id) {
+        picture.ghosts.push_back({static_cast<int>(i), beside * p.settled_pose, {0.3f, 0.5f, 0.9f}});
+      }
+    }
+  }
+  picture.label = "as built (" + std::to_string(record.stacked) + " of " +
+                  std::to_string(record.requested) + ") beside the plan (blue) - " +
+                  record.outcome;
+  try {
+    if (!renderer_) renderer_ = std::make_unique<TowerRenderer>();
+    renderer_->RenderCell(picture, (output_ / "as-built.png").string());
+  } catch (const EnvironmentError& error) {
+    std::cerr << "cairn execute: no as-built render: " << error.what() << "\n";
+  }
+}
+
+int ExecuteSession::Run() {
+  CheckArgs();
+  operator_ = args_.operator_name.empty() ? DefaultOperator() : args_.operator_name;
+  plan_ = ReadPlanOrProject(args_.input);
+  if (plan_.placements.empty()) throw InputError(args_.input + ": the plan has no placements");
+  const std::string plan_hash = execution::FileFingerprint(args_.input);
+  const stones::StoneLibrary library = perception::OpenStoneLibrary(args_.library, args_.unit);
+  stones_ = PlanStones(plan_, library, args_.input, args_.library);
+
+  output_ = args_.output.empty() ? fs::path(args_.input).parent_path() / "execution"
+                                 : fs::path(args_.output);
+  if (output_.empty()) output_ = "execution";
+  fs::create_directories(output_);
+
+  execution::ExecutionSettings settings;
+  settings.planner = plan_.parameters;
+  settings.count = static_cast<int>(plan_.placements.size());
+  settings.threads = args_.threads;
+  settings.follow_plan = true;
+  settings.placement.error = execution::ParsePoseNoise(args_.noise);
+  settings.reality.seed = execution::StreamSeed(args_.seed, 0, execution::ExecutionStream::kReality);
+
+  execution::JournalHeader header;
+  header.plan_file = args_.input;
+  header.plan_hash = plan_hash;
+  header.library = args_.library;
+  header.library_hash = LibraryFingerprint(stones_);
+  header.robot = args_.robot;
+  header.measurement = args_.measure;
+  header.seed = args_.seed;
+  header.approval_mode = args_.approve;
+  OpenJournal(header);
+
+  // The sim cell lives beside the journal, so that it outlives this process.
+  const fs::path cell_file = fs::path(args_.journal).string() + ".cell.json";
+  if (!args_.resume) fs::remove(cell_file);
+  robot_ = std::make_unique<execution::SimDriver>(stones_, settings.planner, settings.reality,
+                                                  settings.placement, cell_file);
+  if (const execution::DriverResult connected = robot_->Connect(); !connected.ok()) {
+    throw InputError("--robot " + args_.robot + ": " + connected.reason);
+  }
+  std::unique_ptr<execution::SceneMeasurement> sensor;
+  if (args_.measure == "truth") {
+    sensor = std::make_unique<execution::TruthMeasurement>(
+        execution::ParsePoseNoise(args_.measure_noise));
+  } else {
+    sensor = std::make_unique<execution::DetectorMeasurement>(stones_);
+  }
+  execution::MeasuredJudge judge(stones_, settings.tolerance);
+  execution::ExecutorObservers observers;
+  observers.transition = [](const execution::StepRecord& s) {
+    if (s.state == execution::PlacementState::kPlaced ||
+        s.state == execution::PlacementState::kFailed) {
+      std::cout << "  step " << s.step << " " << s.stone_id << ": " << execution::ToString(s.state)
+                << (s.failure.empty() ? "" : " (" + s.failure + ")")
+                << (s.reconciled ? " (found done after the crash)" : "") << "\n";
+    }
+  };
+  const execution::MeasureCell measure = [&](const std::vector<Eigen::Isometry3d>& priors,
+                                             std::uint64_t seed) {
+    return sensor->Measure(robot_->reality(), priors, seed);
+  };
+  execution::Executor executor(stones_, settings, *robot_, measure, judge, args_.seed, 0,
+                               &*journal_, observers);
+  if (replay_) {
+    executor.Replay(*replay_, args_.journal);
+    std::cout << "resuming " << args_.journal << ": " << executor.record().stacked << " of "
+              << settings.count << " placed before\n";
+  } else {
+    executor.Follow(plan_);
+  }
+  console_ = std::make_unique<OperatorConsole>(args_.approve == "all");
+  std::cout << "executing " << args_.input << " (" << settings.count << " placements) with robot "
+            << args_.robot << ", measuring by " << args_.measure << ", approvals: " << args_.approve
+            << " by " << operator_ << "\n";
+  ExecutorStatus status = executor.Advance();
+  while (status == ExecutorStatus::kAwaitingApproval) {
+    if (!Decide(executor)) break;
+    status = executor.Advance();
+  }
+  status = executor.status();
+  WriteReport(executor);
+  const execution::RunRecord& record = executor.record();
+  std::cout << (status == ExecutorStatus::kStopped ? "stopped" : record.outcome) << ": "
+            << record.stacked << " of " << settings.count << " placed; report "
+            << (output_ / "report.json").string() << ", journal " << args_.journal << "\n";
+  if (status == ExecutorStatus::kStopped) {
+    std::cout << "resume with: cairn execute " << args_.input << " --library " << args_.library
+              << " --journal " << args_.journal << " --resume\n";
+    return 3;
+  }
+  return record.stacked == settings.count && record.outcome == "complete" ? 0 : 2;
+}
+
+const CommandRegistration kExecuteCommand(55, [](CLI::App& root) {
+  auto args = std::make_shared<ExecuteArgs>();
+  CLI::App* cmd = root.add_subcommand(
+      "execute", "Build an approved plan with a robot, the operator approving each placement");
+  cmd->add_option("plan", args->input, "plan (cairn.plan/1) or project (cairn.project/1) file")
+      ->required();
+  cmd->add_option("--library", args->library, "stone library folder the plan was made from")
+      ->required();
+  cmd->add_option("--unit", args->unit, "unit of bare mesh files: mm, cm or m")
+      ->capture_default_str();
+  cmd->add_option("--robot", args->robot, "sim (the digital twin's cell) or ur://HOST")
+      ->capture_default_str();
+  cmd->add_option("--journal", args->journal,
+                  "execution journal (JSON Lines; default: beside the plan, PLAN.journal.jsonl)");
+  cmd->add_flag("--resume", args->resume,
+                "continue the journal's execution: measure afresh and reconcile");
+  cmd->add_option("--approve", args->approve,
+                  "each (ask before every placement) or all (simulation only)")
+      ->capture_default_str();
+  cmd->add_option("--operator", args->operator_name, "who approves (default: the user name)");
+  cmd->add_option("--measure", args->measure,
+                  "detect (camera + detector) or truth (true pose + noise)")
+      ->capture_default_str();
+  cmd->add_option("--measure-noise", args->measure_noise, "error of --measure truth")
+      ->capture_default_str();
+  cmd->add_option("--noise", args->noise, "sim robot's placement error")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "seed of the sim cell, its robot and sensor")
+      ->capture_default_str();
+  cmd->add_option("--threads", args->threads, "planner threads when re-planning (0: all cores)")
+      ->capture_default_str();
+  cmd->add_option("-o,--output", args->output,
+                  "report folder: report.json, previews, as-built.png (default: beside the plan, "
+                  "execution/)");
+  cmd->add_flag("--no-render", args->no_render, "no preview or as-built renders (no OpenGL)");
+  cmd->callback([args] {
+    if (args->journal.empty()) {
+      fs::path journal = args->input;
+      journal.replace_extension(".journal.jsonl");
+      args->journal = journal.string();
+    }
+    ExecuteSession session(*args);
+    const int code = session.Run();
+    if (code != 0) throw CommandExit{code, ""};
+  });
+});
+
+}  // namespace
+}  // namespace cairn::cli
