@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -79,14 +80,38 @@ planning::Plan ReadPlanOrProject(const fs::path& path) {
   return planning::ReadPlan(path);
 }
 
-// The stones of the plan, from the library, refusing a plan made for another
-// library: every stone must be there and weigh what the plan says.
-std::vector<const stones::Stone*> PlanStones(const planning::Plan& plan,
+// The stones of the cell, from the library, refusing a plan made for another
+// library: every stone must be there and weigh what the plan says. The cell
+// holds the plan's placed stones in their order, then the rest of its pool
+// (spare stones for re-planning) while the table has room.
+std::vector<const stones::Stone*> CellStones(const planning::Plan& plan,
                                              const stones::StoneLibrary& library,
                                              const std::string& plan_file,
-                                             const std::string& library_dir) {
-  std::vector<const stones::Stone*> stones;
+                                             const std::string& library_dir, int table_slots) {
+  std::vector<const planning::PlanStone*> order;
+  for (const planning::Placement& p : plan.placements) {
+    const planning::PlanStone* found = nullptr;
+    for (const planning::PlanStone& planned : plan.stones) {
+      if (planned.id == p.stone_id) found = &planned;
+    }
+    if (found == nullptr) {
+      throw InputError(plan_file + ": unknown stone '" + p.stone_id + "' in placement " +
+                       std::to_string(p.step) + " (not in the plan's stones)");
+    }
+    order.push_back(found);
+  }
   for (const planning::PlanStone& planned : plan.stones) {
+    if (std::find(order.begin(), order.end(), &planned) == order.end()) order.push_back(&planned);
+  }
+  if (static_cast<int>(plan.placements.size()) > table_slots) {
+    throw InputError(plan_file + ": " + std::to_string(plan.placements.size()) +
+                     " placements do not fit on the sim cell's table (" +
+                     std::to_string(table_slots) + " slots)");
+  }
+  if (static_cast<int>(order.size()) > table_slots) order.resize(static_cast<size_t>(table_slots));
+  std::vector<const stones::Stone*> stones;
+  for (const planning::PlanStone* planned_stone : order) {
+    const planning::PlanStone& planned = *planned_stone;
     const stones::Stone* found = nullptr;
     for (const stones::Stone& stone : library.stones()) {
       if (stone.id == planned.id) found = &stone;
@@ -109,14 +134,6 @@ std::vector<const stones::Stone*> PlanStones(const planning::Plan& plan,
       throw InputError(plan_file + why);
     }
     stones.push_back(found);
-  }
-  for (const planning::Placement& p : plan.placements) {
-    bool in_pool = false;
-    for (const stones::Stone* stone : stones) in_pool = in_pool || stone->id == p.stone_id;
-    if (!in_pool) {
-      throw InputError(plan_file + ": unknown stone '" + p.stone_id + "' in placement " +
-                       std::to_string(p.step) + " (not in the plan's stones)");
-    }
   }
   return stones;
 }
@@ -397,14 +414,15 @@ int ExecuteSession::Run() {
   if (plan_.placements.empty()) throw InputError(args_.input + ": the plan has no placements");
   const std::string plan_hash = execution::FileFingerprint(args_.input);
   const stones::StoneLibrary library = perception::OpenStoneLibrary(args_.library, args_.unit);
-  stones_ = PlanStones(plan_, library, args_.input, args_.library);
+  execution::ExecutionSettings settings;
+  stones_ = CellStones(plan_, library, args_.input, args_.library,
+                       execution::TableSlots(settings.reality));
 
   output_ = args_.output.empty() ? fs::path(args_.input).parent_path() / "execution"
                                  : fs::path(args_.output);
   if (output_.empty()) output_ = "execution";
   fs::create_directories(output_);
 
-  execution::ExecutionSettings settings;
   settings.planner = plan_.parameters;
   settings.count = static_cast<int>(plan_.placements.size());
   settings.threads = args_.threads;
@@ -458,9 +476,11 @@ int ExecuteSession::Run() {
     executor.Replay(*replay_, args_.journal);
     std::cout << "resuming " << args_.journal << ": " << executor.record().stacked << " of "
               << settings.count << " placed before\n";
-  } else {
-    executor.Follow(plan_);
   }
+  // The approved plan, unless the journal carries the plan it was following
+  // (re-planned on the way); a journal cut before its first plan entry
+  // follows the approved one too, never a plan of its own.
+  if (executor.followed_plan().placements.empty()) executor.Follow(plan_);
   console_ = std::make_unique<OperatorConsole>(args_.approve == "all");
   std::cout << "executing " << args_.input << " (" << settings.count << " placements) with robot "
             << args_.robot << ", measuring by " << args_.measure << ", approvals: " << args_.approve

@@ -86,14 +86,19 @@ struct RealityWorld::Impl {
   }
 };
 
+int TableSlots(const RealityOptions& options) {
+  return std::max(1, options.slot_columns) * 3;
+}
+
 RealityWorld::RealityWorld(const std::vector<const stones::Stone*>& stones,
                            const planning::PlannerParameters& model, const RealityOptions& options)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   const int columns = std::max(1, options.slot_columns);
-  if (stones.size() > static_cast<size_t>(columns) * 3) {
+  if (stones.size() > static_cast<size_t>(TableSlots(options))) {
     throw InputError("reality: " + std::to_string(stones.size()) +
-                     " stones do not fit on the table (" + std::to_string(columns * 3) + " slots)");
+                     " stones do not fit on the table (" + std::to_string(TableSlots(options)) +
+                     " slots)");
   }
   planning::CandidateRandom random =
       planning::CandidateRandom::FromKeys({options.seed, 0x7AB1EULL});

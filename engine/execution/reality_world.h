@@ -52,6 +52,9 @@ struct RealityOptions {
   unsigned long long seed = 1;  ///< yaw of each dropped stone and the mismatch factors
 };
 
+/// How many stones the table of `options` holds (three rows of slot_columns).
+int TableSlots(const RealityOptions& options);
+
 /// How the simulated robot places a stone.
 struct PlacementSettings {
   PoseNoise error;  ///< placement error: the pose the stone is really let go at vs the target

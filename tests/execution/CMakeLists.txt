@@ -15,3 +15,7 @@ add_test(NAME execution_simulate_cli_refuses_unknown_pool_select
 set_tests_properties(execution_simulate_cli_refuses_unknown_pool_select PROPERTIES LABELS execution TIMEOUT 30)
 
 cairn_add_test(execution_executor_test SOURCES executor_test.cc LIBS cairn_engine LABELS execution)
+
+# `cairn execute` as a process: SIGKILL at 30 moments and --resume; bad input.
+cairn_add_test(execution_execute_cli_test SOURCES execute_cli_test.cc LIBS cairn_engine LABELS execution)
+add_dependencies(execution_execute_cli_test cairn)

@@ -1,0 +1,303 @@
+// `cairn execute` as a process: killed with SIGKILL at 30 seeded moments and
+// resumed, and refusing bad input with one line before anything moves.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <gtest/gtest.h>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "engine/execution/journal.h"
+#include "engine/planning/random.h"
+
+namespace cairn::execution {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+const fs::path kCairn = fs::path(CAIRN_BINARY_DIR) / "bin" / "cairn";
+const fs::path kLibrary = fs::path(CAIRN_SOURCE_DIR) / "assets" / "stones" / "default";
+
+// Starts cairn with `args`, standard input from `input` (a file, or
+// /dev/null), output into `log`.
+pid_t Spawn(const std::vector<std::string>& args, const fs::path& log,
+            const fs::path& input = "/dev/null") {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int in = open(input.c_str(), O_RDONLY);
+    const int out = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(in, 0);
+    dup2(out, 1);
+    dup2(out, 2);
+    std::vector<char*> argv;
+    std::string program = kCairn.string();
+    argv.push_back(program.data());
+    std::vector<std::string> copy = args;
+    for (std::string& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(program.c_str(), argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+// The exit code, or 128 + the signal that ended it.
+int Wait(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+std::string Read(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+struct Outcome {
+  int code = 0;
+  std::string output;
+};
+
+Outcome RunCairn(const std::vector<std::string>& args, const fs::path& log) {
+  const int code = Wait(Spawn(args, log));
+  return {code, Read(log)};
+}
+
+// The last line of an output (the one-line error of a refused input).
+std::string LastLine(const std::string& text) {
+  std::string trimmed = text;
+  while (!trimmed.empty() && trimmed.back() == '\n') trimmed.pop_back();
+  const size_t newline = trimmed.rfind('\n');
+  return newline == std::string::npos ? trimmed : trimmed.substr(newline + 1);
+}
+
+class ExecuteCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::path(CAIRN_BINARY_DIR) / "execute-cli-test";
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    const Outcome planned = RunCairn({"plan", "--library", kLibrary.string(), "--count", "4",
+                                      "--seed", "1", "--threads", "2", "--no-timing", "-o",
+                                      (dir_ / "plan.json").string()},
+                                     dir_ / "plan.log");
+    ASSERT_EQ(planned.code, 0) << planned.output;
+  }
+  // An execution of the 4-stone plan: the sim robot places without error and
+  // the truth sensor measures without noise, so that every placement of the
+  // plan verifies and the execution is quick (~2 s); what is tested is the
+  // bookkeeping across crashes, not the planner.
+  static std::vector<std::string> Execute(const std::string& name, bool resume = false,
+                                          const std::string& plan = "plan.json") {
+    std::vector<std::string> args = {"execute",       (dir_ / plan).string(),
+                                     "--library",     kLibrary.string(),
+                                     "--robot",       "sim",
+                                     "--approve",     "all",
+                                     "--operator",    "test",
+                                     "--measure",     "truth",
+                                     "--measure-noise", "none",
+                                     "--noise",       "none",
+                                     "--threads",     "1",
+                                     "--no-render",   "--journal",
+                                     (dir_ / (name + ".jsonl")).string(),
+                                     "-o",            (dir_ / name).string()};
+    if (resume) args.push_back("--resume");
+    return args;
+  }
+  // Polls until `path` exists (or the process ended).
+  static void WaitForFile(const fs::path& path, pid_t pid) {
+    while (!fs::exists(path) && waitpid(pid, nullptr, WNOHANG) == 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  }
+  // Runs an execution to its end; seconds from its journal's creation to its exit.
+  static double JournalToExit(const std::string& name) {
+    const pid_t pid = Spawn(Execute(name), dir_ / (name + ".log"));
+    WaitForFile(dir_ / (name + ".jsonl"), pid);
+    const auto journal_created = Clock::now();
+    const int code = Wait(pid);
+    EXPECT_EQ(code, 0) << Read(dir_ / (name + ".log"));
+    return std::chrono::duration<double>(Clock::now() - journal_created).count();
+  }
+  static json Report(const std::string& name) {
+    return json::parse(Read(dir_ / name / "report.json"));
+  }
+  static std::vector<std::string> PlannedStones() {
+    std::vector<std::string> ids;
+    const json plan = json::parse(Read(dir_ / "plan.json"));
+    for (const json& p : plan.at("placements")) ids.push_back(p.at("stone_id"));
+    return ids;
+  }
+  static fs::path dir_;
+};
+fs::path ExecuteCli::dir_;
+
+TEST_F(ExecuteCli, SurvivesSigkillAtThirtyMomentsAndPlacesEachStoneExactlyOnce) {
+  const std::vector<std::string> planned = PlannedStones();
+  ASSERT_EQ(planned.size(), 4u);
+  const std::string plan_fingerprint = FileFingerprint(dir_ / "plan.json");
+
+  // The uninterrupted execution: its length, from the journal's first line
+  // to the end, spreads the kills over it.
+  const double length = JournalToExit("reference");
+  const Outcome reference{0, Read(dir_ / "reference.log")};
+  ASSERT_EQ(Report("reference").at("stack").get<std::vector<std::string>>(), planned);
+
+  planning::CandidateRandom random(20261217);
+  std::map<std::string, int> killed_in;  // the journal's last state at each kill
+  int interrupted = 0;
+  for (int i = 0; i < 30; ++i) {
+    const std::string name = "crash-" + std::to_string(i);
+    const double moment = length * (i + random.Uniform()) / 30.0;
+    const pid_t pid = Spawn(Execute(name), dir_ / (name + ".log"));
+    WaitForFile(dir_ / (name + ".jsonl"), pid);
+    std::this_thread::sleep_for(std::chrono::duration<double>(moment));
+    kill(pid, SIGKILL);
+    const int code = Wait(pid);
+    if (code == 128 + SIGKILL) ++interrupted;
+    std::string last = "(before the first transition)";
+    if (fs::exists(dir_ / (name + ".jsonl"))) {
+      for (const json& e : ReadJournal(dir_ / (name + ".jsonl")).entries) {
+        if (e.at("event") == "transition") last = e.at("state").get<std::string>() + "@" +
+                                                   std::to_string(e.at("step").get<int>());
+      }
+    }
+    ++killed_in[last];
+
+    const Outcome resumed = RunCairn(Execute(name, fs::exists(dir_ / (name + ".jsonl"))),
+                                     dir_ / (name + "-resume.log"));
+    ASSERT_EQ(resumed.code, 0) << name << " killed at " << moment << " s (" << last
+                               << "):\n" << resumed.output;
+    const json report = Report(name);
+    EXPECT_EQ(report.at("stack").get<std::vector<std::string>>(), planned) << name;
+    EXPECT_EQ(report.at("placed"), 4) << name;
+    int picks = 0;
+    for (const auto& [id, count] : report.at("pick_counts").items()) {
+      EXPECT_LE(count.get<int>(), 1) << name << ": " << id << " was picked twice";
+      picks += count.get<int>();
+    }
+    EXPECT_EQ(picks, 4) << name;
+    EXPECT_NO_THROW(ReadJournal(dir_ / (name + ".jsonl"))) << name;
+  }
+  EXPECT_EQ(FileFingerprint(dir_ / "plan.json"), plan_fingerprint) << "the plan was changed";
+  // The moments hit the execution, in many of its states.
+  EXPECT_GE(interrupted, 27);
+  EXPECT_GE(killed_in.size(), 10u);
+  std::string where;
+  for (const auto& [state, count] : killed_in) where += state + " x" + std::to_string(count) + " ";
+  std::cout << "killed in: " << where << "\n";
+}
+
+TEST_F(ExecuteCli, AJournalCutMidLineResumesWithAWarning) {
+  const pid_t pid = Spawn(Execute("cut"), dir_ / "cut.log");
+  std::this_thread::sleep_for(std::chrono::milliseconds(900));
+  kill(pid, SIGKILL);
+  Wait(pid);
+  ASSERT_TRUE(fs::exists(dir_ / "cut.jsonl"));
+  const std::string journal = Read(dir_ / "cut.jsonl");
+  const int lines = static_cast<int>(std::count(journal.begin(), journal.end(), '\n'));
+  { std::ofstream(dir_ / "cut.jsonl", std::ios::app) << R"({"event":"transition","sta)"; }
+  const Outcome resumed = RunCairn(Execute("cut", true), dir_ / "cut-resume.log");
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("warning: " + (dir_ / "cut.jsonl").string() + ": line " +
+                                std::to_string(lines + 1) +
+                                " was cut mid-write (power loss?) and is dropped"),
+            std::string::npos)
+      << resumed.output;
+  EXPECT_EQ(Report("cut").at("placed"), 4);
+}
+
+TEST_F(ExecuteCli, BadInputIsOneLineAndNothingMoves) {
+  const json plan = json::parse(Read(dir_ / "plan.json"));
+  const std::string first = plan.at("placements").at(0).at("stone_id");
+  auto write = [&](const std::string& name, const json& document) {
+    std::ofstream(dir_ / name) << document.dump(2) << "\n";
+  };
+  auto refused = [&](const std::vector<std::string>& args, const std::string& name) {
+    const Outcome outcome = RunCairn(args, dir_ / (name + ".log"));
+    EXPECT_NE(outcome.code, 0) << outcome.output;
+    EXPECT_FALSE(fs::exists(dir_ / (name + ".jsonl.cell.json")) &&
+                 !fs::exists(dir_ / (name + ".jsonl")))
+        << "a cell was made for a refused input";
+    return LastLine(outcome.output);
+  };
+
+  // A plan for another library: a stone of the same name, another weight.
+  json heavier = plan;
+  for (json& stone : heavier.at("stones")) {
+    if (stone.at("id") == first) stone["mass_kg"] = stone.at("mass_kg").get<double>() * 2.0;
+  }
+  write("heavier.json", heavier);
+  const std::string another = refused(Execute("another", false, "heavier.json"), "another");
+  EXPECT_EQ(another.rfind("cairn: " + (dir_ / "heavier.json").string() +
+                              ": made for another library: stone '" + first + "' weighs ",
+                          0),
+            0u)
+      << another;
+  EXPECT_FALSE(fs::exists(dir_ / "another.jsonl"));
+
+  // An unknown stone.
+  json unknown = plan;
+  unknown.at("placements").at(0)["stone_id"] = "ghost_999";
+  write("unknown.json", unknown);
+  EXPECT_EQ(refused(Execute("unknown", false, "unknown.json"), "unknown"),
+            "cairn: " + (dir_ / "unknown.json").string() +
+                ": unknown stone 'ghost_999' in placement 0 (not in the plan's stones)");
+  EXPECT_FALSE(fs::exists(dir_ / "unknown.jsonl"));
+
+  // A journal from another plan: start one, stop it at the first question.
+  const fs::path stop_answers = dir_ / "stop.txt";
+  { std::ofstream(stop_answers) << "s\n"; }
+  std::vector<std::string> each = Execute("journal");
+  each[std::find(each.begin(), each.end(), "all") - each.begin()] = "each";
+  ASSERT_EQ(Wait(Spawn(each, dir_ / "journal.log", stop_answers)), 3) << Read(dir_ / "journal.log");
+  const std::string journal_before = Read(dir_ / "journal.jsonl");
+  json other = plan;
+  other["seed"] = 99;
+  write("other.json", other);
+  std::vector<std::string> resume_other = Execute("journal", true, "other.json");
+  EXPECT_EQ(refused(resume_other, "journal-other"),
+            "cairn: " + (dir_ / "journal.jsonl").string() + ": written for plan " +
+                (dir_ / "plan.json").string() + ", not " + (dir_ / "other.json").string());
+
+  // The plan file changed since it was approved.
+  write("changed.json", plan);
+  fs::copy_file(dir_ / "plan.json", dir_ / "approved.json", fs::copy_options::overwrite_existing);
+  std::vector<std::string> approve_each = Execute("changed", false, "approved.json");
+  approve_each[std::find(approve_each.begin(), approve_each.end(), "all") - approve_each.begin()] =
+      "each";
+  ASSERT_EQ(Wait(Spawn(approve_each, dir_ / "changed.log", stop_answers)), 3);
+  const std::string before = FileFingerprint(dir_ / "approved.json");
+  { std::ofstream(dir_ / "approved.json", std::ios::app) << " \n"; }
+  const std::string after = FileFingerprint(dir_ / "approved.json");
+  EXPECT_EQ(refused(Execute("changed", true, "approved.json"), "changed-resume"),
+            "cairn: " + (dir_ / "approved.json").string() +
+                ": changed since it was approved (journal " + (dir_ / "changed.jsonl").string() +
+                " has fingerprint " + before + ", the file now " + after + ")");
+  EXPECT_EQ(Read(dir_ / "journal.jsonl"), journal_before) << "a refused resume wrote the journal";
+
+  // A real robot is never approved in bulk; the UR driver is not there yet.
+  std::vector<std::string> ur = Execute("ur");
+  ur[std::find(ur.begin(), ur.end(), "sim") - ur.begin()] = "ur://127.0.0.1";
+  EXPECT_EQ(refused(ur, "ur"),
+            "cairn: --approve all: simulation only; a real robot (ur://127.0.0.1) needs "
+            "--approve each");
+}
+
+}  // namespace
+}  // namespace cairn::execution
