@@ -25,6 +25,7 @@
 #include "engine/execution/executor.h"
 #include "engine/execution/journal.h"
 #include "engine/execution/measurement.h"
+#include "engine/execution/plan_cell.h"
 #include "engine/execution/pose_noise.h"
 #include "engine/execution/sim_driver.h"
 #include "engine/execution/twin_report.h"
@@ -64,89 +65,6 @@ std::string DefaultOperator() {
   return "operator";
 }
 
-// The plan to build: a cairn.plan/1 file, or the plan inside a cairn.project/1.
-planning::Plan ReadPlanOrProject(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path.string() + ": cannot read the plan or project");
-  json document;
-  try {
-    document = json::parse(in);
-  } catch (const json::exception&) {
-    throw InputError(path.string() + ": not valid JSON");
-  }
-  if (document.is_object() && document.value("schema", "") == project::kProjectSchema) {
-    return project::ReadProject(path).plan;
-  }
-  return planning::ReadPlan(path);
-}
-
-// The stones of the cell, from the library, refusing a plan made for another
-// library: every stone must be there and weigh what the plan says. The cell
-// holds the plan's placed stones in their order, then the rest of its pool
-// (spare stones for re-planning) while the table has room.
-std::vector<const stones::Stone*> CellStones(const planning::Plan& plan,
-                                             const stones::StoneLibrary& library,
-                                             const std::string& plan_file,
-                                             const std::string& library_dir, int table_slots) {
-  std::vector<const planning::PlanStone*> order;
-  for (const planning::Placement& p : plan.placements) {
-    const planning::PlanStone* found = nullptr;
-    for (const planning::PlanStone& planned : plan.stones) {
-      if (planned.id == p.stone_id) found = &planned;
-    }
-    if (found == nullptr) {
-      throw InputError(plan_file + ": unknown stone '" + p.stone_id + "' in placement " +
-                       std::to_string(p.step) + " (not in the plan's stones)");
-    }
-    order.push_back(found);
-  }
-  for (const planning::PlanStone& planned : plan.stones) {
-    if (std::find(order.begin(), order.end(), &planned) == order.end()) order.push_back(&planned);
-  }
-  if (static_cast<int>(plan.placements.size()) > table_slots) {
-    throw InputError(plan_file + ": " + std::to_string(plan.placements.size()) +
-                     " placements do not fit on the sim cell's table (" +
-                     std::to_string(table_slots) + " slots)");
-  }
-  if (static_cast<int>(order.size()) > table_slots) order.resize(static_cast<size_t>(table_slots));
-  std::vector<const stones::Stone*> stones;
-  for (const planning::PlanStone* planned_stone : order) {
-    const planning::PlanStone& planned = *planned_stone;
-    const stones::Stone* found = nullptr;
-    for (const stones::Stone& stone : library.stones()) {
-      if (stone.id == planned.id) found = &stone;
-    }
-    if (found == nullptr) {
-      throw InputError(plan_file + ": unknown stone '" + planned.id + "': not in library " +
-                       library_dir);
-    }
-    if (found->status == stones::StoneStatus::kRefused) {
-      throw InputError(plan_file + ": stone '" + planned.id + "' was refused by library " +
-                       library_dir + ": " + found->refusal);
-    }
-    const double mass = found->mass.mass;
-    if (planned.mass > 0.0 && std::abs(mass - planned.mass) > 0.01 * planned.mass) {
-      char why[256];
-      std::snprintf(why, sizeof why,
-                    ": made for another library: stone '%s' weighs %.3f kg in the plan, %.3f kg "
-                    "in %s",
-                    planned.id.c_str(), planned.mass, mass, library_dir.c_str());
-      throw InputError(plan_file + why);
-    }
-    stones.push_back(found);
-  }
-  return stones;
-}
-
-std::string LibraryFingerprint(const std::vector<const stones::Stone*>& stones) {
-  std::string text;
-  for (const stones::Stone* stone : stones) {
-    char entry[160];
-    std::snprintf(entry, sizeof entry, "%s:%.6f;", stone->id.c_str(), stone->mass.mass);
-    text += entry;
-  }
-  return execution::Fingerprint(text);
-}
 
 // The operator's answers: a terminal is asked, a pipe or file is read one
 // answer per line (scripts and tests drive it that way).
@@ -410,13 +328,13 @@ void ExecuteSession::WriteReport(const execution::Executor& executor) {
 int ExecuteSession::Run() {
   CheckArgs();
   operator_ = args_.operator_name.empty() ? DefaultOperator() : args_.operator_name;
-  plan_ = ReadPlanOrProject(args_.input);
+  plan_ = execution::ReadPlanOrProject(args_.input);
   if (plan_.placements.empty()) throw InputError(args_.input + ": the plan has no placements");
   const std::string plan_hash = execution::FileFingerprint(args_.input);
   const stones::StoneLibrary library = perception::OpenStoneLibrary(args_.library, args_.unit);
   execution::ExecutionSettings settings;
-  stones_ = CellStones(plan_, library, args_.input, args_.library,
-                       execution::TableSlots(settings.reality));
+  stones_ = execution::CellStonesForPlan(plan_, library, args_.input, args_.library,
+                                         execution::TableSlots(settings.reality));
 
   output_ = args_.output.empty() ? fs::path(args_.input).parent_path() / "execution"
                                  : fs::path(args_.output);
@@ -434,7 +352,7 @@ int ExecuteSession::Run() {
   header.plan_file = args_.input;
   header.plan_hash = plan_hash;
   header.library = args_.library;
-  header.library_hash = LibraryFingerprint(stones_);
+  header.library_hash = execution::CellFingerprint(stones_);
   header.robot = args_.robot;
   header.measurement = args_.measure;
   header.seed = args_.seed;

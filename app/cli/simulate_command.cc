@@ -21,6 +21,7 @@
 #include "engine/core/error.h"
 #include "engine/execution/detector_measurement.h"
 #include "engine/execution/measurement.h"
+#include "engine/execution/plan_cell.h"
 #include "engine/execution/pose_noise.h"
 #include "engine/execution/twin_loop.h"
 #include "engine/execution/twin_report.h"
@@ -40,6 +41,7 @@ using nlohmann::json;
 
 struct SimulateArgs {
   std::string library;
+  std::string plan;  // follow this approved plan (the pool is its cell)
   std::string unit = "cm";
   int pool = 6;
   std::string pool_ids;
@@ -97,7 +99,12 @@ std::vector<double> ParseNumberList(const std::string& text, const std::string& 
 // The stones a protocol draws from: --pool-ids, or --pool usable stones,
 // the most stackable ones or drawn by the seed (--pool-select).
 std::vector<const stones::Stone*> ChoosePool(const stones::StoneLibrary& library,
-                                             const SimulateArgs& args) {
+                                             const SimulateArgs& args,
+                                             const planning::Plan* plan) {
+  if (plan != nullptr) {  // the cell `cairn execute` builds the plan in
+    return execution::CellStonesForPlan(*plan, library, args.plan, args.library,
+                                        execution::TableSlots(execution::RealityOptions{}));
+  }
   std::vector<const stones::Stone*> usable;
   for (const stones::Stone& stone : library.stones()) {
     if (stone.status != stones::StoneStatus::kRefused) usable.push_back(&stone);
@@ -170,11 +177,14 @@ class ProtocolWriter {
 ProtocolResult RunProtocol(const SimulateArgs& args, const TwinSettings& settings,
                            const std::vector<const stones::Stone*>& pool,
                            execution::SceneMeasurement& sensor, const fs::path& folder,
-                           const json& header, TowerRenderer* towers, bool print) {
+                           const json& header, TowerRenderer* towers, bool print,
+                           const planning::Plan* plan) {
   fs::create_directories(folder);
   const ProtocolWriter writer(folder, header);
   const auto subsets =
-      execution::ProtocolSubsets(static_cast<int>(pool.size()), args.stones, args.runs, args.seed);
+      execution::ProtocolSubsets(static_cast<int>(pool.size()),
+                                 plan != nullptr ? static_cast<int>(pool.size()) : args.stones,
+                                 args.runs, args.seed);
   ProtocolResult result;
   std::vector<std::string> render_problems;
   writer.WriteResults(result.runs, std::nullopt, settings.count, args.runs);
@@ -189,7 +199,8 @@ ProtocolResult RunProtocol(const SimulateArgs& args, const TwinSettings& setting
     observers.progress = [&](const RunRecord& partial) {
       writer.WriteResults(result.runs, partial, settings.count, args.runs);
     };
-    RunRecord run = execution::RunTwin(run_stones, settings, sensor, r, args.seed, observers);
+    RunRecord run =
+        execution::RunTwin(run_stones, settings, sensor, r, args.seed, observers, plan);
     result.runs.push_back(run);
     writer.WriteResults(result.runs, std::nullopt, settings.count, args.runs);
 
@@ -235,7 +246,10 @@ void RunSimulate(const SimulateArgs& args) {
   if (args.library.empty()) throw InputError("--library DIR is required");
   if (args.output.empty()) throw InputError("-o OUTDIR is required");
   if (args.runs < 1) throw InputError("--runs " + std::to_string(args.runs) + ": must be >= 1");
-  if (args.stones < 1 || (args.pool_ids.empty() && args.stones > args.pool)) {
+  std::optional<planning::Plan> plan;
+  if (!args.plan.empty()) plan = execution::ReadPlanOrProject(args.plan);
+  if (plan && plan->placements.empty()) throw InputError(args.plan + ": the plan has no placements");
+  if (!plan && (args.stones < 1 || (args.pool_ids.empty() && args.stones > args.pool))) {
     throw InputError("--stones " + std::to_string(args.stones) + ": must be in 1..--pool " +
                      std::to_string(args.pool));
   }
@@ -249,8 +263,9 @@ void RunSimulate(const SimulateArgs& args) {
     if (equals == std::string::npos) throw InputError("--set '" + set + "' is not KEY=VALUE");
     settings.planner.Set(set.substr(0, equals), set.substr(equals + 1));
   }
+  if (plan) settings.planner = plan->parameters;  // the approved plan's model
   settings.planner.Validate();
-  settings.count = args.stones;
+  settings.count = plan ? static_cast<int>(plan->placements.size()) : args.stones;
   settings.threads = args.threads;
   settings.verify_placements = !args.no_verify;
   settings.lookahead = args.lookahead;
@@ -272,7 +287,7 @@ void RunSimulate(const SimulateArgs& args) {
 
   std::cerr << "cairn simulate: loading " << args.library << "\n";
   const stones::StoneLibrary library = perception::OpenStoneLibrary(args.library, args.unit);
-  const std::vector<const stones::Stone*> pool = ChoosePool(library, args);
+  const std::vector<const stones::Stone*> pool = ChoosePool(library, args, plan ? &*plan : nullptr);
   std::string pool_text;
   for (const auto* stone : pool) pool_text += (pool_text.empty() ? "" : ", ") + stone->id;
   std::cerr << "cairn simulate: pool " << pool_text << "; measuring by " << args.measure << "\n";
@@ -298,11 +313,13 @@ void RunSimulate(const SimulateArgs& args) {
   json pool_ids = json::array();
   for (const auto* stone : pool) pool_ids.push_back(stone->id);
   header["pool"] = pool_ids;
-  header["pool_select"] = args.pool_ids.empty() ? args.pool_select : "ids";
+  header["pool_select"] = plan ? "plan" : args.pool_ids.empty() ? args.pool_select : "ids";
+  if (plan) header["plan"] = args.plan;
 
   if (!args.sweep) {
     header["settings"] = execution::SettingsToJson(settings);
-    RunProtocol(args, settings, pool, *sensor, output, header, towers.get(), true);
+    RunProtocol(args, settings, pool, *sensor, output, header, towers.get(), true,
+                plan ? &*plan : nullptr);
     std::cout << "wrote " << (output / "results.json").string() << ", summary.txt, fig7-costs.png"
               << (towers ? ", run-NN/tower.png" : "") << "\n";
     return;
@@ -330,7 +347,8 @@ void RunSimulate(const SimulateArgs& args) {
       cell_header["settings"] = execution::SettingsToJson(cell);
       std::cerr << "cairn simulate: sweep " << name << "\n";
       const ProtocolResult result =
-          RunProtocol(sweep_args, cell, pool, *sensor, output / name, cell_header, nullptr, false);
+          RunProtocol(sweep_args, cell, pool, *sensor, output / name, cell_header, nullptr, false,
+                      plan ? &*plan : nullptr);
       const auto& s = result.summary;
       // Runs stacking all, mean stacked, and the share of placements that
       // succeeded (what placement noise acts on directly).
@@ -362,6 +380,10 @@ const CommandRegistration kSimulateCommand(50, [](CLI::App& root) {
       "simulate", "Digital twin: the closed stacking loop with a simulated robot and sensor");
   cmd->add_option("--library", args->library, "stone library folder (manifest or bare meshes)")
       ->required();
+  cmd->add_option("--plan", args->plan,
+                  "follow this approved plan (or project) in every run, in the cell `cairn "
+                  "execute` builds it in (its placed stones, then spares); --pool, --stones "
+                  "and --preset are then the plan's");
   cmd->add_option("--unit", args->unit, "unit of bare mesh files: mm, cm or m")
       ->capture_default_str();
   cmd->add_option("--pool", args->pool, "stones in the pool (see --pool-select)")

@@ -35,7 +35,7 @@ PhaseTimes& PhaseTimes::operator+=(const PhaseTimes& o) {
 
 RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSettings& settings,
                   SceneMeasurement& measurement, int run, unsigned long long seed,
-                  const TwinObservers& observers) {
+                  const TwinObservers& observers, const planning::Plan* plan) {
   const auto run_started = Clock::now();
   if (settings.count < 1 || settings.count > static_cast<int>(stones.size())) {
     throw InputError("twin: cannot stack " + std::to_string(settings.count) + " of " +
@@ -66,6 +66,7 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
     return measurement.Measure(robot.reality(), priors, measure_seed);
   };
   Executor executor(stones, settings, robot, measure, judge, seed, run, nullptr, hooks);
+  if (plan != nullptr) executor.Follow(*plan);
   while (executor.Advance() == ExecutorStatus::kAwaitingApproval) {
     executor.Approve(ApprovalOf(*executor.pending(), "protocol"));
   }

@@ -45,9 +45,12 @@ struct TwinObservers {
 /// instead of escaping, so a protocol goes on with the next run.
 /// @throws cairn::InputError when settings are invalid (count < 1 or more
 ///   than the stones, bad planner parameters) or a stone is unusable.
+/// `plan`, when given, is the approved plan the run follows from its first
+/// step (`cairn simulate --plan`), as `cairn execute` does; without one the
+/// tower is planned on the measured table.
 RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSettings& settings,
                   SceneMeasurement& measurement, int run, unsigned long long seed,
-                  const TwinObservers& observers = {});
+                  const TwinObservers& observers = {}, const planning::Plan* plan = nullptr);
 
 /// The protocol's stone subsets: every `subset`-of-`pool` combination in a
 /// seeded random order, repeated when `runs` exceeds their number (the paper

@@ -203,6 +203,37 @@ TEST_F(ExecuteCli, SurvivesSigkillAtThirtyMomentsAndPlacesEachStoneExactlyOnce) 
   std::cout << "killed in: " << where << "\n";
 }
 
+TEST_F(ExecuteCli, BuildsTheSameTowerAsTheMatchingSimulateRun) {
+  // One loop, not two: `simulate --plan` runs the same executor with the
+  // same cell, seeds and sensor, judged by the truth instead of the
+  // measurement. Seed 5 with the sensor's noise: the placements are measured
+  // off their targets and re-anchored.
+  std::vector<std::string> execute = Execute("same-as-simulate");
+  const auto noise = std::find(execute.begin(), execute.end(), "--measure-noise");
+  execute.erase(noise, noise + 2);
+  execute.insert(execute.end(), {"--seed", "5"});
+  const Outcome executed = RunCairn(execute, dir_ / "same-as-simulate.log");
+  ASSERT_EQ(executed.code, 0) << executed.output;
+  const Outcome simulated =
+      RunCairn({"simulate", "--plan", (dir_ / "plan.json").string(), "--library",
+                kLibrary.string(), "--runs", "1", "--seed", "5", "--measure", "truth", "--noise",
+                "none", "--threads", "1", "--no-render", "-o", (dir_ / "simulated").string()},
+               dir_ / "simulated.log");
+  ASSERT_EQ(simulated.code, 0) << simulated.output;
+  const json report = Report("same-as-simulate");
+  const json results = json::parse(Read(dir_ / "simulated" / "results.json"));
+  const json& run = results.at("runs").at(0);
+  ASSERT_EQ(run.at("steps").size(), report.at("steps").size());
+  for (size_t k = 0; k < run.at("steps").size(); ++k) {
+    const json& simulated_step = run.at("steps").at(k);
+    const json& executed_step = report.at("steps").at(k);
+    EXPECT_EQ(simulated_step.at("stone"), executed_step.at("stone")) << "step " << k;
+    EXPECT_EQ(simulated_step.at("target_pose"), executed_step.at("target")) << "step " << k;
+    EXPECT_EQ(simulated_step.at("measured_pose"), executed_step.at("measured_pose"))
+        << "step " << k;
+  }
+}
+
 TEST_F(ExecuteCli, AJournalCutMidLineResumesWithAWarning) {
   const pid_t pid = Spawn(Execute("cut"), dir_ / "cut.log");
   std::this_thread::sleep_for(std::chrono::milliseconds(900));
