@@ -65,6 +65,11 @@ target_link_libraries(civetweb_c INTERFACE ${CIVETWEB_LIBRARY} Threads::Threads)
 
 find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)
 
+# GLPK's simplex solves the rigid-block equilibrium LPs (engine/analysis);
+# Debian ships no CMake config for it.
+find_path(GLPK_INCLUDE_DIR glpk.h REQUIRED)
+find_library(GLPK_LIBRARY NAMES glpk REQUIRED)
+
 add_subdirectory(engine)
 add_subdirectory(ui)
 add_subdirectory(web)

@@ -1,5 +1,5 @@
-# libcairn_engine: geometry, stones, physics, planning, perception, execution,
-# project. No GL, no UI toolkit, no sockets: every face (CLI, studio, web)
+# libcairn_engine: geometry, stones, physics, planning, analysis, perception,
+# execution, project. No GL, no UI toolkit, no sockets: every face (CLI, studio, web)
 # calls this same API.
 file(GLOB_RECURSE CAIRN_ENGINE_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
@@ -13,6 +13,9 @@ target_compile_definitions(cairn_engine PUBLIC
 target_link_libraries(cairn_engine
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::BULLET TBB::tbb Threads::Threads
   PRIVATE cairn_warnings assimp::assimp CGAL::CGAL ${HACD_FLOAT64_LIBRARY})
+# GLPK stays inside engine/analysis/equilibrium.cc (no header includes it).
+target_include_directories(cairn_engine SYSTEM PRIVATE ${GLPK_INCLUDE_DIR})
+target_link_libraries(cairn_engine PRIVATE ${GLPK_LIBRARY})
 
 # ---- perception (issue 6): point clouds, virtual RGB-D camera, detection ----
 # Its own library so that only it pays for PCL: PCL's headers cost ~30 s per

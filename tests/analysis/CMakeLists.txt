@@ -1,0 +1,3 @@
+cairn_add_test(analysis_equilibrium_test SOURCES equilibrium_test.cc LIBS cairn_engine LABELS analysis)
+cairn_add_test(analysis_cli_verify_test SOURCES cli_verify_test.cc LIBS cairn_engine LABELS analysis)
+add_dependencies(analysis_cli_verify_test cairn)
