@@ -136,6 +136,7 @@ DriverResult SimDriver::OpenGripper() {
   const int held = reality_->held_stone();
   if (held < 0) return DriverResult::Ok();  // nothing to let go
   reality_->Release(held);
+  settling_ = true;
   Persist();
   return DriverResult::Ok();
 }
@@ -146,8 +147,13 @@ DriverResult SimDriver::CloseGripper() {
 
 DriverResult SimDriver::WaitForCompletion(double settle_seconds) {
   reality_->Simulate(settle_seconds);
-  if (picked_ >= 0) placement_.settled = reality_->TrueMeshPose(picked_);
-  placement_.physics_steps = reality_->steps_taken() - steps_at_pick_;
+  // The placement's record ends when the released stone settled (as
+  // RealityWorld::Place reports it); later waits (the hold) are not its.
+  if (settling_ && picked_ >= 0) {
+    placement_.settled = reality_->TrueMeshPose(picked_);
+    placement_.physics_steps = reality_->steps_taken() - steps_at_pick_;
+    settling_ = false;
+  }
   Persist();
   return DriverResult::Ok();
 }

@@ -81,7 +81,8 @@ class SimDriver : public RobotDriver {
   planning::CandidateRandom random_;
   PlacementExecution placement_;
   long long steps_at_pick_ = 0;
-  int picked_ = -1;  // the stone of the current placement
+  int picked_ = -1;        // the stone of the current placement
+  bool settling_ = false;  // released, its settling not yet recorded
   std::vector<int> pick_counts_;
   bool connected_ = false;
   bool restored_ = false;
