@@ -65,7 +65,6 @@ std::string DefaultOperator() {
   return "operator";
 }
 
-
 // The operator's answers: a terminal is asked, a pipe or file is read one
 // answer per line (scripts and tests drive it that way).
 class OperatorConsole {
@@ -149,7 +148,8 @@ void ExecuteSession::OpenJournal(const execution::JournalHeader& header) {
   }
   if (!fs::exists(path)) throw InputError(args_.journal + ": no journal to resume");
   replay_ = execution::ReadJournal(path);
-  if (!replay_->warning.empty()) std::cerr << "cairn execute: warning: " << replay_->warning << "\n";
+  if (!replay_->warning.empty())
+    std::cerr << "cairn execute: warning: " << replay_->warning << "\n";
   const execution::JournalHeader& was = replay_->header;
   auto canonical = [](const std::string& p) {
     std::error_code error;
@@ -166,12 +166,11 @@ void ExecuteSession::OpenJournal(const execution::JournalHeader& header) {
                      header.plan_hash + ")");
   }
   if (was.library_hash != header.library_hash) {
-    throw InputError(args_.journal + ": written for another library (" + was.library +
-                     "), not " + header.library);
+    throw InputError(args_.journal + ": written for another library (" + was.library + "), not " +
+                     header.library);
   }
   if (was.robot != header.robot) {
-    throw InputError(args_.journal + ": written for robot " + was.robot + ", not " +
-                     header.robot);
+    throw InputError(args_.journal + ": written for robot " + was.robot + ", not " + header.robot);
   }
   journal_.emplace(execution::JournalWriter::Continue(path));
 }
@@ -182,9 +181,9 @@ void ExecuteSession::Preview(const execution::ApprovalRequest& request) {
       Fixed(request.cost.total, 3) + " (area " + Fixed(request.cost.area_term, 2) + ", energy " +
       Fixed(request.cost.energy_term, 2) + ", distance " + Fixed(request.cost.distance_term, 2) +
       ", normal " + Fixed(request.cost.normal_term, 2) + ", mass " +
-      Fixed(request.cost.mass_term, 2) + ", top " + Fixed(request.cost.top_term, 2) +
-      ")  margin " + std::to_string(request.robust_passed) + "/" +
-      std::to_string(request.robust_trials) + (request.verified ? "  verified" : "  UNVERIFIED") +
+      Fixed(request.cost.mass_term, 2) + ", top " + Fixed(request.cost.top_term, 2) + ")  margin " +
+      std::to_string(request.robust_passed) + "/" + std::to_string(request.robust_trials) +
+      (request.verified ? "  verified" : "  UNVERIFIED") +
       (request.followed_plan ? "  from the plan" : "  planned again") + "  target (" +
       Fixed(request.target.translation().x() * 1e3, 1) + ", " +
       Fixed(request.target.translation().y() * 1e3, 1) + ", " +
@@ -281,7 +280,8 @@ void ExecuteSession::WriteReport(const execution::Executor& executor) {
   }
   const std::vector<int>& picks = robot_->pick_counts();
   json stack = json::array();
-  for (int index : executor.StackIndices()) stack.push_back(stones_[static_cast<size_t>(index)]->id);
+  for (int index : executor.StackIndices())
+    stack.push_back(stones_[static_cast<size_t>(index)]->id);
   json pick_counts = json::object();
   for (size_t i = 0; i < stones_.size(); ++i) pick_counts[stones_[i]->id] = picks[i];
   const json report{{"schema", "cairn.execution-report/1"},
@@ -310,13 +310,13 @@ void ExecuteSession::WriteReport(const execution::Executor& executor) {
   for (const planning::Placement& p : plan_.placements) {
     for (size_t i = 0; i < stones_.size(); ++i) {
       if (stones_[i]->id == p.stone_id) {
-        picture.ghosts.push_back({static_cast<int>(i), beside * p.settled_pose, {0.3f, 0.5f, 0.9f}});
+        picture.ghosts.push_back(
+            {static_cast<int>(i), beside * p.settled_pose, {0.3f, 0.5f, 0.9f}});
       }
     }
   }
   picture.label = "as built (" + std::to_string(record.stacked) + " of " +
-                  std::to_string(record.requested) + ") beside the plan (blue) - " +
-                  record.outcome;
+                  std::to_string(record.requested) + ") beside the plan (blue) - " + record.outcome;
   try {
     if (!renderer_) renderer_ = std::make_unique<TowerRenderer>();
     renderer_->RenderCell(picture, (output_ / "as-built.png").string());
@@ -346,7 +346,8 @@ int ExecuteSession::Run() {
   settings.threads = args_.threads;
   settings.follow_plan = true;
   settings.placement.error = execution::ParsePoseNoise(args_.noise);
-  settings.reality.seed = execution::StreamSeed(args_.seed, 0, execution::ExecutionStream::kReality);
+  settings.reality.seed =
+      execution::StreamSeed(args_.seed, 0, execution::ExecutionStream::kReality);
 
   execution::JournalHeader header;
   header.plan_file = args_.input;

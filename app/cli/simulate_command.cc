@@ -99,8 +99,7 @@ std::vector<double> ParseNumberList(const std::string& text, const std::string& 
 // The stones a protocol draws from: --pool-ids, or --pool usable stones,
 // the most stackable ones or drawn by the seed (--pool-select).
 std::vector<const stones::Stone*> ChoosePool(const stones::StoneLibrary& library,
-                                             const SimulateArgs& args,
-                                             const planning::Plan* plan) {
+                                             const SimulateArgs& args, const planning::Plan* plan) {
   if (plan != nullptr) {  // the cell `cairn execute` builds the plan in
     return execution::CellStonesForPlan(*plan, library, args.plan, args.library,
                                         execution::TableSlots(execution::RealityOptions{}));
@@ -181,10 +180,9 @@ ProtocolResult RunProtocol(const SimulateArgs& args, const TwinSettings& setting
                            const planning::Plan* plan) {
   fs::create_directories(folder);
   const ProtocolWriter writer(folder, header);
-  const auto subsets =
-      execution::ProtocolSubsets(static_cast<int>(pool.size()),
-                                 plan != nullptr ? static_cast<int>(pool.size()) : args.stones,
-                                 args.runs, args.seed);
+  const auto subsets = execution::ProtocolSubsets(
+      static_cast<int>(pool.size()), plan != nullptr ? static_cast<int>(pool.size()) : args.stones,
+      args.runs, args.seed);
   ProtocolResult result;
   std::vector<std::string> render_problems;
   writer.WriteResults(result.runs, std::nullopt, settings.count, args.runs);
@@ -199,8 +197,7 @@ ProtocolResult RunProtocol(const SimulateArgs& args, const TwinSettings& setting
     observers.progress = [&](const RunRecord& partial) {
       writer.WriteResults(result.runs, partial, settings.count, args.runs);
     };
-    RunRecord run =
-        execution::RunTwin(run_stones, settings, sensor, r, args.seed, observers, plan);
+    RunRecord run = execution::RunTwin(run_stones, settings, sensor, r, args.seed, observers, plan);
     result.runs.push_back(run);
     writer.WriteResults(result.runs, std::nullopt, settings.count, args.runs);
 
@@ -248,7 +245,8 @@ void RunSimulate(const SimulateArgs& args) {
   if (args.runs < 1) throw InputError("--runs " + std::to_string(args.runs) + ": must be >= 1");
   std::optional<planning::Plan> plan;
   if (!args.plan.empty()) plan = execution::ReadPlanOrProject(args.plan);
-  if (plan && plan->placements.empty()) throw InputError(args.plan + ": the plan has no placements");
+  if (plan && plan->placements.empty())
+    throw InputError(args.plan + ": the plan has no placements");
   if (!plan && (args.stones < 1 || (args.pool_ids.empty() && args.stones > args.pool))) {
     throw InputError("--stones " + std::to_string(args.stones) + ": must be in 1..--pool " +
                      std::to_string(args.pool));

@@ -23,9 +23,9 @@ double Seconds(Clock::time_point from) {
   return std::chrono::duration<double>(Clock::now() - from).count();
 }
 
-constexpr const char* kStateNames[] = {
-    "pending",  "awaiting_approval", "approved", "picking", "moving",  "placing",
-    "releasing", "measuring",        "placed",   "rejected", "failed", "stopped"};
+constexpr const char* kStateNames[] = {"pending", "awaiting_approval", "approved",  "picking",
+                                       "moving",  "placing",           "releasing", "measuring",
+                                       "placed",  "rejected",          "failed",    "stopped"};
 
 // Where a placement that was in flight when the process ended (or stopped)
 // is taken up again.
@@ -165,8 +165,8 @@ void TruthJudge::Judge(int stone, const std::vector<int>& stack, const MeasuredS
     const int index = stack[k];
     s.stack_displacement =
         std::max(s.stack_displacement, (reality_.TrueCenterOfMass(index) - com_before_[k]).norm());
-    s.stack_rotation = std::max(
-        s.stack_rotation, RotationDifference(reality_.TrueMeshPose(index), pose_before_[k]));
+    s.stack_rotation = std::max(s.stack_rotation,
+                                RotationDifference(reality_.TrueMeshPose(index), pose_before_[k]));
     s.creep = std::max(s.creep, (reality_.TrueCenterOfMass(index) - com_settled_[k]).norm());
   }
   const std::vector<int> touching = reality_.Touching(stone);
@@ -185,8 +185,8 @@ void TruthJudge::Judge(int stone, const std::vector<int>& stack, const MeasuredS
     std::snprintf(why, sizeof why, "the stone fell to the table");
   } else if (s.stack_displacement > tol.stack_displacement ||
              s.stack_rotation > tol.stack_rotation) {
-    std::snprintf(why, sizeof why, "the stack moved %.1f mm / %.1f deg",
-                  s.stack_displacement * 1e3, s.stack_rotation * 180.0 / M_PI);
+    std::snprintf(why, sizeof why, "the stack moved %.1f mm / %.1f deg", s.stack_displacement * 1e3,
+                  s.stack_rotation * 180.0 / M_PI);
   } else if (s.placed_displacement > tol.placed_displacement ||
              s.placed_rotation > tol.placed_rotation) {
     std::snprintf(why, sizeof why, "the stone slid %.1f mm / turned %.1f deg from its target",
@@ -260,10 +260,10 @@ struct Executor::Impl {
   planning::CandidateOutcome chosen;
   ApprovalRequest request;
   Clock::time_point step_started;
-  std::set<int> skipped;   // left out of this step by the operator
-  std::set<int> excluded;  // left out of the rest of the execution
+  std::set<int> skipped;                   // left out of this step by the operator
+  std::set<int> excluded;                  // left out of the rest of the execution
   std::optional<Interrupted> interrupted;  // to reconcile at the next measurement
-  int remeasures = 0;          // measurements of the cell outside a placement
+  int remeasures = 0;                      // measurements of the cell outside a placement
   bool journal_replayed = false;
   std::atomic<bool> stop_requested{false};
 
@@ -422,8 +422,8 @@ bool Executor::Impl::Choose() {
     rest.parameters = context.parameters();
     rest.record_timing = false;
     rest.evaluate_stability = false;
-    const planning::Plan ahead = planning::PlanTowerOn(context, stones, rest, planner_stack,
-                                                       available, {}, &ahead_search);
+    const planning::Plan ahead =
+        planning::PlanTowerOn(context, stones, rest, planner_stack, available, {}, &ahead_search);
     if (settings.follow_plan) {
       s.replanned = true;
       SetPlan(ahead, step);
@@ -548,10 +548,11 @@ bool Executor::Impl::Execute() {
     return false;
   };
   if (driver.ReadState().held_stone != stone) {
-    Transition(PlacementState::kPicking,
-               json{{"command", {{"pick", s.stone_id},
-                                 {"measured_pose",
-                                  planning::PoseToJson(belief[static_cast<size_t>(stone)])}}}});
+    Transition(
+        PlacementState::kPicking,
+        json{{"command",
+              {{"pick", s.stone_id},
+               {"measured_pose", planning::PoseToJson(belief[static_cast<size_t>(stone)])}}}});
     if (!check(driver.Pick(stone, belief[static_cast<size_t>(stone)]), "pick")) return false;
   }
   Transition(PlacementState::kMoving,
@@ -572,10 +573,9 @@ bool Executor::Impl::Execute() {
   // Measure again: the new stone's measured pose is the base of the next step.
   placed[static_cast<size_t>(stone)] = true;
   belief[static_cast<size_t>(stone)] = chosen.mesh_pose;  // the prior if the sensor misses it
-  stack.push_back(
-      BelievedStackStone{stone, chosen.mesh_pose, chosen.mesh_pose, chosen.support});
-  const MeasuredScene after = measure(
-      belief, StreamSeed(seed, run, ExecutionStream::kMeasurement, s.step + 1));
+  stack.push_back(BelievedStackStone{stone, chosen.mesh_pose, chosen.mesh_pose, chosen.support});
+  const MeasuredScene after =
+      measure(belief, StreamSeed(seed, run, ExecutionStream::kMeasurement, s.step + 1));
   s.times.detection = after.time_s;
   const auto bookkeeping_started = Clock::now();
   Absorb(after);
@@ -623,8 +623,9 @@ void Executor::Impl::Reconcile(const MeasuredScene& scene) {
       std::snprintf(why, sizeof why,
                     "error: %s is no longer where it was placed (%s); check the stack by hand",
                     stones[static_cast<size_t>(b.pool_index)]->id.c_str(),
-                    seen.found ? (std::to_string(static_cast<int>(moved * 1e3)) + " mm away").c_str()
-                               : "not found");
+                    seen.found
+                        ? (std::to_string(static_cast<int>(moved * 1e3)) + " mm away").c_str()
+                        : "not found");
       Finish(why);
       return;
     }
@@ -636,12 +637,11 @@ void Executor::Impl::Reconcile(const MeasuredScene& scene) {
   const stones::Stone& stone = *stones[static_cast<size_t>(in.stone)];
   const MeasuredStone& seen = scene.stones.at(static_cast<size_t>(in.stone));
   const bool held = driver.ReadState().held_stone == in.stone;
-  const double off = (seen.mesh_pose * stone.mass.center_of_mass -
-                      in.target * stone.mass.center_of_mass)
-                         .norm();
-  const bool at_target = seen.found && !held && off <= settings.tolerance.placed_displacement &&
-                         RotationDifference(seen.mesh_pose, in.target) <=
-                             settings.tolerance.placed_rotation;
+  const double off =
+      (seen.mesh_pose * stone.mass.center_of_mass - in.target * stone.mass.center_of_mass).norm();
+  const bool at_target =
+      seen.found && !held && off <= settings.tolerance.placed_displacement &&
+      RotationDifference(seen.mesh_pose, in.target) <= settings.tolerance.placed_rotation;
   json note{{"event", "reconciled"}, {"step", in.step}, {"stone", stone.id}};
   if (at_target) {
     // It happened: mark it placed, never repeat it.
@@ -709,8 +709,8 @@ void Executor::Follow(const planning::Plan& plan) {
     bool found = false;
     for (const stones::Stone* stone : impl_->stones) found = found || stone->id == p.stone_id;
     if (!found) {
-      throw InputError("plan: placement " + std::to_string(p.step) + " uses stone '" +
-                       p.stone_id + "', which is not in the cell");
+      throw InputError("plan: placement " + std::to_string(p.step) + " uses stone '" + p.stone_id +
+                       "', which is not in the cell");
     }
   }
   impl_->SetPlan(plan, 0);
@@ -756,9 +756,9 @@ void Executor::Replay(const JournalReplay& journal, const std::string& source) {
           s.reconciled = e.value("reconciled", false);
           if (e.contains("cost")) s.cost = planning::CostFromJson(e.at("cost"), source);
           m.placed[static_cast<size_t>(stone)] = true;
-          m.stack.push_back(BelievedStackStone{
-              stone, s.measured_pose, s.target,
-              planning::SupportFromJson(e.at("support"), source + ": support")});
+          m.stack.push_back(
+              BelievedStackStone{stone, s.measured_pose, s.target,
+                                 planning::SupportFromJson(e.at("support"), source + ": support")});
           m.record.steps.push_back(s);
           ++m.record.stacked;
           last.reset();
@@ -818,7 +818,8 @@ ExecutorStatus Executor::Advance() {
             m.record.table_missed = table.missed;
             m.record.outcome = "complete";
           }
-          m.Journal(json{{"event", "measured"}, {"missed", table.missed}, {"time_s", table.time_s}});
+          m.Journal(
+              json{{"event", "measured"}, {"missed", table.missed}, {"time_s", table.time_s}});
           m.Reconcile(table);
           if (m.phase == Impl::Phase::kFinished) break;
           m.phase = Impl::Phase::kChoose;
@@ -885,7 +886,7 @@ void Executor::Reject(int step, RejectChoice choice, const std::string& operator
   Impl& m = *impl_;
   CheckBinding(pending(), step, nullptr, nullptr);
   const int stone = m.chosen.stone_index;
-  const char* choice_name = choice == RejectChoice::kSkip             ? "skip"
+  const char* choice_name = choice == RejectChoice::kSkip            ? "skip"
                             : choice == RejectChoice::kReplanWithout ? "replan"
                                                                      : "stop";
   m.Transition(PlacementState::kRejected,
@@ -917,11 +918,11 @@ void Executor::Stop() {
 void Executor::Resume() {
   Impl& m = *impl_;
   if (m.phase == Impl::Phase::kFinished) return;
-  const bool in_flight = !m.current.stone_id.empty() &&
-                         m.current.state != PlacementState::kPlaced &&
-                         m.current.state != PlacementState::kFailed &&
-                         m.current.state != PlacementState::kRejected;
-  if (in_flight) m.interrupted = Interrupted{m.current.step, m.chosen.stone_index, m.chosen.mesh_pose};
+  const bool in_flight =
+      !m.current.stone_id.empty() && m.current.state != PlacementState::kPlaced &&
+      m.current.state != PlacementState::kFailed && m.current.state != PlacementState::kRejected;
+  if (in_flight)
+    m.interrupted = Interrupted{m.current.step, m.chosen.stone_index, m.chosen.mesh_pose};
   m.stop_requested.store(false);
   m.driver.ClearStop();
   m.Journal(json{{"event", "resumed"}, {"placed", m.record.stacked}});

@@ -62,12 +62,12 @@ std::uint64_t StreamSeed(unsigned long long seed, int run, ExecutionStream strea
 struct ApprovalRequest {
   int step = 0;  ///< the placement's index in the execution (0: on the ground)
   std::string stone_id;
-  int stone_index = 0;  ///< into the execution's stones
+  int stone_index = 0;                                       ///< into the execution's stones
   Eigen::Isometry3d target = Eigen::Isometry3d::Identity();  ///< mesh-file frame, world
   planning::CostBreakdown cost;
-  int robust_trials = 0;  ///< the predicted margin: of robust_trials placements with
-  int robust_passed = 0;  ///< the robot's error in the model, how many stayed
-  bool verified = false;  ///< stood in the planner's model on the measured stack
+  int robust_trials = 0;       ///< the predicted margin: of robust_trials placements with
+  int robust_passed = 0;       ///< the robot's error in the model, how many stayed
+  bool verified = false;       ///< stood in the planner's model on the measured stack
   bool followed_plan = false;  ///< the plan's placement, re-anchored (else planned here)
   /// The measured stack it was chosen on, bottom first (stone id, mesh pose).
   std::vector<std::pair<std::string, Eigen::Isometry3d>> measured_stack;
@@ -182,9 +182,8 @@ class Executor {
   /// @throws cairn::InputError when settings.count is not in 1..stones.size()
   ///   or the planner parameters are invalid.
   Executor(std::vector<const stones::Stone*> stones, const ExecutionSettings& settings,
-           RobotDriver& driver, MeasureCell measure, PlacementJudge& judge,
-           unsigned long long seed, int run, JournalWriter* journal = nullptr,
-           ExecutorObservers observers = {});
+           RobotDriver& driver, MeasureCell measure, PlacementJudge& judge, unsigned long long seed,
+           int run, JournalWriter* journal = nullptr, ExecutorObservers observers = {});
   ~Executor();
   Executor(const Executor&) = delete;
   Executor& operator=(const Executor&) = delete;

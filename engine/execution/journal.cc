@@ -24,7 +24,7 @@ std::string UtcNow() {
       std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
   std::tm utc{};
   gmtime_r(&seconds, &utc);
-  char text[40];
+  char text[96];  // room for any int the compiler cannot rule out
   std::snprintf(text, sizeof text, "%04d-%02d-%02dT%02d:%02d:%02d.%03lldZ", utc.tm_year + 1900,
                 utc.tm_mon + 1, utc.tm_mday, utc.tm_hour, utc.tm_min, utc.tm_sec, millis);
   return text;
@@ -44,14 +44,14 @@ void WriteAll(int fd, const std::string& text, const std::filesystem::path& path
     const ssize_t n = ::write(fd, text.data() + written, text.size() - written);
     if (n < 0) {
       if (errno == EINTR) continue;
-      throw EnvironmentError(path.string() + ": cannot append to the journal: " +
-                             std::strerror(errno));
+      throw EnvironmentError(path.string() +
+                             ": cannot append to the journal: " + std::strerror(errno));
     }
     written += static_cast<size_t>(n);
   }
   if (::fsync(fd) != 0) {
-    throw EnvironmentError(path.string() + ": cannot flush the journal to disk: " +
-                           std::strerror(errno));
+    throw EnvironmentError(path.string() +
+                           ": cannot flush the journal to disk: " + std::strerror(errno));
   }
 }
 
@@ -73,17 +73,17 @@ std::string FileFingerprint(const std::filesystem::path& path) {
 }
 
 json HeaderToJson(const JournalHeader& h) {
-  return json{{"schema", kJournalSchema}, {"plan_file", h.plan_file},
-              {"plan_hash", h.plan_hash}, {"library", h.library},
-              {"library_hash", h.library_hash}, {"robot", h.robot},
-              {"measurement", h.measurement}, {"seed", h.seed},
+  return json{{"schema", kJournalSchema},        {"plan_file", h.plan_file},
+              {"plan_hash", h.plan_hash},        {"library", h.library},
+              {"library_hash", h.library_hash},  {"robot", h.robot},
+              {"measurement", h.measurement},    {"seed", h.seed},
               {"approval_mode", h.approval_mode}};
 }
 
 JournalHeader HeaderFromJson(const json& j, const std::string& source) {
   if (!j.is_object() || j.value("schema", "") != kJournalSchema) {
-    throw InputError(source + ": not an execution journal (its first line is no " +
-                     kJournalSchema + " header)");
+    throw InputError(source + ": not an execution journal (its first line is no " + kJournalSchema +
+                     " header)");
   }
   try {
     JournalHeader h;
@@ -158,8 +158,8 @@ JournalWriter JournalWriter::Continue(const std::filesystem::path& path) {
   }
   const int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
   if (fd < 0) {
-    throw InputError(path.string() + ": cannot open the journal to append: " +
-                     std::strerror(errno));
+    throw InputError(path.string() +
+                     ": cannot open the journal to append: " + std::strerror(errno));
   }
   if (complete_tail) {
     WriteAll(fd, "\n", path);

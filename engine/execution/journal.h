@@ -19,9 +19,9 @@ inline constexpr const char* kJournalSchema = "cairn.journal/1";
 
 /// What a journal was written for: resuming with anything else is refused.
 struct JournalHeader {
-  std::string plan_file;  ///< as given on the command line
-  std::string plan_hash;  ///< FNV-1a of the plan (or project) file's bytes when it was approved
-  std::string library;    ///< library folder, as given
+  std::string plan_file;     ///< as given on the command line
+  std::string plan_hash;     ///< FNV-1a of the plan (or project) file's bytes when it was approved
+  std::string library;       ///< library folder, as given
   std::string library_hash;  ///< FNV-1a of the plan's stones as the library describes them
   std::string robot;         ///< driver name ("sim", "ur://host")
   std::string measurement;   ///< sensor name

@@ -35,9 +35,10 @@ planning::Plan ReadPlanOrProject(const std::filesystem::path& path) {
 // holds the plan's placed stones in their order, then the rest of its pool
 // (spare stones for re-planning) while the table has room.
 std::vector<const stones::Stone*> CellStonesForPlan(const planning::Plan& plan,
-                                             const stones::StoneLibrary& library,
-                                             const std::string& plan_file,
-                                             const std::string& library_dir, int table_slots) {
+                                                    const stones::StoneLibrary& library,
+                                                    const std::string& plan_file,
+                                                    const std::string& library_dir,
+                                                    int table_slots) {
   std::vector<const planning::PlanStone*> order;
   for (const planning::Placement& p : plan.placements) {
     const planning::PlanStone* found = nullptr;

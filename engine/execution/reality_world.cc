@@ -267,8 +267,8 @@ PlacementExecution RealityWorld::Carry(int index, const Eigen::Isometry3d& targe
   return result;
 }
 
-bool RealityWorld::Descend(int index, const PlacementSettings& settings,
-                           PlacementExecution& result, const std::atomic<bool>* stop) {
+bool RealityWorld::Descend(int index, const PlacementSettings& settings, PlacementExecution& result,
+                           const std::atomic<bool>* stop) {
   Impl& m = *impl_;
   m.Check(index);
   World& world = *m.world;

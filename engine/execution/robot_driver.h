@@ -30,8 +30,8 @@ const char* ToString(DriverStatus status);
 /// The result of one driver call.
 struct DriverResult {
   DriverStatus status = DriverStatus::kOk;
-  std::string reason;       ///< empty when ok; otherwise one line for the operator
-  double robot_time = 0.0;  ///< s the motion took (simulated time for `sim`)
+  std::string reason;               ///< empty when ok; otherwise one line for the operator
+  double robot_time = 0.0;          ///< s the motion took (simulated time for `sim`)
   bool impact_detected = false;     ///< Place: the force–torque threshold ended the descent
   double peak_contact_force = 0.0;  ///< Place: N, the largest contact force felt
   bool ok() const { return status == DriverStatus::kOk; }

@@ -15,9 +15,12 @@ namespace {
 using nlohmann::json;
 
 json BodyToJson(const physics::BodyState& b) {
-  return json{{"transform", b.transform},           {"linear_velocity", b.linear_velocity},
-              {"angular_velocity", b.angular_velocity}, {"applied_force", b.applied_force},
-              {"mobile", b.mobile},                 {"friction", b.friction},
+  return json{{"transform", b.transform},
+              {"linear_velocity", b.linear_velocity},
+              {"angular_velocity", b.angular_velocity},
+              {"applied_force", b.applied_force},
+              {"mobile", b.mobile},
+              {"friction", b.friction},
               {"restitution", b.restitution}};
 }
 
@@ -176,9 +179,12 @@ void SimDriver::Persist() const {
   for (const physics::BodyState& b : reality_->SaveState().bodies) bodies.push_back(BodyToJson(b));
   json ids = json::array();
   for (const stones::Stone* stone : stones_) ids.push_back(stone->id);
-  const json document{{"schema", kSimCellSchema},       {"stones", ids},
-                      {"bodies", bodies},               {"held_stone", reality_->held_stone()},
-                      {"pick_counts", pick_counts_},    {"steps_at_pick", steps_at_pick_},
+  const json document{{"schema", kSimCellSchema},
+                      {"stones", ids},
+                      {"bodies", bodies},
+                      {"held_stone", reality_->held_stone()},
+                      {"pick_counts", pick_counts_},
+                      {"steps_at_pick", steps_at_pick_},
                       {"picked", picked_},
                       {"placement_commanded", planning::PoseToJson(placement_.commanded)}};
   // dump() writes doubles with enough digits to read back bit for bit.

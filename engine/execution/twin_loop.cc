@@ -79,8 +79,8 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
   for (size_t k = 0; k < stack.size(); ++k) {
     const std::vector<int> touching = reality.Touching(stack[k]);
     // The failed stone of the last step is on the stack only if it stayed there.
-    if (k + 1 == stack.size() && !record.steps.empty() && !record.steps.back().success &&
-        k > 0 && std::find(touching.begin(), touching.end(), physics::kGround) != touching.end()) {
+    if (k + 1 == stack.size() && !record.steps.empty() && !record.steps.back().success && k > 0 &&
+        std::find(touching.begin(), touching.end(), physics::kGround) != touching.end()) {
       continue;
     }
     record.stack.push_back(stack[k]);

@@ -1,6 +1,7 @@
 // `cairn execute` as a process: killed with SIGKILL at 30 seeded moments and
 // resumed, and refusing bad input with one line before anything moves.
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -9,7 +10,6 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
-#include <gtest/gtest.h>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -92,10 +92,10 @@ class ExecuteCli : public ::testing::Test {
     dir_ = fs::path(CAIRN_BINARY_DIR) / "execute-cli-test";
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    const Outcome planned = RunCairn({"plan", "--library", kLibrary.string(), "--count", "4",
-                                      "--seed", "1", "--threads", "2", "--no-timing", "-o",
-                                      (dir_ / "plan.json").string()},
-                                     dir_ / "plan.log");
+    const Outcome planned =
+        RunCairn({"plan", "--library", kLibrary.string(), "--count", "4", "--seed", "1",
+                  "--threads", "2", "--no-timing", "-o", (dir_ / "plan.json").string()},
+                 dir_ / "plan.log");
     ASSERT_EQ(planned.code, 0) << planned.output;
   }
   // An execution of the 4-stone plan: the sim robot places without error and
@@ -104,18 +104,29 @@ class ExecuteCli : public ::testing::Test {
   // bookkeeping across crashes, not the planner.
   static std::vector<std::string> Execute(const std::string& name, bool resume = false,
                                           const std::string& plan = "plan.json") {
-    std::vector<std::string> args = {"execute",       (dir_ / plan).string(),
-                                     "--library",     kLibrary.string(),
-                                     "--robot",       "sim",
-                                     "--approve",     "all",
-                                     "--operator",    "test",
-                                     "--measure",     "truth",
-                                     "--measure-noise", "none",
-                                     "--noise",       "none",
-                                     "--threads",     "1",
-                                     "--no-render",   "--journal",
+    std::vector<std::string> args = {"execute",
+                                     (dir_ / plan).string(),
+                                     "--library",
+                                     kLibrary.string(),
+                                     "--robot",
+                                     "sim",
+                                     "--approve",
+                                     "all",
+                                     "--operator",
+                                     "test",
+                                     "--measure",
+                                     "truth",
+                                     "--measure-noise",
+                                     "none",
+                                     "--noise",
+                                     "none",
+                                     "--threads",
+                                     "1",
+                                     "--no-render",
+                                     "--journal",
                                      (dir_ / (name + ".jsonl")).string(),
-                                     "-o",            (dir_ / name).string()};
+                                     "-o",
+                                     (dir_ / name).string()};
     if (resume) args.push_back("--resume");
     return args;
   }
@@ -173,16 +184,16 @@ TEST_F(ExecuteCli, SurvivesSigkillAtThirtyMomentsAndPlacesEachStoneExactlyOnce) 
     std::string last = "(before the first transition)";
     if (fs::exists(dir_ / (name + ".jsonl"))) {
       for (const json& e : ReadJournal(dir_ / (name + ".jsonl")).entries) {
-        if (e.at("event") == "transition") last = e.at("state").get<std::string>() + "@" +
-                                                   std::to_string(e.at("step").get<int>());
+        if (e.at("event") == "transition")
+          last = e.at("state").get<std::string>() + "@" + std::to_string(e.at("step").get<int>());
       }
     }
     ++killed_in[last];
 
     const Outcome resumed = RunCairn(Execute(name, fs::exists(dir_ / (name + ".jsonl"))),
                                      dir_ / (name + "-resume.log"));
-    ASSERT_EQ(resumed.code, 0) << name << " killed at " << moment << " s (" << last
-                               << "):\n" << resumed.output;
+    ASSERT_EQ(resumed.code, 0) << name << " killed at " << moment << " s (" << last << "):\n"
+                               << resumed.output;
     const json report = Report(name);
     EXPECT_EQ(report.at("stack").get<std::vector<std::string>>(), planned) << name;
     EXPECT_EQ(report.at("placed"), 4) << name;
@@ -215,9 +226,9 @@ TEST_F(ExecuteCli, BuildsTheSameTowerAsTheMatchingSimulateRun) {
   const Outcome executed = RunCairn(execute, dir_ / "same-as-simulate.log");
   ASSERT_EQ(executed.code, 0) << executed.output;
   const Outcome simulated =
-      RunCairn({"simulate", "--plan", (dir_ / "plan.json").string(), "--library",
-                kLibrary.string(), "--runs", "1", "--seed", "5", "--measure", "truth", "--noise",
-                "none", "--threads", "1", "--no-render", "-o", (dir_ / "simulated").string()},
+      RunCairn({"simulate", "--plan", (dir_ / "plan.json").string(), "--library", kLibrary.string(),
+                "--runs", "1", "--seed", "5", "--measure", "truth", "--noise", "none", "--threads",
+                "1", "--no-render", "-o", (dir_ / "simulated").string()},
                dir_ / "simulated.log");
   ASSERT_EQ(simulated.code, 0) << simulated.output;
   const json report = Report("same-as-simulate");

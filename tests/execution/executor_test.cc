@@ -1,6 +1,8 @@
 // The execution module: approval gates, stop, stale approvals, rejections,
 // the journal, and the sim cell that outlives its process. Every test runs
 // the real executor on a real sim cell (a Bullet reality world).
+#include "engine/execution/executor.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -10,7 +12,6 @@
 #include <set>
 
 #include "engine/core/error.h"
-#include "engine/execution/executor.h"
 #include "engine/execution/journal.h"
 #include "engine/execution/measurement.h"
 #include "engine/execution/sim_driver.h"
@@ -187,8 +188,7 @@ TEST(Executor, RejectSkipsOrReplansWithoutTheStone) {
   EXPECT_NE(third, second);
   executor.Approve(ApprovalOf(*executor.pending(), "ada"));
   // The skipped stone may come back at the next step; the excluded one never.
-  ASSERT_EQ(executor.Advance(), ExecutorStatus::kAwaitingApproval)
-      << executor.record().outcome;
+  ASSERT_EQ(executor.Advance(), ExecutorStatus::kAwaitingApproval) << executor.record().outcome;
   EXPECT_EQ(executor.pending()->stone_id, second);
   for (const StepRecord& s : executor.record().steps) EXPECT_NE(s.stone_id, first);
   EXPECT_EQ(cell.robot.motions, 3);
@@ -211,7 +211,7 @@ TEST(Executor, StopDuringAMotionIsHonouredAtOnceAndResumable) {
   executor.Approve(ApprovalOf(*executor.pending(), "ada"));
   EXPECT_EQ(executor.Advance(), ExecutorStatus::kFinished);
   EXPECT_EQ(executor.record().stacked, 1);
-  EXPECT_EQ(cell.robot.pick_counts(), (std::vector<int>{1, 0, 0}) ) << "picked twice";
+  EXPECT_EQ(cell.robot.pick_counts(), (std::vector<int>{1, 0, 0})) << "picked twice";
 }
 
 fs::path Scratch(const std::string& name) {
@@ -275,7 +275,10 @@ TEST(Journal, EveryTransitionIsALineAndACutLastLineIsDroppedWithAWarning) {
   { std::ofstream(dir / "bad.jsonl") << HeaderToJson(Header()).dump() << "\n{oops\n{}\n"; }
   EXPECT_EQ(MessageOf([&] { ReadJournal(dir / "bad.jsonl"); }),
             (dir / "bad.jsonl").string() + ": line 2 is not valid JSON");
-  { std::ofstream(dir / "plan.jsonl") << R"({"schema":"cairn.plan/1"})" << "\n"; }
+  {
+    std::ofstream(dir / "plan.jsonl") << R"({"schema":"cairn.plan/1"})"
+                                      << "\n";
+  }
   EXPECT_EQ(MessageOf([&] { ReadJournal(dir / "plan.jsonl"); }),
             (dir / "plan.jsonl").string() +
                 ": not an execution journal (its first line is no cairn.journal/1 header)");
@@ -306,7 +309,8 @@ TEST(SimDriver, TheCellOutlivesItsProcessBitForBit) {
         << "stone " << i << " moved between processes";
   }
   again.Connect();
-  EXPECT_EQ(again.Pick(0, Eigen::Isometry3d::Identity()).reason, "the gripper already holds medium");
+  EXPECT_EQ(again.Pick(0, Eigen::Isometry3d::Identity()).reason,
+            "the gripper already holds medium");
 
   // Other stones, or not a cell state: refused with the file's name.
   const Slabs other;

@@ -19,6 +19,39 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Compares each screenshot `names` of `out` with tests/golden/studio/; with
+// CAIRN_UPDATE_GOLDEN=1 (re)writes the references instead.
+void ExpectGoldenScreenshots(const fs::path& out, const std::vector<const char*>& names,
+                             const std::string& log) {
+  const bool update = std::getenv("CAIRN_UPDATE_GOLDEN") != nullptr;
+  const fs::path golden = fs::path(CAIRN_SOURCE_DIR) / "tests/golden/studio";
+  for (const char* name : names) {
+    SCOPED_TRACE(name);
+    const fs::path actual_file = out / (std::string(name) + ".png");
+    ASSERT_TRUE(fs::exists(actual_file)) << log;
+    const render::Image actual = render::ReadPng(actual_file.string());
+    EXPECT_TRUE(render::HasContent(actual));
+    const fs::path expected_file = golden / (std::string(name) + ".png");
+    if (update) {
+      fs::create_directories(golden);
+      fs::copy_file(actual_file, expected_file, fs::copy_options::overwrite_existing);
+      continue;
+    }
+    ASSERT_TRUE(fs::exists(expected_file))
+        << expected_file << " is missing; run with CAIRN_UPDATE_GOLDEN=1 to create it";
+    const render::Image expected = render::ReadPng(expected_file.string());
+    // Text and UI are exact; the 3-D view may differ by driver rounding.
+    const render::ImageComparison comparison = render::CompareImages(actual, expected, 12);
+    ASSERT_TRUE(comparison.same_size);
+    if (comparison.pass_fraction < 0.995) {
+      render::WritePng(comparison.diff, (out / (std::string(name) + "-diff.png")).string());
+      ADD_FAILURE() << name << ": " << comparison.failing_pixels << " pixels differ (max "
+                    << comparison.max_channel_difference << "); actual " << actual_file << ", diff "
+                    << (out / (std::string(name) + "-diff.png"));
+    }
+  }
+}
+
 TEST(StudioHeadless, ScriptedSessionMatchesTheReferenceScreenshots) {
   const fs::path out = fs::path(CAIRN_BINARY_DIR) / "test-output" / "studio" / "headless-golden";
   fs::remove_all(out);
@@ -54,34 +87,29 @@ TEST(StudioHeadless, ScriptedSessionMatchesTheReferenceScreenshots) {
   EXPECT_EQ(gltf["accessors"][1]["count"].get<size_t>(), 3 * obj_faces);
   EXPECT_TRUE(render::HasContent(render::ReadPng((out / "view.png").string())));
 
-  const bool update = std::getenv("CAIRN_UPDATE_GOLDEN") != nullptr;
-  const fs::path golden = fs::path(CAIRN_SOURCE_DIR) / "tests/golden/studio";
-  for (const char* name :
-       {"empty", "library_loaded", "proposal", "simulation_running", "drop_test_verdict"}) {
-    SCOPED_TRACE(name);
-    const fs::path actual_file = out / (std::string(name) + ".png");
-    ASSERT_TRUE(fs::exists(actual_file)) << log;
-    const render::Image actual = render::ReadPng(actual_file.string());
-    EXPECT_TRUE(render::HasContent(actual));
-    const fs::path expected_file = golden / (std::string(name) + ".png");
-    if (update) {
-      fs::create_directories(golden);
-      fs::copy_file(actual_file, expected_file, fs::copy_options::overwrite_existing);
-      continue;
-    }
-    ASSERT_TRUE(fs::exists(expected_file))
-        << expected_file << " is missing; run with CAIRN_UPDATE_GOLDEN=1 to create it";
-    const render::Image expected = render::ReadPng(expected_file.string());
-    // Text and UI are exact; the 3-D view may differ by driver rounding.
-    const render::ImageComparison comparison = render::CompareImages(actual, expected, 12);
-    ASSERT_TRUE(comparison.same_size);
-    if (comparison.pass_fraction < 0.995) {
-      render::WritePng(comparison.diff, (out / (std::string(name) + "-diff.png")).string());
-      ADD_FAILURE() << name << ": " << comparison.failing_pixels << " pixels differ (max "
-                    << comparison.max_channel_difference << "); actual " << actual_file << ", diff "
-                    << (out / (std::string(name) + "-diff.png"));
-    }
-  }
+  ExpectGoldenScreenshots(
+      out, {"empty", "library_loaded", "proposal", "simulation_running", "drop_test_verdict"}, log);
+}
+
+TEST(StudioHeadless, OperatorConsoleApprovesRejectsStopsAndResumes) {
+  const fs::path out = fs::path(CAIRN_BINARY_DIR) / "test-output" / "studio" / "headless-console";
+  fs::remove_all(out);
+  const fs::path library = testing::TestLibraryFolder();
+  const fs::path script = testing::PrepareScript(
+      fs::path(CAIRN_SOURCE_DIR) / "tests/studio/scripts/console.txt", library.filename(), out);
+  std::string log;
+  // The script's expect_execution lines check the console's state after each
+  // decision (2 placed and awaiting, stopped, 3 placed and finished).
+  const int status = testing::RunLogged("cd '" + library.parent_path().string() + "' && '" +
+                                            std::string(CAIRN_STUDIO_EXE) +
+                                            "' --headless --width 1280 --height 720 --script '" +
+                                            script.string() + "' --out '" + out.string() + "'",
+                                        out, &log);
+  ASSERT_EQ(status, 0) << log;
+  ExpectGoldenScreenshots(out,
+                          {"console_awaiting", "console_two_placed", "console_rejected",
+                           "console_stopped", "console_finished"},
+                          log);
 }
 
 TEST(StudioHeadless, AFailingScriptCommandExitsNonZeroWithItsLine) {

@@ -849,7 +849,78 @@ void AppState::ApplySimulationRequests() {
   simulation_requests_.clear();
 }
 
+bool AppState::StartExecution(const std::string& operator_name) {
+  std::vector<const stones::Stone*> cell;
+  for (const planning::Placement& p : placements()) {
+    const stones::Stone* stone = FindStone(p.stone_id);
+    if (stone == nullptr) {
+      Error("Execute: stone '" + p.stone_id + "' of the design is not in the library");
+      return false;
+    }
+    cell.push_back(stone);
+  }
+  for (const stones::Stone& stone : stones()) {  // spares for re-planning
+    if (stone.status != stones::StoneStatus::kRefused &&
+        std::find(cell.begin(), cell.end(), &stone) == cell.end()) {
+      cell.push_back(&stone);
+    }
+  }
+  try {
+    execution_.Start(project_.plan, cell, effective_stones_, planner_threads, operator_name);
+  } catch (const InputError& error) {
+    Error(std::string("Execute: ") + error.what());
+    return false;
+  }
+  Info("Executing " + std::to_string(placements().size()) +
+       " placements with the sim robot; approve each one in the operator console");
+  return true;
+}
+
+bool AppState::ApproveExecution() {
+  try {
+    const std::optional<execution::ApprovalRequest> pending = execution_.view().pending;
+    execution_.Approve();
+    if (pending) Info("Approved step " + std::to_string(pending->step) + ": " + pending->stone_id);
+    return true;
+  } catch (const InputError& error) {
+    Error(std::string("Approve: ") + error.what());
+    return false;
+  }
+}
+
+bool AppState::RejectExecution(execution::RejectChoice choice) {
+  try {
+    const std::optional<execution::ApprovalRequest> pending = execution_.view().pending;
+    execution_.Reject(choice);
+    if (pending) {
+      Info("Rejected step " + std::to_string(pending->step) + ": " + pending->stone_id +
+           (choice == execution::RejectChoice::kSkip            ? " (skipped for this step)"
+            : choice == execution::RejectChoice::kReplanWithout ? " (left out of the rest)"
+                                                                : " (stopped)"));
+    }
+    return true;
+  } catch (const InputError& error) {
+    Error(std::string("Reject: ") + error.what());
+    return false;
+  }
+}
+
+bool AppState::ResumeExecution() {
+  try {
+    execution_.Resume();
+    return true;
+  } catch (const InputError& error) {
+    Error(std::string("Resume: ") + error.what());
+    return false;
+  }
+}
+
+void AppState::WaitForExecution() {
+  execution_.Wait();
+}
+
 void AppState::Sync(double frame_seconds) {
+  execution_.Sync();
   // A finished background result first, so this frame's requests see it.
   if (job_.Finished()) {
     std::string error;

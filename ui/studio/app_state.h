@@ -16,6 +16,7 @@
 #include "engine/planning/plan.h"
 #include "engine/project/project.h"
 #include "engine/stones/stone_library.h"
+#include "ui/studio/execution_console.h"
 
 namespace cairn::studio {
 
@@ -207,6 +208,20 @@ class AppState {
   void WaitForJob();
   const std::optional<DropTestResult>& drop_test() const { return drop_test_; }
 
+  // ---- execution (the operator console) ----
+  /// Executes the design's placements with the sim robot (a cell of the
+  /// placed stones, then spare library stones), asking `operator_name` for
+  /// each placement. Each of these logs a refusal instead of throwing and
+  /// returns whether it was done.
+  bool StartExecution(const std::string& operator_name);
+  bool ApproveExecution();
+  bool RejectExecution(execution::RejectChoice choice);
+  void StopExecution() { execution_.Stop(); }
+  bool ResumeExecution();
+  /// Blocks until the execution's worker is idle and applies what it found.
+  void WaitForExecution();
+  const ExecutionConsole& execution() const { return execution_; }
+
   // ---- simulation preview ----
   void RequestSimulation(SimulationRequest request) { simulation_requests_.push_back(request); }
   void SetSimulationSpeed(double speed) { requested_speed_ = speed; }
@@ -271,6 +286,7 @@ class AppState {
   SimulationPreview simulation_;
   std::vector<SimulationRequest> simulation_requests_;
   std::optional<double> requested_speed_;
+  ExecutionConsole execution_;  // last: stopped and joined before the stones it uses go
 };
 
 }  // namespace cairn::studio

@@ -19,14 +19,19 @@ constexpr double kPi = 3.14159265358979323846;
 
 // name -> number of arguments (-1: any).
 const std::map<std::string, int>& Arity() {
-  static const std::map<std::string, int> arity = {
-      {"load_library", 1}, {"press", 1},       {"wait_planner", 0},
-      {"set_count", 1},    {"select", 1},      {"move", 4},
-      {"rotate", 5},       {"gizmo", 2},       {"toggle", 2},
-      {"run_sim", 1},      {"frames", 1},      {"camera", 3},
-      {"frame", 0},        {"screenshot", -1}, {"save", 1},
-      {"open", 1},         {"export", 1},      {"expect_placements", 1},
-      {"expect_stands", 1}};
+  static const std::map<std::string, int> arity = {{"load_library", 1},   {"press", 1},
+                                                   {"wait_planner", 0},   {"set_count", 1},
+                                                   {"select", 1},         {"move", 4},
+                                                   {"rotate", 5},         {"gizmo", 2},
+                                                   {"toggle", 2},         {"run_sim", 1},
+                                                   {"frames", 1},         {"camera", 3},
+                                                   {"frame", 0},          {"screenshot", -1},
+                                                   {"save", 1},           {"open", 1},
+                                                   {"export", 1},         {"expect_placements", 1},
+                                                   {"expect_stands", 1},  {"execute", -1},
+                                                   {"approve", 0},        {"reject", 1},
+                                                   {"stop", 0},           {"resume", 0},
+                                                   {"wait_execution", 0}, {"expect_execution", 2}};
   return arity;
 }
 
@@ -152,6 +157,12 @@ bool ScriptPlayer::BeforeFrame(AppState& state, StudioUi& ui) {
         return true;
       }
       in_progress_ = false;
+    } else if (command.name == "wait_execution") {
+      if (state.execution().busy()) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        return true;
+      }
+      in_progress_ = false;
     } else if (command.name == "run_sim") {
       if (state.simulation().time + 1e-9 < sim_until_) return true;
       state.RequestSimulation(SimulationRequest::kPause);
@@ -202,6 +213,46 @@ bool ScriptPlayer::BeforeFrame(AppState& state, StudioUi& ui) {
     in_progress_ = true;
   } else if (name == "wait_planner") {
     in_progress_ = true;
+  } else if (name == "execute") {
+    if (a.size() > 1) Fail("execute takes at most one argument (the operator's name)");
+    ui.automation.operator_name = a.empty() ? "script" : a[0];
+    if (!state.StartExecution(ui.automation.operator_name))
+      Fail("execute was refused (see the log)");
+  } else if (name == "approve" || name == "reject" || name == "resume") {
+    if (state.execution().busy()) Fail(name + ": the execution is busy (wait_execution first)");
+    bool done = false;
+    if (name == "approve") {
+      done = state.ApproveExecution();
+    } else if (name == "resume") {
+      done = state.ResumeExecution();
+    } else {
+      static const std::map<std::string, execution::RejectChoice> kChoices = {
+          {"skip", execution::RejectChoice::kSkip},
+          {"replan", execution::RejectChoice::kReplanWithout},
+          {"stop", execution::RejectChoice::kStop}};
+      const auto choice = kChoices.find(a[0]);
+      if (choice == kChoices.end()) Fail("reject takes skip, replan or stop, not '" + a[0] + "'");
+      done = state.RejectExecution(choice->second);
+    }
+    if (!done) Fail(name + " was refused: " + (state.log().empty() ? "" : state.log().back().text));
+  } else if (name == "stop") {
+    state.StopExecution();
+  } else if (name == "wait_execution") {
+    in_progress_ = true;
+  } else if (name == "expect_execution") {
+    // expect_execution PLACED STATUS: STATUS is awaiting, stopped, finished.
+    const ExecutionView& view = state.execution().view();
+    const int placed = static_cast<int>(ParseNumber(a[0], where));
+    static const std::map<execution::ExecutorStatus, std::string> kStatus = {
+        {execution::ExecutorStatus::kRunning, "running"},
+        {execution::ExecutorStatus::kAwaitingApproval, "awaiting"},
+        {execution::ExecutorStatus::kStopped, "stopped"},
+        {execution::ExecutorStatus::kFinished, "finished"}};
+    const std::string status = kStatus.at(view.status);
+    if (view.placed != placed || status != a[1]) {
+      Fail("expected " + a[0] + " placed and " + a[1] + ", the execution has " +
+           std::to_string(view.placed) + " placed and is " + status + " (" + view.outcome + ")");
+    }
   } else if (name == "set_count") {
     state.SetTowerCount(static_cast<int>(ParseNumber(a[0], where)));
   } else if (name == "select") {

@@ -404,6 +404,11 @@ void StudioUi::DrawPanels() {
   if (state_.placements().empty()) camera_moved_by_user_ = false;
   if (state_.placements().size() > last_placement_count_ && !camera_moved_by_user_) FrameDesign();
   last_placement_count_ = state_.placements().size();
+  // An execution's as-built stack beside the design: keep both in view.
+  const ExecutionView& execution = state_.execution().view();
+  const int as_built = execution.active ? static_cast<int>(execution.stack.size()) + 1 : 0;
+  if (as_built != last_as_built_count_ && !camera_moved_by_user_) FrameDesign();
+  last_as_built_count_ = as_built;
   DrawStack();
   DrawInspector();
   DrawSimulation();
@@ -1086,6 +1091,42 @@ render::Scene StudioUi::BuildScene() {
       scene.polygons.push_back(polygon);
     }
   }
+  // An execution: the sim cell's stack as it really stands, beside the
+  // design, and the next placement as a green ghost with its margin.
+  const ExecutionView& execution = state_.execution().view();
+  if (execution.active) {
+    Eigen::Isometry3d beside = Eigen::Isometry3d::Identity();
+    beside.translation().x() = kAsBuiltOffset;
+    for (int index : execution.stack) {
+      const stones::Stone* stone = state_.FindStone(execution.cell_ids[static_cast<size_t>(index)]);
+      if (!stone) continue;
+      render::SceneMesh mesh;
+      mesh.mesh = MeshOf(*stone);
+      mesh.pose = beside * execution.cell_poses[static_cast<size_t>(index)];
+      mesh.color = stone->color;
+      scene.meshes.push_back(mesh);
+    }
+    if (execution.pending) {
+      if (const stones::Stone* stone = state_.FindStone(execution.pending->stone_id)) {
+        render::SceneMesh ghost;
+        ghost.mesh = MeshOf(*stone);
+        ghost.pose = beside * execution.pending->target;
+        ghost.color = Eigen::Vector3f(0.2f, 0.75f, 0.35f);
+        ghost.ghost = true;
+        scene.meshes.push_back(ghost);
+        render::OverlayLabel label;
+        label.world = ghost.pose * stone->mass.center_of_mass + Eigen::Vector3d(0, 0, 0.08);
+        label.text = "next: " + execution.pending->stone_id + " margin " +
+                     std::to_string(execution.pending->robust_passed) + "/" +
+                     std::to_string(execution.pending->robust_trials);
+        scene.labels.push_back(label);
+      }
+    }
+    render::OverlayLabel caption;
+    caption.world = beside * Eigen::Vector3d(0.0, -0.16, 0.0);  // in front of the stack
+    caption.text = "as built";
+    scene.labels.push_back(caption);
+  }
   if (toggles.contacts && state_.simulation().world &&
       state_.simulation().revision == state_.revision()) {
     for (const physics::Contact& contact : state_.simulation().world->Contacts()) {
@@ -1334,17 +1375,102 @@ void StudioUi::DrawStack() {
     ImGui::EndTable();
   }
   if (state_.placements().empty()) ImGui::TextDisabled("The design is empty.");
-  // Room for the operator console (execution, issue 9): it will approve each
-  // placement (status accepted -> executed), show the robot and stop it.
-  if (ImGui::CollapsingHeader("Operator console")) {
-    ImGui::BeginDisabled();
-    ImGui::Button("Approve placement");
+  // The operator console runs the executor with the sim robot; it takes the
+  // inspector's place while an execution is shown (DrawOperatorConsole).
+  if (ImGui::CollapsingHeader("Execution", ImGuiTreeNodeFlags_DefaultOpen)) {
+    const bool executing = state_.execution().busy();
+    const char* execute_why =
+        state_.placements().empty() ? "the design has no stones" : "an execution is running";
+    if (Button("Execute (sim)", !state_.placements().empty() && !executing, execute_why)) {
+      state_.StartExecution(OperatorName());
+    }
+    Tooltip("build the design with the sim robot, approving each placement here");
     ImGui::SameLine();
-    ImGui::Button("Stop robot");
-    ImGui::EndDisabled();
-    ImGui::TextDisabled("Not available yet: the executor and robot driver are not built.");
+    ImGui::TextDisabled("sim only: no UR driver yet");
   }
   ImGui::End();
+}
+
+std::string StudioUi::OperatorName() {
+  if (!automation.operator_name.empty()) return automation.operator_name;
+  const char* user = std::getenv("USER");
+  return user != nullptr && *user != '\0' ? user : "operator";
+}
+
+void StudioUi::DrawOperatorConsole() {
+  const ExecutionView& view = state_.execution().view();
+  const bool busy = state_.execution().busy();
+  const int placed = view.placed;
+  switch (view.status) {
+    case execution::ExecutorStatus::kRunning:
+      ImGui::Text("Robot working... %d of %d placed", placed, view.requested);
+      break;
+    case execution::ExecutorStatus::kAwaitingApproval:
+      ImGui::Text("Awaiting approval - %d of %d placed", placed, view.requested);
+      break;
+    case execution::ExecutorStatus::kStopped:
+      ImGui::TextColored(ImVec4(0.85f, 0.45f, 0.1f, 1.0f), "Stopped - %d of %d placed", placed,
+                         view.requested);
+      break;
+    case execution::ExecutorStatus::kFinished:
+      ImGui::Text("Finished: %s - %d of %d placed", view.outcome.c_str(), placed, view.requested);
+      break;
+  }
+  if (view.pending) {
+    const execution::ApprovalRequest& next = *view.pending;
+    ImGui::Text("Next: step %d, %s, cost %.2f, margin %d/%d%s", next.step, next.stone_id.c_str(),
+                next.cost.total, next.robust_passed, next.robust_trials,
+                next.verified ? "" : " (unverified)");
+  }
+  const bool can_decide = view.pending.has_value() && !busy;
+  if (Button("Approve", can_decide, "no placement is awaiting approval")) state_.ApproveExecution();
+  Tooltip("place this stone (the robot moves only now)");
+  ImGui::SameLine();
+  if (Button("Skip", can_decide, "no placement is awaiting approval")) {
+    state_.RejectExecution(execution::RejectChoice::kSkip);
+  }
+  Tooltip("reject: leave this stone out of this step");
+  ImGui::SameLine();
+  if (Button("Re-plan without", can_decide, "no placement is awaiting approval")) {
+    state_.RejectExecution(execution::RejectChoice::kReplanWithout);
+  }
+  Tooltip("reject: leave this stone out of the rest of the execution");
+  ImGui::SameLine();
+  const bool stopped = view.status == execution::ExecutorStatus::kStopped;
+  if (stopped) {
+    if (Button("Resume", !busy, "the robot is still stopping")) state_.ResumeExecution();
+    Tooltip("measure the cell afresh and ask again");
+  } else if (Button("Stop", view.status != execution::ExecutorStatus::kFinished,
+                    "the execution has finished")) {
+    state_.StopExecution();
+  }
+  if (ImGui::BeginTable(
+          "execution", 4,
+          ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV | ImGuiTableFlags_ScrollY)) {
+    ImGui::TableSetupColumn("step", ImGuiTableColumnFlags_WidthFixed, 34);
+    ImGui::TableSetupColumn("stone");
+    ImGui::TableSetupColumn("state");
+    ImGui::TableSetupColumn("by", ImGuiTableColumnFlags_WidthFixed, 60);
+    ImGui::TableHeadersRow();
+    for (const ExecutionRow& row : view.rows) {
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      ImGui::Text("%d", row.step);
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(row.stone_id.c_str());
+      ImGui::TableNextColumn();
+      const bool failed = row.state == execution::PlacementState::kFailed;
+      if (failed) {
+        ImGui::TextColored(ImVec4(0.85f, 0.2f, 0.15f, 1.0f), "failed");
+        Tooltip(row.failure.c_str());
+      } else {
+        ImGui::TextUnformatted(execution::ToString(row.state));
+      }
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(row.approved_by.c_str());
+    }
+    ImGui::EndTable();
+  }
 }
 
 void StudioUi::DrawInspector() {
@@ -1352,6 +1478,12 @@ void StudioUi::DrawInspector() {
   const float top = 58, bottom = d.y * 0.30f;
   const float stack_height = (d.y - top - bottom) * 0.58f;
   PlacePanel(d.x * 0.72f, top + stack_height, d.x * 0.28f, d.y - top - bottom - stack_height);
+  if (state_.execution().view().active) {
+    ImGui::Begin("Operator console");
+    DrawOperatorConsole();
+    ImGui::End();
+    return;
+  }
   ImGui::Begin("Inspector");
   const int index = state_.selected();
   if (index < 0) {

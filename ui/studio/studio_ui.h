@@ -24,6 +24,8 @@ struct UiAutomation {
   bool mouse_override = false;
   float mouse_x = 0, mouse_y = 0;
   bool mouse_down = false;
+  /// Who approves placements in the operator console ("" for the user name).
+  std::string operator_name;
 };
 
 /// The studio's panels over an AppState, drawn with Dear ImGui, and its 3-D
@@ -104,6 +106,12 @@ class StudioUi {
   void DrawLibrary();
   void DrawViewport();
   void DrawStack();
+  void DrawOperatorConsole();
+  /// Who approves: the script's operator, else the user name.
+  std::string OperatorName();
+  /// Where the execution's as-built stack is drawn: this far (m) along +x
+  /// from the design, clear of a design's ~25 cm footprint.
+  static constexpr double kAsBuiltOffset = 0.4;
   void DrawInspector();
   void DrawSimulation();
   void DrawCostPlot();
@@ -164,6 +172,7 @@ class StudioUi {
   bool log_scroll_to_bottom_ = false;
   size_t log_size_seen_ = 0;
   size_t last_placement_count_ = 0;
+  int last_as_built_count_ = 0;  ///< the execution's stack size + 1, 0 without one
   // The last rendered 3-D view, kept to be copied back while nothing it
   // shows changes (ViewKey: every input of the renderer, byte for byte).
   std::string view_key_;

@@ -1,0 +1,180 @@
+#include "ui/studio/execution_console.h"
+
+#include <algorithm>
+
+#include "engine/core/error.h"
+#include "engine/execution/measurement.h"
+#include "engine/execution/sim_driver.h"
+#include "engine/stones/stone.h"
+
+namespace cairn::studio {
+
+// Everything one execution owns; shared with the worker thread, which alone
+// touches it while busy_.
+struct ExecutionConsole::Session {
+  Session(std::vector<const stones::Stone*> stones_in, const execution::ExecutionSettings& s,
+          unsigned long long seed)
+      : stones(std::move(stones_in)),
+        settings(s),
+        robot(stones, settings.planner, settings.reality, settings.placement),
+        sensor(execution::ParsePoseNoise("pos=1mm,rot=0.5deg")),
+        judge(stones, settings.tolerance),
+        executor(
+            stones, settings, robot,
+            [this](const std::vector<Eigen::Isometry3d>& priors, std::uint64_t measure_seed) {
+              return sensor.Measure(robot.reality(), priors, measure_seed);
+            },
+            judge, seed, 0) {
+    robot.Connect();
+  }
+
+  ExecutionView Snapshot() const {
+    ExecutionView view;
+    view.active = true;
+    view.status = executor.status();
+    const execution::RunRecord& record = executor.record();
+    for (const execution::StepRecord& s : record.steps) {
+      view.rows.push_back({s.step, s.stone_id, s.state, s.approved_by, s.failure});
+    }
+    if (const execution::ApprovalRequest* pending = executor.pending()) {
+      view.pending = *pending;
+      view.rows.push_back(
+          {pending->step, pending->stone_id, execution::PlacementState::kAwaitingApproval, "", ""});
+    }
+    const execution::RealityWorld& reality = robot.reality();
+    for (int i = 0; i < reality.stone_count(); ++i) {
+      view.cell_ids.push_back(reality.stone(i).id);
+      view.cell_poses.push_back(reality.TrueMeshPose(i));
+    }
+    view.stack = executor.StackIndices();
+    view.outcome = record.outcome;
+    view.placed = record.stacked;
+    view.requested = record.requested;
+    return view;
+  }
+
+  std::shared_ptr<const void> keep_alive;  // owns what `stones` point into
+  std::vector<const stones::Stone*> stones;
+  execution::ExecutionSettings settings;
+  execution::SimDriver robot;
+  execution::TruthMeasurement sensor;
+  execution::MeasuredJudge judge;
+  execution::Executor executor;
+};
+
+ExecutionConsole::ExecutionConsole() = default;
+
+ExecutionConsole::~ExecutionConsole() {
+  if (session_) session_->executor.Stop();
+  if (worker_.joinable()) worker_.join();
+}
+
+void ExecutionConsole::Start(const planning::Plan& plan, std::vector<const stones::Stone*> cell,
+                             std::shared_ptr<const void> keep_alive, int threads,
+                             std::string operator_name) {
+  RequireIdle();
+  if (plan.placements.empty()) throw InputError("execute: the design has no placements");
+  if (static_cast<int>(cell.size()) > execution::TableSlots(execution::RealityOptions{})) {
+    cell.resize(static_cast<size_t>(execution::TableSlots(execution::RealityOptions{})));
+  }
+  execution::ExecutionSettings settings;
+  settings.planner = plan.parameters;
+  settings.count = static_cast<int>(plan.placements.size());
+  settings.threads = threads;
+  settings.reality.seed = execution::StreamSeed(plan.seed, 0, execution::ExecutionStream::kReality);
+  if (worker_.joinable()) worker_.join();
+  auto session = std::make_shared<Session>(std::move(cell), settings, plan.seed);
+  session->executor.Follow(plan);
+  session->keep_alive = std::move(keep_alive);
+  session_ = std::move(session);
+  operator_ = std::move(operator_name);
+  view_ = ExecutionView{};
+  rejected_.clear();
+  view_.active = true;
+  view_.requested = settings.count;
+  Advance();
+}
+
+void ExecutionConsole::RequireIdle() const {
+  if (busy_.load()) throw InputError("the execution is busy: wait for it, or stop it");
+}
+
+void ExecutionConsole::Approve() {
+  RequireIdle();
+  if (!session_ || !view_.pending) throw InputError("no placement is awaiting approval");
+  session_->executor.Approve(execution::ApprovalOf(*view_.pending, operator_));
+  Advance();
+}
+
+void ExecutionConsole::Reject(execution::RejectChoice choice) {
+  RequireIdle();
+  if (!session_ || !view_.pending) throw InputError("no placement is awaiting approval");
+  session_->executor.Reject(view_.pending->step, choice, operator_);
+  // The executor records placements that ran; the console also lists the
+  // operator's rejections.
+  rejected_.push_back({view_.pending->step, view_.pending->stone_id,
+                       execution::PlacementState::kRejected, operator_, ""});
+  Advance();
+}
+
+void ExecutionConsole::Stop() {
+  if (!session_) return;
+  session_->executor.Stop();
+  if (!busy_.load()) Advance();  // records the stop
+}
+
+void ExecutionConsole::Resume() {
+  RequireIdle();
+  if (!session_) throw InputError("no execution to resume");
+  session_->executor.Resume();
+  Advance();
+}
+
+void ExecutionConsole::Advance() {
+  if (worker_.joinable()) worker_.join();
+  busy_.store(true);
+  view_.pending.reset();  // nothing to approve while the worker runs
+  view_.status = execution::ExecutorStatus::kRunning;
+  worker_ = std::thread([this, session = session_, before = view_] {
+    ExecutionView view;
+    try {
+      session->executor.Advance();
+      view = session->Snapshot();
+    } catch (const std::exception& error) {  // Advance keeps its errors; a snapshot may not
+      view = before;
+      view.outcome = std::string("error: ") + error.what();
+      view.status = execution::ExecutorStatus::kFinished;
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    ready_ = std::move(view);
+    busy_.store(false);
+  });
+}
+
+bool ExecutionConsole::Sync() {
+  std::optional<ExecutionView> ready;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ready.swap(ready_);
+  }
+  if (!ready) return false;
+  if (worker_.joinable()) worker_.join();
+  view_ = std::move(*ready);
+  // Rejections in step order, before what that step became.
+  for (const ExecutionRow& row : rejected_) {
+    auto at = std::find_if(view_.rows.begin(), view_.rows.end(),
+                           [&](const ExecutionRow& r) { return r.step >= row.step; });
+    at = view_.rows.insert(at, row);
+    (void)at;
+  }
+  std::stable_sort(view_.rows.begin(), view_.rows.end(),
+                   [](const ExecutionRow& a, const ExecutionRow& b) { return a.step < b.step; });
+  return true;
+}
+
+void ExecutionConsole::Wait() {
+  if (worker_.joinable()) worker_.join();
+  Sync();
+}
+
+}  // namespace cairn::studio

@@ -1,0 +1,101 @@
+#pragma once
+
+// The operator console's engine side: the executor (engine/execution) with
+// the sim robot, run one Advance at a time on a worker thread so that the
+// studio's UI thread never blocks. The UI records decisions through the
+// methods below (the same executor API `cairn execute` calls); what the
+// worker found is applied at the frame's sync point (Sync), as the studio's
+// other background results are. No GL, no ImGui.
+
+#include <Eigen/Geometry>
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "engine/execution/executor.h"
+#include "engine/planning/plan.h"
+
+namespace cairn::stones {
+struct Stone;
+}
+
+namespace cairn::studio {
+
+/// One placement as the console lists it.
+struct ExecutionRow {
+  int step = 0;
+  std::string stone_id;
+  execution::PlacementState state = execution::PlacementState::kPending;
+  std::string approved_by;
+  std::string failure;
+};
+
+/// What the console shows: a copy taken by the worker when its Advance ended.
+struct ExecutionView {
+  bool active = false;  ///< an execution was started
+  execution::ExecutorStatus status = execution::ExecutorStatus::kRunning;
+  std::vector<ExecutionRow> rows;
+  std::optional<execution::ApprovalRequest> pending;
+  /// The sim cell as it really stands: every stone's id and true pose, and
+  /// the indices on the stack, bottom first.
+  std::vector<std::string> cell_ids;
+  std::vector<Eigen::Isometry3d> cell_poses;
+  std::vector<int> stack;
+  std::string outcome;
+  int placed = 0;
+  int requested = 0;
+};
+
+class ExecutionConsole {
+ public:
+  ExecutionConsole();
+  ~ExecutionConsole();  ///< stops the robot and joins the worker
+  ExecutionConsole(const ExecutionConsole&) = delete;
+  ExecutionConsole& operator=(const ExecutionConsole&) = delete;
+
+  /// Starts executing `plan` in a sim cell of `cell` (the plan's placed
+  /// stones first; `keep_alive` owns what they point into), the truth
+  /// sensor with its default noise, approvals by `operator_name` one by one.
+  /// Replaces a finished or stopped execution.
+  /// @throws InputError when the plan has no placements, names a stone not
+  ///   in the cell, or an execution is still running.
+  void Start(const planning::Plan& plan, std::vector<const stones::Stone*> cell,
+             std::shared_ptr<const void> keep_alive, int threads, std::string operator_name);
+  /// Approves the placement the view shows (what the operator saw: a stale
+  /// one is refused by the executor). @throws InputError as Executor::Approve,
+  /// or "the execution is busy" while the worker runs.
+  void Approve();
+  /// @throws InputError as Approve.
+  void Reject(execution::RejectChoice choice);
+  /// Thread safe, any time: the robot stops at once.
+  void Stop();
+  /// After a stop: measures afresh and asks again. @throws InputError when busy.
+  void Resume();
+
+  bool busy() const { return busy_.load(); }
+  const ExecutionView& view() const { return view_; }
+  /// Applies what a finished Advance found. Returns true when the view changed.
+  bool Sync();
+  /// Blocks until the worker is idle, then Sync (scripts and tests).
+  void Wait();
+
+ private:
+  struct Session;
+  void Advance();
+  void RequireIdle() const;
+
+  std::shared_ptr<Session> session_;
+  std::thread worker_;
+  std::atomic<bool> busy_{false};
+  std::mutex mutex_;
+  std::optional<ExecutionView> ready_;
+  ExecutionView view_;
+  std::vector<ExecutionRow> rejected_;  // the operator's rejections, shown with the rows
+  std::string operator_;
+};
+
+}  // namespace cairn::studio
