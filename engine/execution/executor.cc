@@ -370,23 +370,12 @@ bool Executor::Impl::Choose() {
       if (stones[static_cast<size_t>(i)]->id == next.stone_id) index = i;
     }
     if (index >= 0) {
-      Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+      planning::CandidateOutcome planned = planning::CandidateFromPlacement(context, next, index);
       if (k > 0 && !stack.empty()) {
-        motion = stack.back().measured_mesh_pose *
-                 tower.placements[static_cast<size_t>(k - 1)].settled_pose.inverse();
+        planned =
+            planning::Reanchored(planned, tower.placements[static_cast<size_t>(k - 1)].settled_pose,
+                                 stack.back().measured_mesh_pose);
       }
-      planning::CandidateOutcome planned;
-      planned.stone_index = index;
-      planned.valid = true;
-      planned.restart = next.restart;
-      planned.mesh_pose = motion * next.pose;
-      planned.center_of_mass =
-          planned.mesh_pose * stones[static_cast<size_t>(index)]->mass.center_of_mass;
-      planned.support = next.support.Moved(motion);
-      planned.cost = next.cost;
-      planned.contact_count = next.contact_count;
-      planned.robust_trials = next.robust_trials;
-      planned.robust_passed = next.robust_passed;
       planning::PlacementSearchResult from_plan;
       from_plan.found = true;
       from_plan.best = planned;
@@ -436,11 +425,7 @@ bool Executor::Impl::Choose() {
   for (int round = 0; !have_candidate && !available.empty() && round <= settings.replan_rounds;
        ++round) {
     // The planner's draws depend on (seed, step, stone, restart): a new seed, new draws.
-    const unsigned long long round_seed =
-        round == 0
-            ? planner_seed
-            : planning::CandidateRandom::FromKeys({planner_seed, static_cast<uint64_t>(round)})
-                  .NextBits();
+    const unsigned long long round_seed = planning::RoundSeed(planner_seed, round);
     const planning::PlacementSearchResult attempt =
         round == 0 && have_ahead
             ? ahead_search

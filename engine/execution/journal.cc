@@ -126,17 +126,28 @@ JournalWriter::~JournalWriter() {
 
 JournalWriter JournalWriter::Create(const std::filesystem::path& path,
                                     const JournalHeader& header) {
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_APPEND | O_CLOEXEC, 0644);
+  // The journal appears whole, header included, or not at all: the header
+  // goes to a temporary file that is then linked into place (link fails
+  // when a journal is already there), so a crash never leaves an empty one.
+  const std::filesystem::path temporary = path.string() + ".new";
+  const int fd =
+      ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_APPEND | O_CLOEXEC, 0644);
   if (fd < 0) {
-    if (errno == EEXIST) {
-      throw InputError(path.string() +
-                       ": a journal is already there (resume it with --resume, or remove it)");
-    }
     throw InputError(path.string() + ": cannot create the journal: " + std::strerror(errno));
   }
   JournalWriter writer(path, fd, 1);
   WriteAll(fd, HeaderToJson(header).dump() + "\n", path);
-  // The new file's directory entry must survive a power loss too.
+  if (::link(temporary.c_str(), path.c_str()) != 0) {
+    const int error = errno;
+    ::unlink(temporary.c_str());
+    if (error == EEXIST) {
+      throw InputError(path.string() +
+                       ": a journal is already there (resume it with --resume, or remove it)");
+    }
+    throw InputError(path.string() + ": cannot create the journal: " + std::strerror(error));
+  }
+  ::unlink(temporary.c_str());
+  // The new directory entry must survive a power loss too.
   const int dir = ::open(path.parent_path().empty() ? "." : path.parent_path().c_str(),
                          O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (dir >= 0) {

@@ -9,6 +9,37 @@
 
 namespace cairn::planning {
 
+unsigned long long RoundSeed(unsigned long long seed, int round) {
+  return round == 0 ? seed
+                    : CandidateRandom::FromKeys({seed, static_cast<uint64_t>(round)}).NextBits();
+}
+
+CandidateOutcome Reanchored(const CandidateOutcome& planned, const Eigen::Isometry3d& planned_below,
+                            const Eigen::Isometry3d& actual_below) {
+  const Eigen::Isometry3d motion = actual_below * planned_below.inverse();
+  CandidateOutcome moved = planned;
+  moved.mesh_pose = motion * planned.mesh_pose;
+  moved.center_of_mass = motion * planned.center_of_mass;
+  moved.support = planned.support.Moved(motion);
+  return moved;
+}
+
+CandidateOutcome CandidateFromPlacement(const PlanningContext& context, const Placement& placement,
+                                        int stone_index) {
+  CandidateOutcome candidate;
+  candidate.stone_index = stone_index;
+  candidate.valid = true;
+  candidate.restart = placement.restart;
+  candidate.mesh_pose = placement.pose;
+  candidate.center_of_mass = placement.pose * context.stone(stone_index).mass.center_of_mass;
+  candidate.support = placement.support;
+  candidate.cost = placement.cost;
+  candidate.contact_count = placement.contact_count;
+  candidate.robust_trials = placement.robust_trials;
+  candidate.robust_passed = placement.robust_passed;
+  return candidate;
+}
+
 Placement PlacementFromSearch(const PlacementSearchResult& result, const StackState& stack,
                               const std::vector<const stones::Stone*>& pool, int step) {
   const CandidateOutcome& best = result.best;
@@ -81,12 +112,8 @@ int LastStoneFits(const PlanningContext& context, const StackState& before,
     // First the planned last pose, carried with the stone below as the twin
     // follows a plan; only when it fails there, a search of its own.
     if (last.valid) {
-      const Eigen::Isometry3d motion =
-          trial.after.stones.back().mesh_pose * penultimate_under_last.inverse();
-      CandidateOutcome moved = last;
-      moved.mesh_pose = motion * last.mesh_pose;
-      moved.center_of_mass = motion * last.center_of_mass;
-      moved.support = last.support.Moved(motion);
+      const CandidateOutcome moved =
+          Reanchored(last, penultimate_under_last, trial.after.stones.back().mesh_pose);
       if (VerifyPlacement(context, trial.after, moved, nullptr, nullptr) &&
           (p.robust_trials == 0 ||
            CountSurvivals(context, trial.after, moved, step + 1, trial_seed, threads) >= sturdy)) {
@@ -198,11 +225,7 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
       if (!available.empty()) {
         // Round 0 draws from the attempt's seed; a retry on the same stack
         // from a seed mixed with its round number (new initial poses).
-        const unsigned long long seed =
-            level.round == 0
-                ? attempt_seed
-                : CandidateRandom::FromKeys({attempt_seed, static_cast<uint64_t>(level.round)})
-                      .NextBits();
+        const unsigned long long seed = RoundSeed(attempt_seed, level.round);
         result = SearchNextPlacement(context, level.before, available, step, seed, request.threads,
                                      level_index + 1 == request.count, request.cancel);
         ++searches;

@@ -62,6 +62,24 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
                  const std::vector<int>& available, const PlacementObserver& observer = {},
                  PlacementSearchResult* first_search = nullptr);
 
+/// The seed of a search's round: round 0 draws from `seed` itself, a
+/// retry on the same stack from `seed` mixed with its round number (new
+/// initial poses). One formula for the tower search and the executor.
+unsigned long long RoundSeed(unsigned long long seed, int round);
+
+/// `planned` carried rigidly with the stone below it, from where the plan
+/// put that stone (`planned_below`) to where it really is (`actual_below`,
+/// measured or settled): a plan followed on a stack that came to rest a few
+/// millimetres off.
+CandidateOutcome Reanchored(const CandidateOutcome& planned, const Eigen::Isometry3d& planned_below,
+                            const Eigen::Isometry3d& actual_below);
+
+/// A plan's placement as a valid candidate of stone `stone_index` of
+/// `context` (its pose, support, cost and robustness), to re-anchor and
+/// verify before it is executed.
+CandidateOutcome CandidateFromPlacement(const PlanningContext& context, const Placement& placement,
+                                        int stone_index);
+
 /// Open-loop rollouts of `placements` (on `base`, stones[k] the pool index of
 /// placement k) in the model with the robot's error (PlaceWithError): each
 /// target re-anchored on where the stone below came to rest (its support

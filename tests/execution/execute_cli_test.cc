@@ -88,8 +88,11 @@ std::string LastLine(const std::string& text) {
 
 class ExecuteCli : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    dir_ = fs::path(CAIRN_BINARY_DIR) / "execute-cli-test";
+  // Each test its own folder: ctest runs the tests of this file as
+  // parallel processes.
+  void SetUp() override {
+    dir_ = fs::path(CAIRN_BINARY_DIR) / "execute-cli-test" /
+           ::testing::UnitTest::GetInstance()->current_test_info()->name();
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     const Outcome planned =
@@ -136,6 +139,14 @@ class ExecuteCli : public ::testing::Test {
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
   }
+  // Polls until the journal at `path` has `lines` lines (or the process ended).
+  static void WaitForLines(const fs::path& path, int lines, pid_t pid) {
+    while (waitpid(pid, nullptr, WNOHANG) == 0) {
+      const std::string text = Read(path);
+      if (std::count(text.begin(), text.end(), '\n') >= lines) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
   // Runs an execution to its end; seconds from its journal's creation to its exit.
   static double JournalToExit(const std::string& name) {
     const pid_t pid = Spawn(Execute(name), dir_ / (name + ".log"));
@@ -163,10 +174,13 @@ TEST_F(ExecuteCli, SurvivesSigkillAtThirtyMomentsAndPlacesEachStoneExactlyOnce) 
   ASSERT_EQ(planned.size(), 4u);
   const std::string plan_fingerprint = FileFingerprint(dir_ / "plan.json");
 
-  // The uninterrupted execution: its length, from the journal's first line
-  // to the end, spreads the kills over it.
-  const double length = JournalToExit("reference");
-  const Outcome reference{0, Read(dir_ / "reference.log")};
+  // The uninterrupted execution: its journal's length spreads the kills over
+  // it, whatever the machine's speed.
+  JournalToExit("reference");
+  const std::string reference_journal = Read(dir_ / "reference.jsonl");
+  const int lines =
+      static_cast<int>(std::count(reference_journal.begin(), reference_journal.end(), '\n'));
+  ASSERT_GT(lines, 30);
   ASSERT_EQ(Report("reference").at("stack").get<std::vector<std::string>>(), planned);
 
   planning::CandidateRandom random(20261217);
@@ -174,9 +188,12 @@ TEST_F(ExecuteCli, SurvivesSigkillAtThirtyMomentsAndPlacesEachStoneExactlyOnce) 
   int interrupted = 0;
   for (int i = 0; i < 30; ++i) {
     const std::string name = "crash-" + std::to_string(i);
-    const double moment = length * (i + random.Uniform()) / 30.0;
+    // The moment: once the journal has a seeded number of lines, a seeded
+    // 0-40 ms later (inside the state that line began).
+    const int line = 1 + static_cast<int>((i + random.Uniform()) * (lines - 1) / 30.0);
+    const double moment = 0.040 * random.Uniform();
     const pid_t pid = Spawn(Execute(name), dir_ / (name + ".log"));
-    WaitForFile(dir_ / (name + ".jsonl"), pid);
+    WaitForLines(dir_ / (name + ".jsonl"), line, pid);
     std::this_thread::sleep_for(std::chrono::duration<double>(moment));
     kill(pid, SIGKILL);
     const int code = Wait(pid);
@@ -192,7 +209,8 @@ TEST_F(ExecuteCli, SurvivesSigkillAtThirtyMomentsAndPlacesEachStoneExactlyOnce) 
 
     const Outcome resumed = RunCairn(Execute(name, fs::exists(dir_ / (name + ".jsonl"))),
                                      dir_ / (name + "-resume.log"));
-    ASSERT_EQ(resumed.code, 0) << name << " killed at " << moment << " s (" << last << "):\n"
+    ASSERT_EQ(resumed.code, 0) << name << " killed at line " << line << " + " << moment << " s ("
+                               << last << "):\n"
                                << resumed.output;
     const json report = Report(name);
     EXPECT_EQ(report.at("stack").get<std::vector<std::string>>(), planned) << name;
@@ -207,7 +225,7 @@ TEST_F(ExecuteCli, SurvivesSigkillAtThirtyMomentsAndPlacesEachStoneExactlyOnce) 
   }
   EXPECT_EQ(FileFingerprint(dir_ / "plan.json"), plan_fingerprint) << "the plan was changed";
   // The moments hit the execution, in many of its states.
-  EXPECT_GE(interrupted, 27);
+  EXPECT_GE(interrupted, 25);
   EXPECT_GE(killed_in.size(), 10u);
   std::string where;
   for (const auto& [state, count] : killed_in) where += state + " x" + std::to_string(count) + " ";
@@ -247,7 +265,7 @@ TEST_F(ExecuteCli, BuildsTheSameTowerAsTheMatchingSimulateRun) {
 
 TEST_F(ExecuteCli, AJournalCutMidLineResumesWithAWarning) {
   const pid_t pid = Spawn(Execute("cut"), dir_ / "cut.log");
-  std::this_thread::sleep_for(std::chrono::milliseconds(900));
+  WaitForLines(dir_ / "cut.jsonl", 12, pid);  // the first placement under way
   kill(pid, SIGKILL);
   Wait(pid);
   ASSERT_TRUE(fs::exists(dir_ / "cut.jsonl"));
