@@ -15,7 +15,7 @@
 #include "engine/execution/journal.h"
 #include "engine/execution/measurement.h"
 #include "engine/execution/sim_driver.h"
-#include "tests/planning/test_stones.h"
+#include "tests/execution/test_cell.h"
 
 namespace cairn::execution {
 namespace {
@@ -23,25 +23,8 @@ namespace {
 namespace fs = std::filesystem;
 constexpr double kDeg = M_PI / 180.0;
 
-struct Slabs {
-  stones::Stone large = testing::MakeBoxStone("large", {0.16, 0.12, 0.05});
-  stones::Stone medium = testing::MakeBoxStone("medium", {0.13, 0.10, 0.045});
-  stones::Stone small = testing::MakeBoxStone("small", {0.10, 0.08, 0.04});
-  std::vector<const stones::Stone*> all() const { return {&large, &medium, &small}; }
-};
-
-ExecutionSettings FastSettings(int count) {
-  ExecutionSettings settings;
-  settings.count = count;
-  settings.planner.restarts = 2;
-  settings.planner.descent_max_iterations = 2;
-  settings.threads = 2;
-  settings.placement.error = PoseNoise{};
-  settings.reality.settle_time = 1.5;
-  settings.placement.settle_time = 1.0;
-  settings.tolerance.hold_time = 1.0;
-  return settings;
-}
+using testing::FastSettings;
+using testing::Slabs;
 
 // The sim driver with every motion command counted: the real cell moves, the
 // count proves when it was told to.

@@ -13,34 +13,15 @@
 #include "engine/execution/pose_noise.h"
 #include "engine/execution/reality_world.h"
 #include "engine/execution/twin_loop.h"
-#include "tests/planning/test_stones.h"
+#include "tests/execution/test_cell.h"
 
 namespace cairn::execution {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-// Three slabs of different sizes: a stack a planner can build without doubt,
-// fast to simulate.
-struct Slabs {
-  stones::Stone large = testing::MakeBoxStone("large", {0.16, 0.12, 0.05});
-  stones::Stone medium = testing::MakeBoxStone("medium", {0.13, 0.10, 0.045});
-  stones::Stone small = testing::MakeBoxStone("small", {0.10, 0.08, 0.04});
-  std::vector<const stones::Stone*> all() const { return {&large, &medium, &small}; }
-};
-
-TwinSettings FastSettings(int count) {
-  TwinSettings settings;
-  settings.count = count;
-  settings.planner.restarts = 2;
-  settings.planner.descent_max_iterations = 2;
-  settings.threads = 2;
-  settings.placement.error = PoseNoise{};
-  settings.reality.settle_time = 1.5;
-  settings.placement.settle_time = 1.0;
-  settings.tolerance.hold_time = 1.0;
-  return settings;
-}
+using testing::FastSettings;
+using testing::Slabs;
 
 TEST(PoseNoise, ParsesUnitsAndFormatsBack) {
   const PoseNoise noise = ParsePoseNoise("pos=2mm,rot=1deg");

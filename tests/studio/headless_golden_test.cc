@@ -19,6 +19,21 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Runs tests/studio/scripts/NAME headless at 1280 x 720 on the test library
+// into `out`. The studio shows the library's path on screen: it runs from the
+// library's parent and names the library relatively, so the pictures do not
+// depend on where the checkout lives.
+int RunStudioScript(const std::string& name, const fs::path& out, std::string* log) {
+  const fs::path library = testing::TestLibraryFolder();
+  const fs::path script = testing::PrepareScript(
+      fs::path(CAIRN_SOURCE_DIR) / "tests/studio/scripts" / name, library.filename(), out);
+  return testing::RunLogged("cd '" + library.parent_path().string() + "' && '" +
+                                std::string(CAIRN_STUDIO_EXE) +
+                                "' --headless --width 1280 --height 720 --script '" +
+                                script.string() + "' --out '" + out.string() + "'",
+                            out, log);
+}
+
 // Compares each screenshot `names` of `out` with tests/golden/studio/; with
 // CAIRN_UPDATE_GOLDEN=1 (re)writes the references instead.
 void ExpectGoldenScreenshots(const fs::path& out, const std::vector<const char*>& names,
@@ -55,18 +70,8 @@ void ExpectGoldenScreenshots(const fs::path& out, const std::vector<const char*>
 TEST(StudioHeadless, ScriptedSessionMatchesTheReferenceScreenshots) {
   const fs::path out = fs::path(CAIRN_BINARY_DIR) / "test-output" / "studio" / "headless-golden";
   fs::remove_all(out);
-  // The studio shows the library's path on screen: run it from the library's
-  // parent and name the library relatively, so the pictures do not depend on
-  // where the checkout lives.
-  const fs::path library = testing::TestLibraryFolder();
-  const fs::path script = testing::PrepareScript(
-      fs::path(CAIRN_SOURCE_DIR) / "tests/studio/scripts/golden.txt", library.filename(), out);
   std::string log;
-  const int status = testing::RunLogged("cd '" + library.parent_path().string() + "' && '" +
-                                            std::string(CAIRN_STUDIO_EXE) +
-                                            "' --headless --width 1280 --height 720 --script '" +
-                                            script.string() + "' --out '" + out.string() + "'",
-                                        out, &log);
+  const int status = RunStudioScript("golden.txt", out, &log);
   ASSERT_EQ(status, 0) << log;
   // The session's project was written and holds the accepted tower.
   const project::Project saved = project::ReadProject(out / "golden.cairn");
@@ -94,17 +99,10 @@ TEST(StudioHeadless, ScriptedSessionMatchesTheReferenceScreenshots) {
 TEST(StudioHeadless, OperatorConsoleApprovesRejectsStopsAndResumes) {
   const fs::path out = fs::path(CAIRN_BINARY_DIR) / "test-output" / "studio" / "headless-console";
   fs::remove_all(out);
-  const fs::path library = testing::TestLibraryFolder();
-  const fs::path script = testing::PrepareScript(
-      fs::path(CAIRN_SOURCE_DIR) / "tests/studio/scripts/console.txt", library.filename(), out);
   std::string log;
   // The script's expect_execution lines check the console's state after each
   // decision (2 placed and awaiting, stopped, 3 placed and finished).
-  const int status = testing::RunLogged("cd '" + library.parent_path().string() + "' && '" +
-                                            std::string(CAIRN_STUDIO_EXE) +
-                                            "' --headless --width 1280 --height 720 --script '" +
-                                            script.string() + "' --out '" + out.string() + "'",
-                                        out, &log);
+  const int status = RunStudioScript("console.txt", out, &log);
   ASSERT_EQ(status, 0) << log;
   ExpectGoldenScreenshots(out,
                           {"console_awaiting", "console_two_placed", "console_rejected",
