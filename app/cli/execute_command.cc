@@ -52,7 +52,7 @@ struct ExecuteArgs {
   std::string operator_name;
   std::string measure = "detect";
   std::string measure_noise = "pos=1mm,rot=0.5deg";
-  std::string noise = "pos=2mm,rot=1deg";
+  std::string noise;  // empty: the plan's model of the robot
   unsigned long long seed = 1;
   int threads = 0;
   std::string output;
@@ -345,7 +345,7 @@ int ExecuteSession::Run() {
   settings.count = static_cast<int>(plan_.placements.size());
   settings.threads = args_.threads;
   settings.follow_plan = true;
-  settings.placement.error = execution::ParsePoseNoise(args_.noise);
+  if (!args_.noise.empty()) settings.SetRobotError(execution::ParsePoseNoise(args_.noise));
   settings.reality.seed =
       execution::StreamSeed(args_.seed, 0, execution::ExecutionStream::kReality);
 
@@ -448,7 +448,9 @@ const CommandRegistration kExecuteCommand(55, [](CLI::App& root) {
       ->capture_default_str();
   cmd->add_option("--measure-noise", args->measure_noise, "error of --measure truth")
       ->capture_default_str();
-  cmd->add_option("--noise", args->noise, "sim robot's placement error")->capture_default_str();
+  cmd->add_option("--noise", args->noise,
+                  "the sim robot's placement error, e.g. pos=2mm,rot=1deg (default: the plan's "
+                  "model of the robot, its robust_position_sigma and robust_rotation_sigma)");
   cmd->add_option("--seed", args->seed, "seed of the sim cell, its robot and sensor")
       ->capture_default_str();
   cmd->add_option("--threads", args->threads, "planner threads when re-planning (0: all cores)")

@@ -220,7 +220,7 @@ ProtocolResult RunProtocol(const SimulateArgs& args, const TwinSettings& setting
     render::WritePng(
         DrawCostPlot(result.runs, settings.count,
                      "COST OF EACH SELECTED POSE PER LEVEL, " + std::to_string(result.runs.size()) +
-                         " RUNS, NOISE " + execution::FormatPoseNoise(settings.placement.error)),
+                         " RUNS, NOISE " + execution::FormatPoseNoise(settings.RobotError())),
         (folder / "fig7-costs.png").string());
     const std::string tables = execution::FormatRunTable(result.runs, settings.count) + "\n" +
                                execution::FormatSummary(result.summary, settings.count) + "\n" +
@@ -268,7 +268,7 @@ void RunSimulate(const SimulateArgs& args) {
   settings.verify_placements = !args.no_verify;
   settings.lookahead = args.lookahead;
   settings.follow_plan = !args.greedy && !args.lookahead;
-  settings.placement.error = execution::ParsePoseNoise(args.noise);
+  settings.SetRobotError(execution::ParsePoseNoise(args.noise));
   settings.placement.release_height = args.release_height;
   settings.placement.impact_force = args.impact_force;
   if (!(args.release_height >= 0.0 && args.release_height < settings.placement.approach_height)) {
@@ -339,7 +339,7 @@ void RunSimulate(const SimulateArgs& args) {
     table << "      " << Fixed(pos, 1) << " mm      ";
     for (double rot : rotations) {
       TwinSettings cell = settings;
-      cell.placement.error = execution::PoseNoise{pos * 1e-3, rot * M_PI / 180.0};
+      cell.SetRobotError(execution::PoseNoise{pos * 1e-3, rot * M_PI / 180.0});
       const std::string name = "pos" + Fixed(pos, 1) + "mm-rot" + Fixed(rot, 1) + "deg";
       json cell_header = header;
       cell_header["settings"] = execution::SettingsToJson(cell);
@@ -397,7 +397,9 @@ const CommandRegistration kSimulateCommand(50, [](CLI::App& root) {
       ->capture_default_str();
   cmd->add_option("--runs", args->runs, "runs of the protocol")->capture_default_str();
   cmd->add_option("--seed", args->seed, "seed of everything random")->capture_default_str();
-  cmd->add_option("--noise", args->noise, "placement error, e.g. pos=2mm,rot=1deg")
+  cmd->add_option("--noise", args->noise,
+                  "the robot's placement error, e.g. pos=2mm,rot=1deg: the sim robot's, and the "
+                  "one the planner's robustness trials assume")
       ->capture_default_str();
   cmd->add_option("--measure", args->measure,
                   "detect (camera + detector) or truth (true pose + noise)")

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "engine/execution/placement_check.h"
+#include "engine/execution/pose_noise.h"
 #include "engine/execution/reality_world.h"
 #include "engine/planning/parameters.h"
 #include "engine/planning/plan.h"
@@ -62,6 +63,15 @@ struct SuccessTolerance {
 /// Everything one execution (a twin run, or `cairn execute`) needs besides
 /// the stones, the robot and the sensor.
 struct ExecutionSettings {
+  /// The robot's placement error: the planner's model of the robot, which the
+  /// sim robot also draws from (one model; `--noise` sets both).
+  PoseNoise RobotError() const {
+    return {planner.robust_position_sigma, planner.robust_rotation_sigma};
+  }
+  void SetRobotError(const PoseNoise& error) {
+    planner.robust_position_sigma = error.position_sigma;
+    planner.robust_rotation_sigma = error.rotation_sigma;
+  }
   planning::PlannerParameters planner = planning::PlannerParameters::Default();
   int count = 4;  ///< stones to stack
   PlacementSettings placement;

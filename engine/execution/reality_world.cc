@@ -213,12 +213,12 @@ double RealityWorld::TopHeight() const {
 }
 
 PlacementExecution RealityWorld::Place(int index, const Eigen::Isometry3d& target_mesh_pose,
-                                       const PlacementSettings& settings,
+                                       const PlacementSettings& settings, const PoseNoise& error,
                                        planning::CandidateRandom& random) {
   impl_->Check(index);
   const long long steps_before = impl_->world->steps_taken();
   Grasp(index);
-  PlacementExecution result = Carry(index, target_mesh_pose, settings, random);
+  PlacementExecution result = Carry(index, target_mesh_pose, settings, error, random);
   Descend(index, settings, result);
   Release(index);
   Simulate(settings.settle_time);
@@ -235,7 +235,7 @@ void RealityWorld::Grasp(int index) {
 }
 
 PlacementExecution RealityWorld::Carry(int index, const Eigen::Isometry3d& target_mesh_pose,
-                                       const PlacementSettings& settings,
+                                       const PlacementSettings& settings, const PoseNoise& error,
                                        planning::CandidateRandom& random) {
   Impl& m = *impl_;
   m.Check(index);
@@ -244,7 +244,7 @@ PlacementExecution RealityWorld::Carry(int index, const Eigen::Isometry3d& targe
   result.target = target_mesh_pose;
   // The gripper's error turns the stone about its centre of mass (where it
   // is held), not about the mesh file's origin.
-  result.commanded = PerturbPose(target_mesh_pose, settings.error, random,
+  result.commanded = PerturbPose(target_mesh_pose, error, random,
                                  m.stones[static_cast<size_t>(index)]->mass.center_of_mass);
   // Transfer: lift, move over the target, lower to the approach height. Held
   // above everything else, the stone meets nothing, so only the timing is

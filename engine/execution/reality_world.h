@@ -15,6 +15,7 @@
 #include "engine/execution/pose_noise.h"
 #include "engine/physics/world.h"
 #include "engine/planning/parameters.h"
+#include "engine/planning/pose_search.h"
 
 namespace cairn::stones {
 struct Stone;
@@ -56,21 +57,22 @@ struct RealityOptions {
 int TableSlots(const RealityOptions& options);
 
 /// How the simulated robot places a stone.
+/// The robot's placement error is not here: it is the planner's model of the
+/// robot (PlannerParameters::robust_position_sigma, robust_rotation_sigma),
+/// given to Place and Carry, so the planner plans for the robot it has.
 struct PlacementSettings {
-  PoseNoise error;  ///< placement error: the pose the stone is really let go at vs the target
   /// The gripper opens this far (m) above the erroneous target, along +z.
-  double release_height = 0.002;
+  double release_height = planning::kRobotReleaseHeight;
   /// The final straight descent starts this far (m) above the target.
   double approach_height = 0.06;
   /// The transfer from the table runs this high (m) above the tallest thing
   /// on the way (the stack or the stone's own pick height).
   double transfer_clearance = 0.10;
-  /// Descent per simulation step, m (0.0004 m at 240 Hz is 0.1 m/s: a
-  /// careful industrial placing speed).
-  double descent_step = 0.0004;
+  /// Descent per simulation step, m (planning::kRobotDescentStep).
+  double descent_step = planning::kRobotDescentStep;
   /// Force–torque sensor: the descent stops when the contact force on the
-  /// carried stone exceeds this, N (the paper detects the impact while placing).
-  double impact_force = 4.0;
+  /// carried stone exceeds this, N (planning::kRobotImpactForce).
+  double impact_force = planning::kRobotImpactForce;
   /// s of simulated time the world settles after the release.
   double settle_time = 2.0;
   /// Speed of the robot's transfer motion, m/s (for the simulated robot time).
@@ -134,15 +136,17 @@ class RealityWorld {
   /// It is exactly Grasp, Carry, Descend, Release and Simulate(settle_time)
   /// in that order — the phases the sim driver runs one call at a time.
   PlacementExecution Place(int index, const Eigen::Isometry3d& target_mesh_pose,
-                           const PlacementSettings& settings, planning::CandidateRandom& random);
+                           const PlacementSettings& settings, const PoseNoise& error,
+                           planning::CandidateRandom& random);
 
   /// The gripper closes on stone `index`: from now on it is immobile, moved by poses.
   void Grasp(int index);
-  /// Draws the placement error from `random`, computes the transfer's robot
+  /// Draws the placement error (`error`) from `random`, computes the transfer's robot
   /// time and puts the held stone `approach_height` above the commanded pose.
   /// The returned record is filled further by Descend.
   PlacementExecution Carry(int index, const Eigen::Isometry3d& target_mesh_pose,
-                           const PlacementSettings& settings, planning::CandidateRandom& random);
+                           const PlacementSettings& settings, const PoseNoise& error,
+                           planning::CandidateRandom& random);
   /// The final descent with the physics running, until the release height or
   /// the impact. Returns false when `stop` turned true first (the stone is
   /// then still held where the descent stopped).

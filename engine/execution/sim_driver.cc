@@ -57,6 +57,7 @@ SimDriver::SimDriver(const std::vector<const stones::Stone*>& stones,
                      const PlacementSettings& placement, std::filesystem::path state_file)
     : stones_(stones),
       settings_(placement),
+      error_{model.robust_position_sigma, model.robust_rotation_sigma},
       reality_(std::make_unique<RealityWorld>(stones, model, reality)),
       state_file_(std::move(state_file)),
       random_(0),
@@ -115,7 +116,7 @@ DriverResult SimDriver::Carry(const Eigen::Isometry3d& target_mesh_pose) {
   if (stop_.load()) return DriverResult::Stopped("stopped by the operator");
   const int held = reality_->held_stone();
   if (held < 0) return DriverResult::Refused("the gripper holds no stone to carry");
-  placement_ = reality_->Carry(held, target_mesh_pose, settings_, random_);
+  placement_ = reality_->Carry(held, target_mesh_pose, settings_, error_, random_);
   Persist();
   return DriverResult::Ok(placement_.robot_time);
 }

@@ -38,6 +38,8 @@ class SimDriver : public RobotDriver {
   /// written for the same stones.
   /// @throws cairn::InputError when the state file is unreadable, malformed
   ///   or written for other stones (the message names the file).
+  /// The robot's error is the planner's model of it (`model`'s
+  /// robust_position_sigma and robust_rotation_sigma).
   SimDriver(const std::vector<const stones::Stone*>& stones,
             const planning::PlannerParameters& model, const RealityOptions& reality,
             const PlacementSettings& placement, std::filesystem::path state_file = {});
@@ -76,6 +78,7 @@ class SimDriver : public RobotDriver {
 
   std::vector<const stones::Stone*> stones_;
   PlacementSettings settings_;
+  PoseNoise error_;
   std::unique_ptr<RealityWorld> reality_;
   std::filesystem::path state_file_;
   planning::CandidateRandom random_;

@@ -851,8 +851,11 @@ PlacementTrial PlaceWithError(const PlanningContext& context, const StackState& 
                               int stone_index, const Eigen::Isometry3d& target_mesh_pose,
                               const geometry::SupportPolygon& support, CandidateRandom& random) {
   const PlannerParameters& p = context.parameters();
-  constexpr double kStartAbove = 0.006, kDescentStep = 0.0004, kReleaseAbove = 0.002;
-  constexpr double kImpactForce = 4.0;
+  // The model starts the descent 6 mm above the target, not at the robot's
+  // approach height: above the stack the path is clear, and the last
+  // millimetres are what the impact check and the release decide.
+  constexpr double kStartAbove = 0.006, kDescentStep = kRobotDescentStep;
+  constexpr double kReleaseAbove = kRobotReleaseHeight, kImpactForce = kRobotImpactForce;
   constexpr double kDisplacement = 0.005, kRotation = 3.0 * M_PI / 180.0;
   constexpr double kStackDisplacement = 0.003;
   const stones::Stone& stone = context.stone(stone_index);

@@ -193,6 +193,18 @@ struct PlacementTrial {
 };
 /// One placement of stone `stone_index` at `target_mesh_pose` on `stack` the
 /// way the robot makes it, in the model: the pose off by the robot's error
+/// How the robot lets a stone go, as the planner's robustness trials and the
+/// sim robot (execution::PlacementSettings) both model it: the final descent
+/// moves kRobotDescentStep per 1/240 s step (0.1 m/s, a careful industrial
+/// placing speed), the gripper opens kRobotReleaseHeight above the
+/// (erroneous) target, and the force–torque sensor ends the descent early
+/// above kRobotImpactForce (the paper detects the impact while placing). The
+/// robot's error itself is PlannerParameters::robust_position_sigma and
+/// robust_rotation_sigma.
+inline constexpr double kRobotDescentStep = 0.0004;   // m
+inline constexpr double kRobotReleaseHeight = 0.002;  // m
+inline constexpr double kRobotImpactForce = 4.0;      // N
+
 /// (robust_position_sigma, robust_rotation_sigma about the CoM, drawn from
 /// `random`), lowered from 6 mm above at 0.4 mm per step until the contact
 /// force exceeds 4 N or it is 2 mm above that pose (the twin's placement

@@ -25,7 +25,7 @@ inline ExecutionSettings FastSettings(int count) {
   settings.planner.restarts = 2;
   settings.planner.descent_max_iterations = 2;
   settings.threads = 2;
-  settings.placement.error = PoseNoise{};
+  settings.SetRobotError(PoseNoise{});  // a robot without error, as the planner knows
   settings.reality.settle_time = 1.5;
   settings.placement.settle_time = 1.0;
   settings.tolerance.hold_time = 1.0;

@@ -102,7 +102,7 @@ TEST(RealityWorld, PlacementSettlesOnTheTargetAndTheImpactCheckStopsADescentInto
   // The large slab flat on the site: reached exactly, nothing sensed early.
   Eigen::Isometry3d on_site = Eigen::Isometry3d::Identity();
   on_site.translation() = Eigen::Vector3d(0, 0, 0.025);
-  const PlacementExecution first = reality.Place(0, on_site, settings, random);
+  const PlacementExecution first = reality.Place(0, on_site, settings, PoseNoise{}, random);
   EXPECT_LT(PositionDifference(reality.TrueMeshPose(0), on_site), 0.003);
   EXPECT_LT(RotationDifference(reality.TrueMeshPose(0), on_site), 1.0 * kDeg);
   EXPECT_GT(first.robot_time, settings.grasp_time);
@@ -111,7 +111,7 @@ TEST(RealityWorld, PlacementSettlesOnTheTargetAndTheImpactCheckStopsADescentInto
   // on contact, above the commanded pose, and the stack must not be rammed.
   Eigen::Isometry3d inside = Eigen::Isometry3d::Identity();
   inside.translation() = Eigen::Vector3d(0, 0, 0.05 + 0.0225 - 0.02);
-  const PlacementExecution second = reality.Place(1, inside, settings, random);
+  const PlacementExecution second = reality.Place(1, inside, settings, PoseNoise{}, random);
   EXPECT_TRUE(second.impact_detected);
   EXPECT_GT(second.peak_contact_force, settings.impact_force);
   EXPECT_GT(second.stopped_above_commanded, 0.015);
