@@ -330,7 +330,7 @@ struct Executor::Impl {
 
   bool Choose();
   void AskApproval();
-  bool Execute();
+  void Execute();
   void Reconcile(const MeasuredScene& scene);
 };
 
@@ -510,8 +510,8 @@ void Executor::Impl::AskApproval() {
 }
 
 // Runs the approved placement: picking → moving → placing → releasing →
-// measuring → placed or failed. Returns false when it stopped.
-bool Executor::Impl::Execute() {
+// measuring → placed or failed, or stopped where a driver call was.
+void Executor::Impl::Execute() {
   StepRecord& s = current;
   const int stone = chosen.stone_index;
   const std::vector<int> stack_before = StackIndices();
@@ -538,21 +538,21 @@ bool Executor::Impl::Execute() {
         json{{"command",
               {{"pick", s.stone_id},
                {"measured_pose", planning::PoseToJson(belief[static_cast<size_t>(stone)])}}}});
-    if (!check(driver.Pick(stone, belief[static_cast<size_t>(stone)]), "pick")) return false;
+    if (!check(driver.Pick(stone, belief[static_cast<size_t>(stone)]), "pick")) return;
   }
   Transition(PlacementState::kMoving,
              json{{"command", {{"carry_to", planning::PoseToJson(chosen.mesh_pose)}}}});
-  if (!check(driver.Carry(chosen.mesh_pose), "carry")) return false;
+  if (!check(driver.Carry(chosen.mesh_pose), "carry")) return;
   Transition(PlacementState::kPlacing,
              json{{"command", {{"place_at", planning::PoseToJson(chosen.mesh_pose)}}}});
-  if (!check(driver.Place(chosen.mesh_pose), "place")) return false;
+  if (!check(driver.Place(chosen.mesh_pose), "place")) return;
   Transition(PlacementState::kReleasing, json{{"command", "open_gripper"}});
-  if (!check(driver.OpenGripper(), "open the gripper")) return false;
-  if (!check(driver.WaitForCompletion(settings.placement.settle_time), "settle")) return false;
+  if (!check(driver.OpenGripper(), "open the gripper")) return;
+  if (!check(driver.WaitForCompletion(settings.placement.settle_time), "settle")) return;
   judge.AfterRelease(stone);
   Transition(PlacementState::kMeasuring);
   // Judge: settled, then held for hold_time; the tower must stand.
-  if (!check(driver.WaitForCompletion(settings.tolerance.hold_time), "hold")) return false;
+  if (!check(driver.WaitForCompletion(settings.tolerance.hold_time), "hold")) return;
   s.times.manipulation = Seconds(manipulation_started);
 
   // Measure again: the new stone's measured pose is the base of the next step.
@@ -584,7 +584,7 @@ bool Executor::Impl::Execute() {
     record.steps.back().state = PlacementState::kFailed;
     Transition(PlacementState::kFailed, measured);
     Finish("placement failed at step " + std::to_string(s.step) + ": " + s.failure);
-    return true;
+    return;
   }
   s.state = PlacementState::kPlaced;
   record.steps.push_back(s);
@@ -592,7 +592,6 @@ bool Executor::Impl::Execute() {
   Transition(PlacementState::kPlaced, measured);
   Report();
   phase = Phase::kChoose;
-  return true;
 }
 
 // After a crash or a stop: the fresh measurement decides what happened to
@@ -791,7 +790,7 @@ ExecutorStatus Executor::Advance() {
         case Impl::Phase::kAwaiting:
           return ExecutorStatus::kAwaitingApproval;
         case Impl::Phase::kMeasureTable: {
-          const bool first = m.remeasures == 0 && m.journal_replayed == false;
+          const bool first = m.remeasures == 0 && !m.journal_replayed;
           const std::uint64_t measure_seed =
               first ? StreamSeed(m.seed, m.run, ExecutionStream::kMeasurement, 0)
                     : StreamSeed(m.seed, m.run, ExecutionStream::kMeasurement,
@@ -819,7 +818,7 @@ ExecutorStatus Executor::Advance() {
           m.AskApproval();
           return ExecutorStatus::kAwaitingApproval;
         case Impl::Phase::kApproved:
-          if (!m.Execute()) break;
+          m.Execute();  // ends placed (kChoose), failed (kFinished) or stopped
           break;
       }
     }
