@@ -149,7 +149,6 @@ geometry::SupportPolygon SupportFromJson(const json& j, const std::string& where
   return s;
 }
 
-
 const char* ToString(PlacementStatus status) {
   switch (status) {
     case PlacementStatus::kProposed:
