@@ -59,7 +59,9 @@ std::vector<const stones::Stone*> CellStonesForPlan(const planning::Plan& plan,
                      " placements do not fit on the sim cell's table (" +
                      std::to_string(table_slots) + " slots)");
   }
-  if (static_cast<int>(order.size()) > table_slots) order.resize(static_cast<size_t>(table_slots));
+  const size_t room =
+      std::min<size_t>(static_cast<size_t>(table_slots), plan.placements.size() + kCellSpareStones);
+  if (order.size() > room) order.resize(room);
   std::vector<const stones::Stone*> stones;
   for (const planning::PlanStone* planned_stone : order) {
     const planning::PlanStone& planned = *planned_stone;

@@ -18,8 +18,14 @@ namespace cairn::execution {
 /// @throws InputError naming the file when it is unreadable, not JSON, or neither.
 planning::Plan ReadPlanOrProject(const std::filesystem::path& path);
 
+/// Spare stones the cell holds beside the plan's placed ones, for
+/// re-planning: the paper's table held 6 stones for a 4-stone tower. More
+/// crowd the table (three rows per camera view instead of two), where the
+/// detector was not validated and confuses similar stones.
+inline constexpr int kCellSpareStones = 2;
+
 /// The cell's stones, index order: the plan's placed stones in their order,
-/// then the rest of its pool (spares for re-planning) while the table's
+/// then up to kCellSpareStones more of its pool, while the table's
 /// `table_slots` have room.
 /// @throws InputError "<plan_source>: unknown stone 'id' …" when a placement
 ///   names a stone outside the plan's pool or the library lacks a stone;
