@@ -9,7 +9,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -28,10 +27,8 @@
 #include "engine/execution/plan_cell.h"
 #include "engine/execution/pose_noise.h"
 #include "engine/execution/sim_driver.h"
-#include "engine/execution/twin_report.h"
 #include "engine/perception/library_models.h"
 #include "engine/planning/plan.h"
-#include "engine/project/project.h"
 #include "engine/stones/stone_library.h"
 
 namespace cairn::cli {

@@ -84,23 +84,16 @@ RejectChoice RejectChoiceFromString(const std::string& text) {
 MeasuredJudge::MeasuredJudge(std::vector<const stones::Stone*> stones, SuccessTolerance tolerance)
     : stones_(std::move(stones)), tolerance_(tolerance) {}
 
-void MeasuredJudge::BeforePlacement(int, const std::vector<int>& stack) {
+void MeasuredJudge::BeforePlacement(int, const std::vector<int>& stack,
+                                    const std::vector<Eigen::Isometry3d>& measured) {
   stack_before_.clear();
-  for (int index : stack) {
-    stack_before_.push_back(static_cast<size_t>(index) < belief_.size()
-                                ? belief_[static_cast<size_t>(index)]
-                                : Eigen::Isometry3d::Identity());
-  }
+  for (int index : stack) stack_before_.push_back(measured.at(static_cast<size_t>(index)));
 }
 
 void MeasuredJudge::Judge(int stone, const std::vector<int>& stack, const MeasuredScene& after,
                           StepRecord& s) {
   const stones::Stone& placed = *stones_.at(static_cast<size_t>(stone));
   const MeasuredStone& seen = after.stones.at(static_cast<size_t>(stone));
-  belief_.resize(after.stones.size(), Eigen::Isometry3d::Identity());
-  for (const MeasuredStone& m : after.stones) {
-    if (m.found) belief_[static_cast<size_t>(m.index)] = m.mesh_pose;
-  }
   char why[160] = "";
   if (!seen.found) {
     s.failure = "the sensor did not find the stone after placing it";
@@ -136,7 +129,8 @@ void MeasuredJudge::Judge(int stone, const std::vector<int>& stack, const Measur
 TruthJudge::TruthJudge(const RealityWorld& reality, SuccessTolerance tolerance)
     : reality_(reality), tolerance_(tolerance) {}
 
-void TruthJudge::BeforePlacement(int, const std::vector<int>& stack) {
+void TruthJudge::BeforePlacement(int, const std::vector<int>& stack,
+                                 const std::vector<Eigen::Isometry3d>&) {
   stack_ = stack;
   com_before_.clear();
   pose_before_.clear();
@@ -304,7 +298,6 @@ struct Executor::Impl {
     }
     for (BelievedStackStone& b : stack)
       b.measured_mesh_pose = belief[static_cast<size_t>(b.pool_index)];
-    if (auto* measured = dynamic_cast<MeasuredJudge*>(&judge)) measured->SetBelief(belief);
   }
 
   std::string StateHash() const {
@@ -515,7 +508,7 @@ void Executor::Impl::Execute() {
   StepRecord& s = current;
   const int stone = chosen.stone_index;
   const std::vector<int> stack_before = StackIndices();
-  judge.BeforePlacement(stone, stack_before);
+  judge.BeforePlacement(stone, stack_before, belief);
   const auto manipulation_started = Clock::now();
   driver.BeginPlacement(s.step, StreamSeed(seed, run, ExecutionStream::kPlacement, s.step));
   auto check = [&](const DriverResult& result, const char* what) {

@@ -100,8 +100,10 @@ RejectChoice RejectChoiceFromString(const std::string& text);
 class PlacementJudge {
  public:
   virtual ~PlacementJudge() = default;
-  /// `stack`: the stones on the stack (indices), bottom first.
-  virtual void BeforePlacement(int stone, const std::vector<int>& stack) = 0;
+  /// `stack`: the stones on the stack (indices), bottom first; `measured`:
+  /// every stone's pose as last measured (index order).
+  virtual void BeforePlacement(int stone, const std::vector<int>& stack,
+                               const std::vector<Eigen::Isometry3d>& measured) = 0;
   virtual void AfterRelease(int stone) = 0;
   /// Fills `step`'s success, failure and the motion measures.
   virtual void Judge(int stone, const std::vector<int>& stack, const MeasuredScene& after,
@@ -114,18 +116,16 @@ class PlacementJudge {
 class MeasuredJudge : public PlacementJudge {
  public:
   MeasuredJudge(std::vector<const stones::Stone*> stones, SuccessTolerance tolerance);
-  void BeforePlacement(int stone, const std::vector<int>& stack) override;
+  void BeforePlacement(int stone, const std::vector<int>& stack,
+                       const std::vector<Eigen::Isometry3d>& measured) override;
   void AfterRelease(int) override {}
   void Judge(int stone, const std::vector<int>& stack, const MeasuredScene& after,
              StepRecord& step) override;
-  /// The measured poses the next BeforePlacement compares against.
-  void SetBelief(const std::vector<Eigen::Isometry3d>& belief) { belief_ = belief; }
 
  private:
   std::vector<const stones::Stone*> stones_;
   SuccessTolerance tolerance_;
-  std::vector<Eigen::Isometry3d> belief_;
-  std::vector<Eigen::Isometry3d> stack_before_;
+  std::vector<Eigen::Isometry3d> stack_before_;  // measured before the placement
 };
 
 /// The twin's judge: reads the reality world's truth, settled and after the
@@ -133,7 +133,8 @@ class MeasuredJudge : public PlacementJudge {
 class TruthJudge : public PlacementJudge {
  public:
   TruthJudge(const RealityWorld& reality, SuccessTolerance tolerance);
-  void BeforePlacement(int stone, const std::vector<int>& stack) override;
+  void BeforePlacement(int stone, const std::vector<int>& stack,
+                       const std::vector<Eigen::Isometry3d>& measured) override;
   void AfterRelease(int stone) override;
   void Judge(int stone, const std::vector<int>& stack, const MeasuredScene& after,
              StepRecord& step) override;

@@ -180,7 +180,7 @@ TEST(Executor, RejectSkipsOrReplansWithoutTheStone) {
   EXPECT_EQ(cell.robot.motions, 3);
 }
 
-TEST(Executor, StopDuringAMotionIsHonouredAtOnceAndResumable) {
+TEST(Executor, StopAfterApprovalMovesNothingAndIsResumable) {
   Cell cell(1);
   Executor& executor = *cell.executor;
   ASSERT_EQ(executor.Advance(), ExecutorStatus::kAwaitingApproval);

@@ -160,13 +160,8 @@ bool ExecutionConsole::Sync() {
   if (!ready) return false;
   if (worker_.joinable()) worker_.join();
   view_ = std::move(*ready);
-  // Rejections in step order, before what that step became.
-  for (const ExecutionRow& row : rejected_) {
-    auto at = std::find_if(view_.rows.begin(), view_.rows.end(),
-                           [&](const ExecutionRow& r) { return r.step >= row.step; });
-    at = view_.rows.insert(at, row);
-    (void)at;
-  }
+  // Rejections in step order, each before what its step became.
+  view_.rows.insert(view_.rows.begin(), rejected_.begin(), rejected_.end());
   std::stable_sort(view_.rows.begin(), view_.rows.end(),
                    [](const ExecutionRow& a, const ExecutionRow& b) { return a.step < b.step; });
   return true;
