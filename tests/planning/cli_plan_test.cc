@@ -8,26 +8,14 @@
 #include <fstream>
 #include <string>
 
+#include "tests/cli_run.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int code = 0;
-  std::string output;
-};
-
-CliRun Cairn(const std::string& arguments) {
-  const std::string command = std::string(CAIRN_BINARY_DIR) + "/bin/cairn " + arguments + " 2>&1";
-  CliRun run;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return {-1, "popen failed"};
-  std::array<char, 4096> buffer{};
-  while (fgets(buffer.data(), buffer.size(), pipe) != nullptr) run.output += buffer.data();
-  const int status = pclose(pipe);
-  run.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
-}
+using cairn::testing::Cairn;
+using cairn::testing::CliRun;
 
 const std::string kClean = std::string(CAIRN_SHARED_DIR) + "/stones/scanned/clean";
 
