@@ -13,6 +13,10 @@ target_compile_definitions(cairn_engine PUBLIC
 target_link_libraries(cairn_engine
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::BULLET TBB::tbb Threads::Threads
   PRIVATE cairn_warnings assimp::assimp CGAL::CGAL ${HACD_FLOAT64_LIBRARY})
+# MuJoCo (issue 16, the second physics engine) stays inside
+# engine/physics/mujoco_world.cc: its headers and library are private.
+find_package(mujoco REQUIRED)
+target_link_libraries(cairn_engine PRIVATE mujoco::mujoco)
 # GLPK stays inside engine/analysis/equilibrium.cc (no header includes it).
 target_include_directories(cairn_engine SYSTEM PRIVATE ${GLPK_INCLUDE_DIR})
 target_link_libraries(cairn_engine PRIVATE ${GLPK_LIBRARY})

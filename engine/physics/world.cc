@@ -115,6 +115,7 @@ struct StoneBodyModel::Impl {
   Eigen::Vector3d moments = Eigen::Vector3d::Zero();
   Eigen::Isometry3d mesh_from_body = Eigen::Isometry3d::Identity();
   std::vector<Eigen::Vector3d> body_points;
+  std::vector<std::vector<Eigen::Vector3d>> part_points;  // body_points split by part
   std::vector<Eigen::Vector4d> body_planes;               // of the first part's hull, body frame
   std::vector<std::vector<Eigen::Vector4d>> part_planes;  // of each part's hull
   // Bullet shapes are read-only while simulating, so worlds on different
@@ -151,8 +152,8 @@ std::shared_ptr<const StoneBodyModel> StoneBodyModel::FromStone(const stones::St
       m.body_points.push_back(b);
       hull->addPoint(ToBt(b), false);
     }
-    const auto part_planes = HullPlanes(std::vector<Eigen::Vector3d>(
-        m.body_points.end() - hull->getNumPoints(), m.body_points.end()));
+    m.part_points.emplace_back(m.body_points.end() - hull->getNumPoints(), m.body_points.end());
+    const auto part_planes = HullPlanes(m.part_points.back());
     if (m.hulls.empty())
       m.body_planes = part_planes;  // the first part's planes (see ContactRegion)
     m.part_planes.push_back(part_planes);
@@ -185,6 +186,9 @@ const Eigen::Isometry3d& StoneBodyModel::mesh_from_body() const {
 }
 const std::vector<Eigen::Vector3d>& StoneBodyModel::body_points() const {
   return impl_->body_points;
+}
+const std::vector<std::vector<Eigen::Vector3d>>& StoneBodyModel::part_points() const {
+  return impl_->part_points;
 }
 const std::vector<Eigen::Vector4d>& StoneBodyModel::body_planes() const {
   return impl_->body_planes;

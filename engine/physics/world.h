@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace cairn::stones {
@@ -76,6 +77,9 @@ class StoneBodyModel {
   const Eigen::Isometry3d& mesh_from_body() const;
   /// Collision points in the body frame (all parts together).
   const std::vector<Eigen::Vector3d>& body_points() const;
+  /// The same, one list per convex part (in part order; concatenated they are
+  /// body_points()). Each part's collision shape is the hull of its points.
+  const std::vector<std::vector<Eigen::Vector3d>>& part_points() const;
   /// Outward face planes (n, d; n·x <= d inside) of the first part's hull,
   /// body frame. For one-part stones, the whole collision shape.
   const std::vector<Eigen::Vector4d>& body_planes() const;
@@ -120,21 +124,101 @@ struct WorldState {
   bool operator==(const WorldState& other) const { return bodies == other.bodies; }
 };
 
+/// The physics engines a RigidWorld can be.
+enum class Engine { kBullet, kMujoco };
+
+/// "bullet" or "mujoco".
+const char* EngineName(Engine engine);
+/// Parses "bullet" or "mujoco". @throws cairn::InputError "unknown physics
+/// engine 'x' (bullet or mujoco)".
+Engine ParseEngine(const std::string& name);
+
+/// What a judge or a digital twin needs from a rigid-body physics engine, so
+/// that "it stands" and "reality" need not come from the engine the planner
+/// searched in (issue 16). Two engines implement it: Bullet (World, the
+/// planner's) and MuJoCo (MujocoWorld in mujoco_world.h, the independent
+/// one). The planner's search itself stays on World, whose extra queries
+/// (SignedDistance, ContactRegion, applied forces) only it needs.
+///
+/// A world of rigid bodies on the ground plane z = 0 (optionally a plinth),
+/// gravity along WorldOptions::gravity, stepped at WorldOptions::time_step.
+/// Deterministic: the same calls in the same order give bit-identical
+/// results. Not thread safe. Every accessor taking a BodyId @throws
+/// std::out_of_range for an unknown id.
+class RigidWorld {
+ public:
+  virtual ~RigidWorld() = default;
+
+  virtual Engine engine() const = 0;
+  virtual const WorldOptions& options() const = 0;
+
+  /// A dynamic box of `half_extents` (all > 0) and `mass` (> 0) centred at `pose`.
+  /// @throws std::invalid_argument when a precondition does not hold.
+  virtual BodyId AddBox(const Eigen::Vector3d& half_extents, double mass,
+                        const Eigen::Isometry3d& pose, const Material& material = {}) = 0;
+  /// A dynamic stone whose mesh-file frame is at `mesh_pose`. `model` non-null.
+  virtual BodyId AddStone(std::shared_ptr<const StoneBodyModel> model,
+                          const Eigen::Isometry3d& mesh_pose, const Material& material) = 0;
+  virtual int body_count() const = 0;
+
+  /// Pose of the body frame (centre of mass, principal axes) in the world.
+  virtual Eigen::Isometry3d Pose(BodyId body) const = 0;
+  virtual void SetPose(BodyId body, const Eigen::Isometry3d& pose) = 0;
+  /// Pose of the mesh-file frame (for a box: its centre frame).
+  virtual Eigen::Isometry3d MeshPose(BodyId body) const = 0;
+  virtual void SetMeshPose(BodyId body, const Eigen::Isometry3d& mesh_pose) = 0;
+  virtual Eigen::Vector3d CenterOfMass(BodyId body) const = 0;
+  virtual double Mass(BodyId body) const = 0;
+  /// Body-frame collision points moved to the world.
+  virtual std::vector<Eigen::Vector3d> WorldPoints(BodyId body) const = 0;
+
+  virtual Eigen::Vector3d LinearVelocity(BodyId body) const = 0;
+  virtual Eigen::Vector3d AngularVelocity(BodyId body) const = 0;
+  virtual void SetVelocity(BodyId body, const Eigen::Vector3d& linear,
+                           const Eigen::Vector3d& angular) = 0;
+
+  /// An immobile body is kinematic: it does not move unless posed, and what
+  /// it touches cannot push it (infinite mass), like a stone in the gripper.
+  virtual void SetMobile(BodyId body, bool mobile) = 0;
+  virtual bool IsMobile(BodyId body) const = 0;
+
+  virtual void Step(int steps = 1) = 0;
+  virtual long long steps_taken() const = 0;
+
+  /// Contact points of the last step involving `body` (as a or b), each with
+  /// its normal impulse of that step (N·s).
+  virtual std::vector<Contact> ContactsOf(BodyId body) const = 0;
+  /// Total kinetic energy of all mobile bodies, J.
+  virtual double KineticEnergy() const = 0;
+
+  /// Every body's full state, and back: stepping after RestoreState gives
+  /// exactly what stepping from the saved moment gives in a freshly built
+  /// world. @throws std::invalid_argument for another body count.
+  virtual WorldState SaveState() const = 0;
+  virtual void RestoreState(const WorldState& state) = 0;
+};
+
+/// A fresh world of `engine` with `options`.
+/// @throws cairn::InputError when the engine is not built into this binary.
+std::unique_ptr<RigidWorld> MakeWorld(Engine engine, const WorldOptions& options);
+
 /// A Bullet rigid-body world in double precision with a static ground plane at
 /// z = 0 (and optionally a plinth). Deterministic: the same calls in the same
 /// order give bit-identical results. Not thread safe: use one World per task.
-class World {
+class World final : public RigidWorld {
  public:
   explicit World(const WorldOptions& options = {});
-  ~World();
+  ~World() override;
   World(const World&) = delete;
   World& operator=(const World&) = delete;
+
+  Engine engine() const override { return Engine::kBullet; }
 
   /// Adds a dynamic box. `half_extents` in metres, all > 0; `mass` > 0 kg;
   /// `pose` of its centre.
   /// @throws std::invalid_argument when a precondition does not hold.
   BodyId AddBox(const Eigen::Vector3d& half_extents, double mass, const Eigen::Isometry3d& pose,
-                const Material& material = {});
+                const Material& material = {}) override;
 
   /// Adds a dynamic stone whose mesh-file frame is at `mesh_pose`.
   /// @throws std::invalid_argument as StoneBodyModel::FromStone.
@@ -142,32 +226,33 @@ class World {
                   const Material& material);
   /// The same from a prepared model (shared between worlds). `model` non-null.
   BodyId AddStone(std::shared_ptr<const StoneBodyModel> model, const Eigen::Isometry3d& mesh_pose,
-                  const Material& material);
+                  const Material& material) override;
 
-  int body_count() const;
+  int body_count() const override;
 
   /// Pose of the body frame (centre of mass, principal axes) in the world.
   /// Every accessor taking a BodyId @throws std::out_of_range for an unknown id.
-  Eigen::Isometry3d Pose(BodyId body) const;
-  void SetPose(BodyId body, const Eigen::Isometry3d& pose);
+  Eigen::Isometry3d Pose(BodyId body) const override;
+  void SetPose(BodyId body, const Eigen::Isometry3d& pose) override;
   /// Pose of the mesh-file frame (for a box: its centre frame).
-  Eigen::Isometry3d MeshPose(BodyId body) const;
-  void SetMeshPose(BodyId body, const Eigen::Isometry3d& mesh_pose);
+  Eigen::Isometry3d MeshPose(BodyId body) const override;
+  void SetMeshPose(BodyId body, const Eigen::Isometry3d& mesh_pose) override;
   /// The body frame expressed in the mesh frame (constant per body).
   Eigen::Isometry3d MeshFromBody(BodyId body) const;
-  Eigen::Vector3d CenterOfMass(BodyId body) const;
-  double Mass(BodyId body) const;
+  Eigen::Vector3d CenterOfMass(BodyId body) const override;
+  double Mass(BodyId body) const override;
   /// Body-frame collision points moved to the world (for extents and tests).
-  std::vector<Eigen::Vector3d> WorldPoints(BodyId body) const;
+  std::vector<Eigen::Vector3d> WorldPoints(BodyId body) const override;
 
-  Eigen::Vector3d LinearVelocity(BodyId body) const;
-  Eigen::Vector3d AngularVelocity(BodyId body) const;
-  void SetVelocity(BodyId body, const Eigen::Vector3d& linear, const Eigen::Vector3d& angular);
+  Eigen::Vector3d LinearVelocity(BodyId body) const override;
+  Eigen::Vector3d AngularVelocity(BodyId body) const override;
+  void SetVelocity(BodyId body, const Eigen::Vector3d& linear,
+                   const Eigen::Vector3d& angular) override;
 
   /// An immobile body is static (infinite mass, zero velocity) until made
   /// mobile again. Switching clears all contact caches.
-  void SetMobile(BodyId body, bool mobile);
-  bool IsMobile(BodyId body) const;
+  void SetMobile(BodyId body, bool mobile) override;
+  bool IsMobile(BodyId body) const override;
   void SetAllMobile(bool mobile);
 
   void SetMaterial(BodyId body, const Material& material);
@@ -184,14 +269,14 @@ class World {
   void ClearAppliedForces();
 
   /// Advances the simulation by `steps` fixed steps of options().time_step.
-  void Step(int steps = 1);
+  void Step(int steps = 1) override;
   /// Steps taken since construction.
-  long long steps_taken() const;
+  long long steps_taken() const override;
 
   /// Contact points of the last step closer than options().contact_distance.
   std::vector<Contact> Contacts() const;
   /// Those involving `body` (as a or b).
-  std::vector<Contact> ContactsOf(BodyId body) const;
+  std::vector<Contact> ContactsOf(BodyId body) const override;
 
   /// Signed distance (m, negative inside) of a world point from the raw
   /// collision hull of `body` (kGround, kPlinth allowed), without margin.
@@ -207,20 +292,20 @@ class World {
   std::vector<Eigen::Vector3d> ContactRegion(BodyId a, BodyId b, double band) const;
 
   /// Total kinetic energy (translational + rotational) of all mobile bodies, J.
-  double KineticEnergy() const;
+  double KineticEnergy() const override;
   /// Kinetic energy of one body (0 when immobile), J.
   double KineticEnergy(BodyId body) const;
 
   /// Every body's full state.
-  WorldState SaveState() const;
+  WorldState SaveState() const override;
   /// Puts every body back into `state` bit for bit and clears every contact
   /// manifold, the broadphase's pair cache and the solver's warm-start data,
   /// so that stepping afterwards gives exactly what stepping from the saved
   /// moment would have given in a freshly built world.
   /// @throws std::invalid_argument when `state` has another body count.
-  void RestoreState(const WorldState& state);
+  void RestoreState(const WorldState& state) override;
 
-  const WorldOptions& options() const;
+  const WorldOptions& options() const override;
 
  private:
   struct Impl;
