@@ -30,28 +30,14 @@ struct BenchArgs {
   std::vector<int> sizes{2, 4, 8, 16};
 };
 
-double Median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
-
 std::string Fixed(double value, int decimals) {
   char buffer[64];
   std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
   return buffer;
 }
 
-std::string DefaultLibrary() {
-  const std::filesystem::path scanned =
-      std::filesystem::path(CAIRN_SOURCE_DIR) / ".." / "shared" / "stones" / "scanned" / "clean";
-  std::error_code error;
-  if (std::filesystem::is_directory(scanned, error)) return scanned.lexically_normal().string();
-  return (std::filesystem::path(CAIRN_SOURCE_DIR) / "assets" / "stones" / "default").string();
-}
-
 void RunBench(const BenchArgs& args) {
-  const std::string dir = args.library.empty() ? DefaultLibrary() : args.library;
+  const std::string dir = args.library.empty() ? BenchLibrary() : args.library;
   const int largest = *std::max_element(args.sizes.begin(), args.sizes.end());
   const int needed = std::max(4, largest) + 1;  // one base stone + candidates
   const std::vector<std::string> ids = FirstStoneIds(dir, needed);

@@ -49,7 +49,8 @@ struct ExecuteArgs {
   std::string operator_name;
   std::string measure = "detect";
   std::string measure_noise = "pos=1mm,rot=0.5deg";
-  std::string noise;  // empty: the plan's model of the robot
+  std::string noise;               // empty: the plan's model of the robot
+  std::string reality = "bullet";  // the sim cell's engine
   unsigned long long seed = 1;
   int threads = 0;
   std::string output;
@@ -345,6 +346,11 @@ int ExecuteSession::Run() {
   if (!args_.noise.empty()) settings.SetRobotError(execution::ParsePoseNoise(args_.noise));
   settings.reality.seed =
       execution::StreamSeed(args_.seed, 0, execution::ExecutionStream::kReality);
+  try {
+    settings.reality.engine = physics::ParseEngine(args_.reality);
+  } catch (const InputError& error) {
+    throw InputError("--reality: " + std::string(error.what()));
+  }
 
   execution::JournalHeader header;
   header.plan_file = args_.input;
@@ -448,6 +454,9 @@ const CommandRegistration kExecuteCommand(55, [](CLI::App& root) {
   cmd->add_option("--noise", args->noise,
                   "the sim robot's placement error, e.g. pos=2mm,rot=1deg (default: the plan's "
                   "model of the robot, its robust_position_sigma and robust_rotation_sigma)");
+  cmd->add_option("--reality", args->reality,
+                  "engine the sim cell runs in: bullet (the planner's) or mujoco")
+      ->capture_default_str();
   cmd->add_option("--seed", args->seed, "seed of the sim cell, its robot and sensor")
       ->capture_default_str();
   cmd->add_option("--threads", args->threads, "planner threads when re-planning (0: all cores)")

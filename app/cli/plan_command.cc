@@ -143,6 +143,31 @@ void RunPlan(const PlanArgs& args) {
                 << Fixed(v.max_displacement * 1e3, 1) << " mm, "
                 << Fixed(v.max_rotation * 180.0 / M_PI, 1) << " deg)\n";
     }
+    const planning::StabilityVerdict& m = plan.mujoco_stability;
+    if (m.evaluated) {
+      double displacement = 0.0;
+      for (const auto& s : m.stones) displacement = std::max(displacement, s.max_displacement);
+      std::cout << "MuJoCo (an engine the planner did not search in): "
+                << (m.stands ? "stands" : "FALLS") << " (max displacement "
+                << Fixed(displacement * 1e3, 2) << " mm)\n";
+    }
+    const planning::EquilibriumVerdict& e = plan.equilibrium;
+    if (e.evaluated) {
+      if (e.feasible) {
+        std::cout << "Equilibrium: load factor " << Fixed(e.load_factor, 3) << " (tilt "
+                  << Fixed(e.tilt_angle * 180.0 / M_PI, 1) << " deg; the planner asked at least "
+                  << Fixed(plan.parameters.min_load_factor, 3) << ")";
+        if (e.weakest_level >= 0) {
+          const planning::LevelMargin& w = e.levels[static_cast<size_t>(e.weakest_level)];
+          std::cout << "; weakest level " << e.weakest_level << " (" << w.stone_id
+                    << "), centre of mass " << Fixed(w.min_com_margin * 1e3, 1)
+                    << " mm inside its support";
+        }
+        std::cout << "\n";
+      } else {
+        std::cout << "Equilibrium: NOT in equilibrium: " << e.failure << "\n";
+      }
+    }
     std::cout << "Plan written to " << args.output << "\n";
   }
   if (plan.outcome != "complete") {

@@ -106,4 +106,19 @@ double TopOfStone(const LoadedPool& loaded, const planning::Placement& placement
   return top;
 }
 
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+std::string BenchLibrary() {
+  const std::filesystem::path scanned =
+      std::filesystem::path(CAIRN_SOURCE_DIR) / ".." / "shared" / "stones" / "scanned" / "clean";
+  std::error_code error;
+  if (std::filesystem::is_directory(scanned, error)) return scanned.lexically_normal().string();
+  return (std::filesystem::path(CAIRN_SOURCE_DIR) / "assets" / "stones" / "default").string();
+}
+
 }  // namespace cairn::cli

@@ -32,4 +32,11 @@ std::vector<std::string> FirstStoneIds(const std::string& dir, int count);
 /// Highest point (m) of a placed stone's collision hull at its settled pose.
 double TopOfStone(const LoadedPool& loaded, const planning::Placement& placement);
 
+/// The median of `values` (0 for none): what every benchmark reports.
+double Median(std::vector<double> values);
+
+/// The stones benchmarks run on: ../shared/stones/scanned/clean beside the
+/// source tree when present, else assets/stones/default.
+std::string BenchLibrary();
+
 }  // namespace cairn::cli

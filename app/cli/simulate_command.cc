@@ -53,6 +53,7 @@ struct SimulateArgs {
   std::string measure = "detect";
   std::string measure_noise = "pos=1mm,rot=0.5deg";
   std::string mismatch = "none";
+  std::string reality = "bullet";
   std::string preset = "default";
   std::vector<std::string> sets;
   double release_height = 0.002;
@@ -277,6 +278,11 @@ void RunSimulate(const SimulateArgs& args) {
   }
   if (!(args.impact_force > 0.0)) throw InputError("--impact-force must be > 0 N");
   settings.reality.mismatch = execution::ParseModelMismatch(args.mismatch);
+  try {
+    settings.reality.engine = physics::ParseEngine(args.reality);
+  } catch (const InputError& error) {
+    throw InputError("--reality: " + std::string(error.what()));
+  }
   const execution::PoseNoise measure_noise = execution::ParsePoseNoise(args.measure_noise);
 
   const fs::path output = args.output;
@@ -307,7 +313,8 @@ void RunSimulate(const SimulateArgs& args) {
               {"measurement", args.measure},
               {"measurement_noise",
                args.measure == "truth" ? execution::FormatPoseNoise(measure_noise) : "detector"},
-              {"mismatch", args.mismatch}};
+              {"mismatch", args.mismatch},
+              {"reality", args.reality}};
   json pool_ids = json::array();
   for (const auto* stone : pool) pool_ids.push_back(stone->id);
   header["pool"] = pool_ids;
@@ -407,6 +414,10 @@ const CommandRegistration kSimulateCommand(50, [](CLI::App& root) {
   cmd->add_option("--measure-noise", args->measure_noise, "error of --measure truth")
       ->capture_default_str();
   cmd->add_option("--mismatch", args->mismatch, "reality vs model, e.g. friction=0.2,mass=0.05")
+      ->capture_default_str();
+  cmd->add_option("--reality", args->reality,
+                  "engine reality runs in: bullet (the planner's) or mujoco (one it never "
+                  "searched in)")
       ->capture_default_str();
   cmd->add_option("--preset", args->preset, "planner preset: default or paper")
       ->capture_default_str();

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "app/cli/commands.h"
+#include "app/cli/plan_support.h"
 #include "engine/core/error.h"
 #include "engine/geometry/convex_hull.h"
 #include "engine/geometry/mass_properties.h"
@@ -29,13 +30,6 @@ using Clock = std::chrono::steady_clock;
 
 double Milliseconds(Clock::time_point start, Clock::time_point end) {
   return std::chrono::duration<double, std::milli>(end - start).count();
-}
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
 double Percentile(std::vector<double> values, double fraction) {

@@ -1,8 +1,7 @@
-// `cairn verify`: judge a plan's tower again from its settled poses, by an
-// engine other than the planner's search: rigid-block equilibrium with its
-// lateral load factor (engine/analysis), or Bullet in a fresh world
-// (docs/stability.md). MuJoCo, issue 16's second physics engine, is not
-// built yet and is refused rather than imitated.
+// `cairn verify`: judge a plan's tower again from its settled poses, by
+// judges other than the planner's search: rigid-block equilibrium with its
+// lateral load factor (engine/analysis), Bullet in a fresh world and MuJoCo,
+// an engine the planner never searched in (docs/stability.md).
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
@@ -16,7 +15,8 @@
 
 #include "app/cli/commands.h"
 #include "app/cli/plan_support.h"
-#include "engine/analysis/equilibrium.h"
+#include "app/cli/verify.h"
+#include "engine/analysis/verdict.h"
 #include "engine/core/error.h"
 #include "engine/planning/plan.h"
 #include "engine/planning/pose_search.h"
@@ -33,9 +33,6 @@ struct VerifyArgs {
   bool json = false;
 };
 
-constexpr const char* kMujocoNotBuilt =
-    "MuJoCo is not built yet (issue 16's second engine); use --engine equilibrium or bullet";
-
 std::string Fixed(double value, int decimals) {
   if (std::isnan(value)) return "-";
   char buffer[64];
@@ -51,19 +48,27 @@ double Degrees(double radians) {
   return radians * 180.0 / M_PI;
 }
 
-struct Verdicts {
-  std::optional<analysis::EquilibriumResult> equilibrium;
-  analysis::BlockStructure structure;
-  std::optional<planning::StabilityVerdict> bullet;
-};
 
-void PrintTable(const planning::Plan& plan, const Verdicts& v) {
+// One engine's motion columns for stone k.
+void PrintEngineColumns(const planning::StabilityVerdict& verdict, size_t k) {
+  if (!verdict.evaluated) return;
+  const planning::StoneStability& s = verdict.stones[k];
+  std::cout << Pad(Fixed(s.max_displacement * 1e3, 2), 9)
+            << Pad(Fixed(Degrees(s.max_rotation), 2), 9) << Pad(s.stands ? "yes" : "NO", 7);
+}
+
+void PrintTable(const planning::Plan& plan, const VerifyOutcome& v) {
   std::cout << Pad("step", 5) << Pad("stone", 14);
   if (v.equilibrium) {
     std::cout << Pad("on", 14) << Pad("area cm2", 9) << Pad("CoM margin mm", 14)
               << Pad("level lambda", 13) << Pad("holds", 6);
   }
-  if (v.bullet) std::cout << Pad("bullet move mm", 15) << Pad("turn deg", 9) << "stands";
+  for (const char* engine : {"bullet", "mujoco"}) {
+    const planning::StabilityVerdict& verdict =
+        std::string(engine) == "bullet" ? v.engines.bullet : v.engines.mujoco;
+    if (!verdict.evaluated) continue;
+    std::cout << Pad(std::string(engine) + " mm", 9) << Pad("deg", 9) << Pad("stands", 7);
+  }
   std::cout << "\n";
   for (size_t k = 0; k < plan.placements.size(); ++k) {
     std::cout << Pad(std::to_string(k), 5) << Pad(plan.placements[k].stone_id, 14);
@@ -83,16 +88,29 @@ void PrintTable(const planning::Plan& plan, const Verdicts& v) {
                 << Pad(Fixed(block.min_com_margin * 1e3, 1), 14)
                 << Pad(Fixed(block.level_load_factor, 3), 13) << Pad(block.holds ? "yes" : "NO", 6);
     }
-    if (v.bullet) {
-      const planning::StoneStability& s = v.bullet->stones[k];
-      std::cout << Pad(Fixed(s.max_displacement * 1e3, 2), 15)
-                << Pad(Fixed(Degrees(s.max_rotation), 2), 9) << (s.stands ? "yes" : "NO");
-    }
+    PrintEngineColumns(v.engines.bullet, k);
+    PrintEngineColumns(v.engines.mujoco, k);
     std::cout << "\n";
   }
 }
 
-void PrintSummary(const Verdicts& v, bool mujoco_listed) {
+void PrintEngineSummary(const char* name, const planning::StabilityVerdict& verdict,
+                        double seconds) {
+  if (!verdict.evaluated) return;
+  double move = 0.0;
+  double turn = 0.0;
+  for (const auto& s : verdict.stones) {
+    move = std::max(move, s.max_displacement);
+    turn = std::max(turn, s.max_rotation);
+  }
+  std::cout << name << ": " << (verdict.stands ? "stands" : "FALLS") << " (fresh world, "
+            << Fixed(verdict.duration, 1) << " s from the settled poses; max move "
+            << Fixed(move * 1e3, 2) << " mm, turn " << Fixed(Degrees(turn), 2) << " deg; limits "
+            << Fixed(verdict.max_displacement * 1e3, 1) << " mm, "
+            << Fixed(Degrees(verdict.max_rotation), 1) << " deg; " << Fixed(seconds, 2) << " s)\n";
+}
+
+void PrintSummary(const VerifyOutcome& v) {
   if (v.equilibrium) {
     const analysis::EquilibriumResult& r = *v.equilibrium;
     if (r.feasible) {
@@ -107,23 +125,11 @@ void PrintSummary(const Verdicts& v, bool mujoco_listed) {
     std::cout << " (" << r.interfaces.size() << " interfaces, LP " << r.lp_rows << "x"
               << r.lp_columns << ", " << Fixed(r.solve_time_s, 3) << " s)\n";
   }
-  if (v.bullet) {
-    double move = 0.0;
-    double turn = 0.0;
-    for (const auto& s : v.bullet->stones) {
-      move = std::max(move, s.max_displacement);
-      turn = std::max(turn, s.max_rotation);
-    }
-    std::cout << "Bullet: " << (v.bullet->stands ? "stands" : "FALLS") << " (fresh world, "
-              << Fixed(v.bullet->duration, 1) << " s from the settled poses; max move "
-              << Fixed(move * 1e3, 2) << " mm, turn " << Fixed(Degrees(turn), 2) << " deg; limits "
-              << Fixed(v.bullet->max_displacement * 1e3, 1) << " mm, "
-              << Fixed(Degrees(v.bullet->max_rotation), 1) << " deg)\n";
-  }
-  if (mujoco_listed) std::cout << "MuJoCo: " << kMujocoNotBuilt << "\n";
+  PrintEngineSummary("Bullet", v.engines.bullet, v.engines.bullet_time_s);
+  PrintEngineSummary("MuJoCo", v.engines.mujoco, v.engines.mujoco_time_s);
 }
 
-nlohmann::json BulletToJson(const planning::StabilityVerdict& verdict) {
+nlohmann::json EngineToJson(const planning::StabilityVerdict& verdict, double seconds) {
   nlohmann::json stones = nlohmann::json::array();
   for (const auto& s : verdict.stones) {
     stones.push_back({{"stone", s.stone_id},
@@ -135,55 +141,74 @@ nlohmann::json BulletToJson(const planning::StabilityVerdict& verdict) {
           {"duration", verdict.duration},
           {"max_displacement", verdict.max_displacement},
           {"max_rotation", verdict.max_rotation},
+          {"time_s", seconds},
           {"stones", stones}};
 }
 
-void RunVerify(const VerifyArgs& args) {
-  const std::string& engine = args.engine;
+}  // namespace
+
+VerifyOutcome VerifyPlan(const std::string& plan_path, const std::string& library,
+                         const std::string& engine, const std::string& unit) {
   if (engine != "equilibrium" && engine != "bullet" && engine != "mujoco" && engine != "all") {
     throw InputError("--engine '" + engine +
                      "': unknown engine (equilibrium, bullet, mujoco or all)");
   }
-  if (engine == "mujoco") throw InputError(std::string("--engine mujoco: ") + kMujocoNotBuilt);
-
-  const planning::Plan plan = planning::ReadPlan(args.plan);
-  if (plan.placements.empty()) throw InputError(args.plan + ": no placements");
+  VerifyOutcome out;
+  out.plan = planning::ReadPlan(plan_path);
+  if (out.plan.placements.empty()) throw InputError(plan_path + ": no placements");
   std::string ids;
-  for (const planning::Placement& p : plan.placements) ids += (ids.empty() ? "" : ",") + p.stone_id;
-  const LoadedPool loaded = LoadPool(args.library, ids, args.unit);
+  for (const planning::Placement& p : out.plan.placements) {
+    ids += (ids.empty() ? "" : ",") + p.stone_id;
+  }
+  const LoadedPool loaded = LoadPool(library, ids, unit);
 
-  Verdicts v;
-  if (engine == "equilibrium" || engine == "all") {
-    v.structure = analysis::StructureFromPlan(plan, *loaded.library, args.plan);
-    try {
-      v.equilibrium = analysis::AnalyzeEquilibrium(v.structure);
-    } catch (const InputError& error) {
-      throw InputError(args.plan + ": " + error.what());
+  // Every engine starts from the settled poses, so they are checked first
+  // whatever is asked: present, and not inside one another.
+  out.structure = analysis::StructureFromPlan(out.plan, *loaded.library, plan_path);
+  try {
+    if (engine == "equilibrium" || engine == "all") {
+      out.equilibrium = analysis::AnalyzeEquilibrium(out.structure);
+    } else {
+      analysis::FindContactInterfaces(out.structure);
     }
+  } catch (const InputError& error) {
+    throw InputError(plan_path + ": " + error.what());
   }
-  if (engine == "bullet" || engine == "all") {
-    // The planner's own verdict (all mobile for verdict_duration), run again
-    // in a fresh world built from the plan's settled poses.
-    const planning::PlanningContext context(loaded.pool, plan.parameters);
-    v.bullet = planning::EvaluateStability(context, planning::StackFromPlan(plan, loaded.pool));
-  }
+  analysis::JudgeSelection judges;
+  judges.equilibrium = false;  // done above, from the plan's own records
+  judges.bullet = engine == "bullet" || engine == "all";
+  judges.mujoco = engine == "mujoco" || engine == "all";
+  // The planner's own verdict (all mobile for verdict_duration), run again
+  // in fresh worlds built from the plan's settled poses.
+  const planning::PlanningContext context(loaded.pool, out.plan.parameters);
+  out.engines =
+      analysis::JudgeTower(context, planning::StackFromPlan(out.plan, loaded.pool), judges);
+  return out;
+}
 
+namespace {
+
+void RunVerify(const VerifyArgs& args) {
+  const VerifyOutcome v = VerifyPlan(args.plan, args.library, args.engine, args.unit);
+  const planning::Plan& plan = v.plan;
   if (args.json) {
     nlohmann::json out = {{"plan", args.plan}, {"library", args.library}};
     if (v.equilibrium)
       out["equilibrium"] = analysis::EquilibriumToJson(*v.equilibrium, v.structure);
-    if (v.bullet) out["bullet"] = BulletToJson(*v.bullet);
-    if (engine == "all") out["mujoco"] = {{"error", kMujocoNotBuilt}};
+    if (v.engines.bullet.evaluated)
+      out["bullet"] = EngineToJson(v.engines.bullet, v.engines.bullet_time_s);
+    if (v.engines.mujoco.evaluated)
+      out["mujoco"] = EngineToJson(v.engines.mujoco, v.engines.mujoco_time_s);
     std::cout << out.dump(2) << "\n";
   } else {
     std::cout << "Verifying " << args.plan << " (" << plan.placements.size() << " stones, engine "
-              << engine << ")\n";
+              << args.engine << ")\n";
     PrintTable(plan, v);
-    PrintSummary(v, engine == "all");
+    PrintSummary(v);
   }
-  const bool stands =
-      (!v.equilibrium || v.equilibrium->feasible) && (!v.bullet || v.bullet->stands);
-  if (!stands) throw CommandExit{2, args.plan + ": the tower does not stand by every engine asked"};
+  if (!v.StandsByAll()) {
+    throw CommandExit{2, args.plan + ": the tower does not stand by every engine asked"};
+  }
 }
 
 const CommandRegistration kVerifyCommand(35, [](CLI::App& root) {
@@ -191,15 +216,14 @@ const CommandRegistration kVerifyCommand(35, [](CLI::App& root) {
   CLI::App* verify = root.add_subcommand(
       "verify",
       "Judge a plan again from its settled poses: rigid-block equilibrium and lateral load "
-      "factor, or Bullet in a fresh world");
+      "factor, Bullet in a fresh world, MuJoCo (an engine the planner did not search in)");
   verify->add_option("PLAN", args->plan, "Plan file (cairn.plan/1)")->required();
   verify
       ->add_option("--library", args->library,
                    "Stone library folder the plan was made from (manifest.json, or a folder "
                    "of meshes)")
       ->required();
-  verify->add_option("--engine", args->engine,
-                     "equilibrium (default), bullet, mujoco (not built yet) or all");
+  verify->add_option("--engine", args->engine, "equilibrium (default), bullet, mujoco or all");
   verify->add_option("--unit", args->unit, "Unit of mesh files when importing a bare folder");
   verify->add_flag("--json", args->json, "Print the verdicts as JSON instead of the table");
   verify->footer(

@@ -726,6 +726,37 @@ RigidBlock RigidBlockFromMesh(const std::string& name, const geometry::TriangleM
   return block;
 }
 
+RigidBlock RigidBlockFromStone(const stones::Stone& stone, const Eigen::Isometry3d& mesh_pose,
+                               double friction, double collision_margin) {
+  if (stone.collision_parts.empty()) throw InputError("no collision shape");
+  RigidBlock block;
+  block.name = stone.id;
+  block.pose = mesh_pose;
+  block.mass = stone.mass.mass;
+  block.center_of_mass = stone.mass.center_of_mass;
+  block.friction = friction;
+  // Bullet's hull of each part, as the planner's worlds built it: one part
+  // at a time, so the parts stay apart.
+  for (const stones::ConvexPart& part : stone.collision_parts) {
+    stones::Stone one;
+    one.id = stone.id;
+    one.mass = stone.mass;
+    one.collision_parts = {part};
+    try {
+      const auto model =
+          physics::StoneBodyModel::FromStone(one, collision_margin, kBulletHullPoints);
+      std::vector<Eigen::Vector3d> points;
+      for (const Eigen::Vector3d& b : model->body_points()) {
+        points.push_back(model->mesh_from_body() * b);
+      }
+      block.convex_parts.push_back(std::move(points));
+    } catch (const std::invalid_argument& error) {
+      throw InputError(error.what());
+    }
+  }
+  return block;
+}
+
 BlockStructure StructureFromPlan(const planning::Plan& plan, const stones::StoneLibrary& library,
                                  const std::string& source) {
   if (plan.placements.empty()) throw InputError(source + ": no placements");
@@ -749,34 +780,16 @@ BlockStructure StructureFromPlan(const planning::Plan& plan, const stones::Stone
     if (stone->status == stones::StoneStatus::kRefused) {
       throw InputError(where + ": the library refused it (" + stone->refusal + ")");
     }
-    if (stone->collision_parts.empty()) throw InputError(where + ": no collision shape");
-    RigidBlock block;
-    block.name = stone->id;
-    block.pose = placement.settled_pose;
-    block.mass = stone->mass.mass;
-    block.center_of_mass = stone->mass.center_of_mass;
-    block.friction = stone->friction;
+    double friction = stone->friction;
     for (const planning::PlanStone& record : plan.stones) {
-      if (record.id == stone->id) block.friction = record.friction;
+      if (record.id == stone->id) friction = record.friction;
     }
-    // Bullet's hull of each part, as the planner's worlds built it: one part
-    // at a time, so the parts stay apart.
-    for (const stones::ConvexPart& part : stone->collision_parts) {
-      stones::Stone one;
-      one.id = stone->id;
-      one.mass = stone->mass;
-      one.collision_parts = {part};
-      try {
-        const auto model = physics::StoneBodyModel::FromStone(one, plan.parameters.collision_margin,
-                                                              kBulletHullPoints);
-        std::vector<Eigen::Vector3d> points;
-        for (const Eigen::Vector3d& b : model->body_points()) {
-          points.push_back(model->mesh_from_body() * b);
-        }
-        block.convex_parts.push_back(std::move(points));
-      } catch (const std::invalid_argument& error) {
-        throw InputError(where + ": " + error.what());
-      }
+    RigidBlock block;
+    try {
+      block = RigidBlockFromStone(*stone, placement.settled_pose, friction,
+                                  plan.parameters.collision_margin);
+    } catch (const InputError& error) {
+      throw InputError(where + ": " + error.what());
     }
     structure.blocks.push_back(std::move(block));
   }

@@ -19,6 +19,7 @@ struct Plan;
 }
 namespace cairn::stones {
 class StoneLibrary;
+struct Stone;
 }
 
 namespace cairn::analysis {
@@ -162,6 +163,14 @@ struct EquilibriumResult {
 RigidBlock RigidBlockFromMesh(const std::string& name, const geometry::TriangleMesh& mesh,
                               const Eigen::Isometry3d& pose, double mass,
                               const Eigen::Vector3d& center_of_mass, double friction);
+
+/// A stone as a rigid block at `mesh_pose` (its mesh-file frame in the
+/// world): the convex hull of each collision part reduced to at most 96
+/// points, exactly as physics::StoneBodyModel::FromStone builds Bullet's
+/// (called per part); mass and centre of mass from the stone.
+/// @throws InputError "no collision shape", or the part's problem.
+RigidBlock RigidBlockFromStone(const stones::Stone& stone, const Eigen::Isometry3d& mesh_pose,
+                               double friction, double collision_margin);
 
 /// The structure a plan describes: each placement's stone at its settled
 /// pose, shaped by the same convex hulls the planner's Bullet worlds used

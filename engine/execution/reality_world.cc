@@ -13,7 +13,6 @@
 namespace cairn::execution {
 
 using physics::BodyId;
-using physics::World;
 
 namespace {
 
@@ -61,7 +60,7 @@ struct RealityWorld::Impl {
   std::vector<double> frictions;
   std::vector<double> masses;
   std::vector<Eigen::Vector2d> slots;
-  std::unique_ptr<World> world;
+  std::unique_ptr<physics::RigidWorld> world;
   double time_step = 1.0 / 240.0;
   int held = -1;  // the stone in the gripper
 
@@ -111,7 +110,7 @@ RealityWorld::RealityWorld(const std::vector<const stones::Stone*>& stones,
   world_options.collision_margin = model.collision_margin;
   world_options.ground.friction = model.friction * factor(options.mismatch.friction_spread);
   world_options.ground.restitution = model.restitution;
-  m.world = std::make_unique<World>(world_options);
+  m.world = physics::MakeWorld(options.engine, world_options);
 
   double largest = 0.0;
   for (const stones::Stone* stone : stones) {
@@ -172,6 +171,10 @@ RealityWorld::~RealityWorld() = default;
 
 int RealityWorld::stone_count() const {
   return static_cast<int>(impl_->stones.size());
+}
+
+physics::Engine RealityWorld::engine() const {
+  return impl_->world->engine();
 }
 
 const stones::Stone& RealityWorld::stone(int index) const {
@@ -239,7 +242,7 @@ PlacementExecution RealityWorld::Carry(int index, const Eigen::Isometry3d& targe
                                        planning::CandidateRandom& random) {
   Impl& m = *impl_;
   m.Check(index);
-  World& world = *m.world;
+  physics::RigidWorld& world = *m.world;
   PlacementExecution result;
   result.target = target_mesh_pose;
   // The gripper's error turns the stone about its centre of mass (where it
@@ -271,7 +274,7 @@ bool RealityWorld::Descend(int index, const PlacementSettings& settings, Placeme
                            const std::atomic<bool>* stop) {
   Impl& m = *impl_;
   m.Check(index);
-  World& world = *m.world;
+  physics::RigidWorld& world = *m.world;
   // Descent along −z with the physics running: the stack is mobile and may
   // be pushed; the F/T sensor is the contact force on the carried stone.
   // The table is static like the held stone, so Bullet makes no contact

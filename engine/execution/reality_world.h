@@ -50,6 +50,11 @@ struct RealityOptions {
   double drop_height = 0.01;  ///< lowest point above the table when dropped, m
   double settle_time = 3.0;   ///< s of simulated time the dropped stones get to come to rest
   ModelMismatch mismatch;
+  /// The engine reality runs in. Bullet is the planner's own; MuJoCo is
+  /// not, so the planner meets a world it did not search in, as a real robot
+  /// does (docs/stability.md: it also combines two surfaces' friction by
+  /// their larger value where Bullet multiplies them).
+  physics::Engine engine = physics::Engine::kBullet;
   unsigned long long seed = 1;  ///< yaw of each dropped stone and the mismatch factors
 };
 
@@ -112,6 +117,8 @@ class RealityWorld {
   RealityWorld& operator=(const RealityWorld&) = delete;
 
   int stone_count() const;
+  /// The engine reality runs in (RealityOptions::engine).
+  physics::Engine engine() const;
   /// Every accessor taking a stone index @throws std::out_of_range for a bad one.
   const stones::Stone& stone(int index) const;
   /// The true pose of the stone's mesh-file frame, world, m.

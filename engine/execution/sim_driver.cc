@@ -181,6 +181,7 @@ void SimDriver::Persist() const {
   json ids = json::array();
   for (const stones::Stone* stone : stones_) ids.push_back(stone->id);
   const json document{{"schema", kSimCellSchema},
+                      {"engine", physics::EngineName(reality_->engine())},
                       {"stones", ids},
                       {"bodies", bodies},
                       {"held_stone", reality_->held_stone()},
@@ -205,6 +206,12 @@ void SimDriver::Load() {
   try {
     if (document.value("schema", "") != kSimCellSchema) {
       throw InputError(source + ": not a sim cell state (schema " + kSimCellSchema + ")");
+    }
+    // Cells saved before the engine was recorded ran in Bullet.
+    const std::string engine = document.value("engine", std::string("bullet"));
+    if (engine != physics::EngineName(reality_->engine())) {
+      throw InputError(source + ": the sim cell ran in " + engine + ", this execution in " +
+                       physics::EngineName(reality_->engine()));
     }
     std::vector<std::string> ids;
     for (const stones::Stone* stone : stones_) ids.push_back(stone->id);

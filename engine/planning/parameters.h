@@ -115,6 +115,14 @@ struct PlannerParameters {
   /// second does not stand, however slowly it goes.
   double robust_hold_time = 0.5;
   double robust_creep = 0.005;
+  /// Margin (Cairn's, issue 16): a verified candidate is refused when the
+  /// stack it leaves, judged by rigid-block equilibrium (engine/analysis),
+  /// carries a lateral load of less than this fraction of g in some
+  /// horizontal direction ("low_load_factor"). 0.05 ≈ a 2.9° tilt table:
+  /// a stack a gust, a bump of the robot or a stone's 2 mm misplacement does
+  /// not topple, and an engine other than the planner's agrees it stands
+  /// (docs/stability.md measures both). 0 turns the check off (the paper).
+  double min_load_factor = 0.05;
   double area_scale = 2.0e-3;    ///< m², area that gives an area term of 1
   double energy_scale = 1.0e-3;  ///< J, kinetic energy that gives an energy term of 1
   double distance_scale = 0.03;  ///< m, CoM distance that gives a distance term of 1

@@ -1,6 +1,8 @@
 #include "engine/planning/plan.h"
 
+#include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <tuple>
@@ -199,6 +201,124 @@ Eigen::Isometry3d PoseFromJson(const json& j, const std::string& where) {
   return pose;
 }
 
+namespace {
+
+json VerdictToJson(const StabilityVerdict& verdict) {
+  json stones = json::array();
+  for (const StoneStability& s : verdict.stones) {
+    stones.push_back({{"stone_id", s.stone_id},
+                      {"max_displacement_m", s.max_displacement},
+                      {"max_rotation_rad", s.max_rotation},
+                      {"stands", s.stands}});
+  }
+  return {
+      {"evaluated", verdict.evaluated},           {"stands", verdict.stands},
+      {"duration_s", verdict.duration},           {"max_displacement_m", verdict.max_displacement},
+      {"max_rotation_rad", verdict.max_rotation}, {"stones", stones}};
+}
+
+StabilityVerdict VerdictFromJson(const json& j, const std::string& where) {
+  StabilityVerdict verdict;
+  verdict.evaluated = Boolean(j, "evaluated", where);
+  verdict.stands = Boolean(j, "stands", where);
+  verdict.duration = Number(j, "duration_s", where);
+  verdict.max_displacement = Number(j, "max_displacement_m", where);
+  verdict.max_rotation = Number(j, "max_rotation_rad", where);
+  const json& stones = ArrayMember(j, "stones", where);
+  for (size_t i = 0; i < stones.size(); ++i) {
+    const std::string w = where + ".stones[" + std::to_string(i) + "]";
+    StoneStability s;
+    s.stone_id = Text(stones[i], "stone_id", w);
+    s.max_displacement = Number(stones[i], "max_displacement_m", w);
+    s.max_rotation = Number(stones[i], "max_rotation_rad", w);
+    s.stands = Boolean(stones[i], "stands", w);
+    verdict.stones.push_back(s);
+  }
+  return verdict;
+}
+
+// A margin that may be undefined: NaN is written as null and read back.
+json Margin(double value) {
+  return std::isfinite(value) ? json(value) : json(nullptr);
+}
+double MarginFrom(const json& object, const char* key, const std::string& where) {
+  if (object.is_object() && object.contains(key) && object[key].is_null()) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  return Number(object, key, where);
+}
+
+json EquilibriumToJson(const EquilibriumVerdict& verdict) {
+  json interfaces = json::array();
+  for (const InterfaceMargin& i : verdict.interfaces) {
+    interfaces.push_back({{"lower", i.lower},
+                          {"upper", i.upper},
+                          {"area_m2", i.area},
+                          {"com_margin_m", Margin(i.com_margin)}});
+  }
+  json levels = json::array();
+  for (const LevelMargin& l : verdict.levels) {
+    levels.push_back({{"stone_id", l.stone_id},
+                      {"min_com_margin_m", Margin(l.min_com_margin)},
+                      {"level_load_factor", Margin(l.level_load_factor)},
+                      {"holds", l.holds}});
+  }
+  return {{"feasible", verdict.feasible},
+          {"load_factor", verdict.load_factor},
+          {"load_azimuth_rad", verdict.load_azimuth},
+          {"tilt_angle_rad", verdict.tilt_angle},
+          {"median_load_factor", verdict.median_load_factor},
+          {"failure", verdict.failure},
+          {"weakest_level", verdict.weakest_level},
+          {"interfaces", interfaces},
+          {"levels", levels}};
+}
+
+EquilibriumVerdict EquilibriumFromJson(const json& j, const std::string& where) {
+  EquilibriumVerdict verdict;
+  verdict.evaluated = true;
+  verdict.feasible = Boolean(j, "feasible", where);
+  verdict.load_factor = Number(j, "load_factor", where);
+  verdict.load_azimuth = Number(j, "load_azimuth_rad", where);
+  verdict.tilt_angle = Number(j, "tilt_angle_rad", where);
+  verdict.median_load_factor = Number(j, "median_load_factor", where);
+  verdict.failure = Text(j, "failure", where);
+  const json& interfaces = ArrayMember(j, "interfaces", where);
+  for (size_t i = 0; i < interfaces.size(); ++i) {
+    const std::string w = where + ".interfaces[" + std::to_string(i) + "]";
+    InterfaceMargin m;
+    m.lower = Text(interfaces[i], "lower", w);
+    m.upper = Text(interfaces[i], "upper", w);
+    m.area = Number(interfaces[i], "area_m2", w);
+    m.com_margin = MarginFrom(interfaces[i], "com_margin_m", w);
+    verdict.interfaces.push_back(m);
+  }
+  const json& levels = ArrayMember(j, "levels", where);
+  for (size_t i = 0; i < levels.size(); ++i) {
+    const std::string w = where + ".levels[" + std::to_string(i) + "]";
+    LevelMargin l;
+    l.stone_id = Text(levels[i], "stone_id", w);
+    l.min_com_margin = MarginFrom(levels[i], "min_com_margin_m", w);
+    l.level_load_factor = MarginFrom(levels[i], "level_load_factor", w);
+    l.holds = Boolean(levels[i], "holds", w);
+    verdict.levels.push_back(l);
+  }
+  const long long weakest = Integer(j, "weakest_level", where);
+  if (weakest < -1 || weakest >= static_cast<long long>(verdict.levels.size())) {
+    throw InputError(where + ": 'weakest_level' must be -1 or a level index");
+  }
+  verdict.weakest_level = static_cast<int>(weakest);
+  return verdict;
+}
+
+}  // namespace
+
+bool StandsByEveryJudge(const Plan& plan) {
+  return plan.stability.evaluated && plan.stability.stands &&
+         (!plan.mujoco_stability.evaluated || plan.mujoco_stability.stands) &&
+         (!plan.equilibrium.evaluated || plan.equilibrium.feasible);
+}
+
 json PlanToJson(const Plan& plan) {
   json stones = json::array();
   for (const PlanStone& s : plan.stones) {
@@ -236,19 +356,9 @@ json PlanToJson(const Plan& plan) {
     if (plan.record_timing) placement["time_s"] = p.time_s;
     placements.push_back(placement);
   }
-  json verdict_stones = json::array();
-  for (const StoneStability& s : plan.stability.stones) {
-    verdict_stones.push_back({{"stone_id", s.stone_id},
-                              {"max_displacement_m", s.max_displacement},
-                              {"max_rotation_rad", s.max_rotation},
-                              {"stands", s.stands}});
-  }
-  json stability{{"evaluated", plan.stability.evaluated},
-                 {"stands", plan.stability.stands},
-                 {"duration_s", plan.stability.duration},
-                 {"max_displacement_m", plan.stability.max_displacement},
-                 {"max_rotation_rad", plan.stability.max_rotation},
-                 {"stones", verdict_stones}};
+  json stability = VerdictToJson(plan.stability);
+  if (plan.mujoco_stability.evaluated) stability["mujoco"] = VerdictToJson(plan.mujoco_stability);
+  if (plan.equilibrium.evaluated) stability["equilibrium"] = EquilibriumToJson(plan.equilibrium);
   return json{{"schema", kPlanSchema},
               {"library", plan.library},
               {"seed", plan.seed},
@@ -346,20 +456,15 @@ Plan PlanFromJson(const json& j, const std::string& source) {
   plan.record_timing = any_timing || placements.empty();
   const json& sj = Member(j, "stability", source);
   const std::string sw = source + ": stability";
-  plan.stability.evaluated = Boolean(sj, "evaluated", sw);
-  plan.stability.stands = Boolean(sj, "stands", sw);
-  plan.stability.duration = Number(sj, "duration_s", sw);
-  plan.stability.max_displacement = Number(sj, "max_displacement_m", sw);
-  plan.stability.max_rotation = Number(sj, "max_rotation_rad", sw);
-  const json& vs = ArrayMember(sj, "stones", sw);
-  for (size_t i = 0; i < vs.size(); ++i) {
-    const std::string where = sw + ".stones[" + std::to_string(i) + "]";
-    StoneStability s;
-    s.stone_id = Text(vs[i], "stone_id", where);
-    s.max_displacement = Number(vs[i], "max_displacement_m", where);
-    s.max_rotation = Number(vs[i], "max_rotation_rad", where);
-    s.stands = Boolean(vs[i], "stands", where);
-    plan.stability.stones.push_back(s);
+  plan.stability = VerdictFromJson(sj, sw);
+  // Optional: plans made before issue 16 carry Bullet's verdict only.
+  if (sj.contains("mujoco")) plan.mujoco_stability = VerdictFromJson(sj["mujoco"], sw + ".mujoco");
+  if (sj.contains("equilibrium")) {
+    plan.equilibrium = EquilibriumFromJson(sj["equilibrium"], sw + ".equilibrium");
+    if (plan.equilibrium.levels.size() != plan.placements.size()) {
+      throw InputError(sw + ".equilibrium: " + std::to_string(plan.equilibrium.levels.size()) +
+                       " levels for " + std::to_string(plan.placements.size()) + " placements");
+    }
   }
   return plan;
 }

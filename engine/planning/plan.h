@@ -113,6 +113,47 @@ struct StabilityVerdict {
   std::vector<StoneStability> stones;
 };
 
+/// Where one stone bears on what is below it, by rigid-block equilibrium
+/// (engine/analysis/equilibrium.h, docs/stability.md).
+struct InterfaceMargin {
+  std::string lower;  ///< stone id, or "ground"
+  std::string upper;  ///< stone id
+  double area = 0.0;  ///< m², of the contact polygon (0 for a point or line)
+  /// m, from where the vertical through the centre of mass of `upper` and
+  /// all it carries meets the interface to the polygon's nearest edge:
+  /// positive inside. NaN for a near-vertical or degenerate interface.
+  double com_margin = 0.0;
+};
+
+/// One level of the tower (one placement) by rigid-block equilibrium.
+struct LevelMargin {
+  std::string stone_id;
+  /// The smallest com_margin of the level's supports, m (NaN: none).
+  double min_com_margin = 0.0;
+  /// The lateral load, as a fraction of g, the stone and all it carries take
+  /// with the stones below held (NaN: not computed).
+  double level_load_factor = 0.0;
+  bool holds = false;  ///< in equilibrium with the stones below held
+};
+
+/// The rigid-block equilibrium verdict of a tower with its margins.
+struct EquilibriumVerdict {
+  bool evaluated = false;
+  bool feasible = false;  ///< compression and friction alone carry every stone
+  /// The smallest lateral load factor over 16 horizontal directions (the
+  /// structure's tilt margin), its direction (rad from +x) and the tilt-table
+  /// angle atan(load_factor), rad.
+  double load_factor = 0.0;
+  double load_azimuth = 0.0;
+  double tilt_angle = 0.0;
+  double median_load_factor = 0.0;
+  std::string failure;  ///< when not feasible: which stone and why
+  std::vector<InterfaceMargin> interfaces;
+  std::vector<LevelMargin> levels;  ///< one per placement, in order
+  /// The level with the smallest min_com_margin (-1: none): the weakest one.
+  int weakest_level = -1;
+};
+
 /// A plan document (schema "cairn.plan/1"; docs/plan-format.md).
 struct Plan {
   std::string library;  ///< library folder the stones came from, as given
@@ -120,7 +161,14 @@ struct Plan {
   PlannerParameters parameters;
   std::vector<PlanStone> stones;  ///< the pool the planner could choose from
   std::vector<Placement> placements;
+  /// The verdict of the planner's own engine (Bullet).
   StabilityVerdict stability;
+  /// The same test in MuJoCo, an engine the planner did not search in, and
+  /// the rigid-block equilibrium with its margins (issue 16): judges that
+  /// share only the stones' shapes and settled poses with the search.
+  /// evaluated = false when not run (and in plans made before them).
+  StabilityVerdict mujoco_stability;
+  EquilibriumVerdict equilibrium;
   /// "complete" when every requested stone was placed, otherwise why the
   /// planner stopped (e.g. "no feasible pose at step 3").
   std::string outcome = "complete";
@@ -139,6 +187,10 @@ struct Plan {
   /// Write time_s fields. Off, the document depends only on inputs and seed.
   bool record_timing = true;
 };
+
+/// Every judge that evaluated the plan says it stands: Bullet's verdict,
+/// MuJoCo's and the equilibrium when evaluated. False when Bullet's was not.
+bool StandsByEveryJudge(const Plan& plan);
 
 nlohmann::json PlanToJson(const Plan& plan);
 /// @throws InputError (message starts with `source`) on a wrong schema or field.

@@ -9,6 +9,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "engine/analysis/verdict.h"
 #include "engine/core/error.h"
 #include "engine/planning/parallel.h"
 #include "engine/planning/random.h"
@@ -190,7 +191,7 @@ physics::Material PlanningContext::material() const {
 namespace {
 
 // Adds the stack's stones to `world` (ids 0..n-1, in stack order).
-void AddStack(World& world, const PlanningContext& context, const StackState& stack) {
+void AddStack(physics::RigidWorld& world, const PlanningContext& context, const StackState& stack) {
   for (const StackStone& s : stack.stones) {
     world.AddStone(context.model(s.pool_index), s.mesh_pose, context.material());
   }
@@ -558,6 +559,17 @@ BodyId PoseEvaluator::support_body() const {
 
 // ---------------------------------------------------------- next stone ----
 
+double LateralLoadFactor(const PlanningContext& context, const StackState& stack) {
+  analysis::EquilibriumOptions options;
+  options.level_load_factors = false;  // the structure's alone decides
+  try {
+    return analysis::AnalyzeEquilibrium(analysis::StructureFromStack(context, stack), options)
+        .min_load_factor;
+  } catch (const InputError&) {
+    return 0.0;  // stones interpenetrating beyond a scan's noise: no margin to speak of
+  }
+}
+
 PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const StackState& stack,
                                           const std::vector<int>& available, int step,
                                           unsigned long long seed, int threads, bool final_stone,
@@ -700,6 +712,10 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
       continue;
     }
     result.simulation_steps += steps;
+    if (p.min_load_factor > 0.0 && LateralLoadFactor(context, settled) < p.min_load_factor) {
+      ++result.summary.rejections["low_load_factor"];
+      continue;
+    }
     ++result.summary.valid;
     if (trials > 0) {
       c.robust_trials = trials;
@@ -935,14 +951,17 @@ StackState SettleStack(const PlanningContext& context, const StackState& stack, 
   return settled;
 }
 
-StabilityVerdict EvaluateStability(const PlanningContext& context, const StackState& stack) {
+StabilityVerdict EvaluateStability(const PlanningContext& context, const StackState& stack,
+                                   physics::Engine engine) {
   const PlannerParameters& p = context.parameters();
   StabilityVerdict verdict;
   verdict.evaluated = true;
   verdict.duration = p.verdict_duration;
   verdict.max_displacement = p.verdict_max_displacement;
   verdict.max_rotation = p.verdict_max_rotation;
-  World world(context.world_options());
+  const std::unique_ptr<physics::RigidWorld> made =
+      physics::MakeWorld(engine, context.world_options());
+  physics::RigidWorld& world = *made;
   AddStack(world, context, stack);
   const int n = world.body_count();
   std::vector<Eigen::Isometry3d> start(static_cast<size_t>(n));

@@ -239,8 +239,18 @@ StackState SettleStack(const PlanningContext& context, const StackState& stack, 
                        const Eigen::Isometry3d& next_mesh_pose,
                        const geometry::SupportPolygon& next_support);
 
-/// The stability verdict of `stack`: all mobile for verdict_duration.
-StabilityVerdict EvaluateStability(const PlanningContext& context, const StackState& stack);
+/// The smallest lateral load factor of `stack` at its poses by rigid-block
+/// equilibrium (analysis::AnalyzeEquilibrium over 16 directions; 0 when not
+/// in equilibrium or when stones interpenetrate): the margin
+/// PlannerParameters::min_load_factor asks of every verified candidate.
+double LateralLoadFactor(const PlanningContext& context, const StackState& stack);
+
+/// The stability verdict of `stack`: all mobile for verdict_duration, in a
+/// fresh world of `engine` (the planner's own is Bullet; MuJoCo judges
+/// independently, issue 16). @throws cairn::InputError when `engine` is not
+/// built into this binary.
+StabilityVerdict EvaluateStability(const PlanningContext& context, const StackState& stack,
+                                   physics::Engine engine = physics::Engine::kBullet);
 
 /// For each stack stone, the bodies it touches once the stack is mobile
 /// (stack indices, kGround, kPlinth), sorted ascending.

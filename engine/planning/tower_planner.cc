@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "engine/analysis/verdict.h"
 #include "engine/core/error.h"
 #include "engine/planning/parallel.h"
 #include "engine/planning/random.h"
@@ -143,7 +144,10 @@ Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest
   for (int i = 0; i < static_cast<int>(pool.size()); ++i) all.push_back(i);
   Plan plan = PlanTowerOn(context, pool, request, StackState{}, all, observer);
   if (request.evaluate_stability && !plan.placements.empty()) {
-    plan.stability = EvaluateStability(context, StackFromPlan(plan, pool));
+    const StackState tower = StackFromPlan(plan, pool);
+    analysis::JudgeSelection judges;
+    judges.mujoco = judges.equilibrium = request.cross_check;
+    analysis::RecordVerdicts(analysis::JudgeTower(context, tower, judges), plan);
   }
   return plan;
 }

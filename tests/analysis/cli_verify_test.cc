@@ -1,5 +1,5 @@
 // `cairn verify` as a user runs it: a planned tower judged by the
-// equilibrium analysis and by Bullet; bad input gives one line and exit 1.
+// equilibrium analysis, Bullet and MuJoCo; bad input gives one line and exit 1.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -62,14 +62,15 @@ TEST(CairnVerify, EquilibriumPrintsOneTableAndTheLoadFactor) {
   EXPECT_EQ(run.output.find("Bullet: "), std::string::npos) << "only the engine asked";
 }
 
-TEST(CairnVerify, AllRunsBulletAndSaysMujocoIsNotBuilt) {
+TEST(CairnVerify, AllRunsEveryEngineInOneTable) {
   const CliRun run =
       Cairn("verify " + PlannedTower().string() + " --library " + kLibrary + " --engine all");
   ASSERT_TRUE(run.code == 0 || run.code == 2) << run.output;
   EXPECT_NE(run.output.find("Equilibrium: "), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("Bullet: "), std::string::npos) << run.output;
-  EXPECT_NE(run.output.find("bullet move mm"), std::string::npos) << run.output;
-  EXPECT_NE(run.output.find("MuJoCo: MuJoCo is not built yet"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("MuJoCo: "), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("bullet mm"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("mujoco mm"), std::string::npos) << run.output;
 }
 
 TEST(CairnVerify, JsonCarriesEveryEnginesVerdict) {
@@ -83,19 +84,21 @@ TEST(CairnVerify, JsonCarriesEveryEnginesVerdict) {
   EXPECT_EQ(json["equilibrium"]["blocks"].size(), 2u);
   ASSERT_TRUE(json.contains("bullet"));
   EXPECT_EQ(json["bullet"]["stones"].size(), 2u);
-  EXPECT_EQ(json["mujoco"]["error"].get<std::string>().rfind("MuJoCo is not built yet", 0), 0u);
-  const bool stands =
-      json["equilibrium"]["feasible"].get<bool>() && json["bullet"]["stands"].get<bool>();
+  ASSERT_TRUE(json.contains("mujoco"));
+  EXPECT_EQ(json["mujoco"]["stones"].size(), 2u);
+  EXPECT_GT(json["mujoco"]["time_s"].get<double>(), 0.0);
+  const bool stands = json["equilibrium"]["feasible"].get<bool>() &&
+                      json["bullet"]["stands"].get<bool>() && json["mujoco"]["stands"].get<bool>();
   EXPECT_EQ(run.code, stands ? 0 : 2);
 }
 
-TEST(CairnVerify, MujocoIsRefusedAsNotBuilt) {
+TEST(CairnVerify, MujocoAloneJudgesOnlyByMujoco) {
   const CliRun run =
       Cairn("verify " + PlannedTower().string() + " --library " + kLibrary + " --engine mujoco");
-  EXPECT_EQ(run.code, 1);
-  EXPECT_EQ(run.output,
-            "cairn: --engine mujoco: MuJoCo is not built yet (issue 16's second engine); use "
-            "--engine equilibrium or bullet\n");
+  ASSERT_TRUE(run.code == 0 || run.code == 2) << run.output;
+  EXPECT_NE(run.output.find("MuJoCo: "), std::string::npos) << run.output;
+  EXPECT_EQ(run.output.find("Bullet: "), std::string::npos) << run.output;
+  EXPECT_EQ(run.output.find("Equilibrium: "), std::string::npos) << run.output;
 }
 
 TEST(CairnVerify, UnknownEngineIsOneLine) {
@@ -135,9 +138,37 @@ TEST(CairnVerify, PlanWithoutSettledPosesIsOneLine) {
   EXPECT_EQ(run.output.find('\n'), run.output.size() - 1) << "one line";
 }
 
+TEST(CairnVerify, EveryEngineRefusesAnUnsettledOrInterpenetratingPlan) {
+  nlohmann::json unsettled = ReadJson(PlannedTower());
+  unsettled["placements"][1]["settled_pose"] = {{"position", {0, 0, 0}},
+                                                {"quaternion", {1, 0, 0, 0}}};
+  const fs::path unsettled_path = Temp("identity-settled.json");
+  WriteJson(unsettled, unsettled_path);
+  nlohmann::json sunk = ReadJson(PlannedTower());
+  sunk["placements"][1]["settled_pose"]["position"][2] =
+      sunk["placements"][1]["settled_pose"]["position"][2].get<double>() - 0.01;
+  const fs::path sunk_path = Temp("sunk-engines.json");
+  WriteJson(sunk, sunk_path);
+  const std::string second = unsettled["placements"][1]["stone_id"];
+  for (const std::string engine : {"bullet", "mujoco"}) {
+    const CliRun run = Cairn("verify " + unsettled_path.string() + " --library " + kLibrary +
+                             " --engine " + engine);
+    EXPECT_EQ(run.code, 1) << engine;
+    EXPECT_EQ(run.output, "cairn: " + unsettled_path.string() + ": placement 1 (stone '" + second +
+                              "') has no settled pose\n")
+        << engine;
+    const CliRun sunk_run =
+        Cairn("verify " + sunk_path.string() + " --library " + kLibrary + " --engine " + engine);
+    EXPECT_EQ(sunk_run.code, 1) << engine;
+    EXPECT_NE(sunk_run.output.find("interpenetrate by "), std::string::npos) << sunk_run.output;
+    EXPECT_EQ(sunk_run.output.find('\n'), sunk_run.output.size() - 1) << "one line";
+  }
+}
+
 TEST(CairnVerify, PlanWithoutPlacementsIsOneLine) {
   nlohmann::json plan = ReadJson(PlannedTower());
   plan["placements"] = nlohmann::json::array();
+  plan["stability"].erase("equilibrium");  // its levels would not match
   const fs::path path = Temp("empty.json");
   WriteJson(plan, path);
   const CliRun run = Cairn("verify " + path.string() + " --library " + kLibrary);

@@ -302,6 +302,38 @@ TEST(SimDriver, TheCellOutlivesItsProcessBitForBit) {
               SimDriver(two, settings.planner, settings.reality, settings.placement, file);
             }),
             file.string() + ": the sim cell holds other stones than this execution");
+  // Another engine's reality: refused, not continued in the wrong physics.
+  RealityOptions mujoco = settings.reality;
+  mujoco.engine = physics::Engine::kMujoco;
+  EXPECT_EQ(MessageOf([&] {
+              SimDriver(slabs.all(), settings.planner, mujoco, settings.placement, file);
+            }),
+            file.string() + ": the sim cell ran in bullet, this execution in mujoco");
+}
+
+TEST(SimDriver, AMujocoCellOutlivesItsProcessBitForBit) {
+  const fs::path file = Scratch("mujoco-cell") / "cell.json";
+  const Slabs slabs;
+  ExecutionSettings settings = FastSettings(1);
+  settings.reality.engine = physics::Engine::kMujoco;
+  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+  target.translation() = Eigen::Vector3d(0, 0, 0.025);
+  std::vector<Eigen::Isometry3d> poses;
+  {
+    SimDriver robot(slabs.all(), settings.planner, settings.reality, settings.placement, file);
+    robot.Connect();
+    ASSERT_TRUE(robot.Pick(1, robot.reality().TrueMeshPose(1)).ok());
+    ASSERT_TRUE(robot.Carry(target).ok());
+    ASSERT_TRUE(robot.Place(target).ok());
+    for (int i = 0; i < 3; ++i) poses.push_back(robot.reality().TrueMeshPose(i));
+  }
+  SimDriver again(slabs.all(), settings.planner, settings.reality, settings.placement, file);
+  EXPECT_TRUE(again.restored());
+  EXPECT_EQ(again.reality().engine(), physics::Engine::kMujoco);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_TRUE(again.reality().TrueMeshPose(i).isApprox(poses[static_cast<size_t>(i)], 0.0))
+        << "stone " << i << " moved between processes";
+  }
 }
 
 }  // namespace

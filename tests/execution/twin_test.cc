@@ -89,11 +89,13 @@ TEST(RealityWorld, StonesRestOnTheTableAwayFromTheSiteWithTheirMismatch) {
   EXPECT_LT(reality.KineticEnergy(), 1e-4);
 }
 
-TEST(RealityWorld, PlacementSettlesOnTheTargetAndTheImpactCheckStopsADescentIntoTheStack) {
+// The placement checks below, in the reality of `engine`.
+void ExpectPlacementSettlesAndImpactStops(physics::Engine engine) {
   const Slabs slabs;
   const planning::PlannerParameters model = planning::PlannerParameters::Default();
   RealityOptions options;
   options.settle_time = 1.5;
+  options.engine = engine;
   RealityWorld reality(slabs.all(), model, options);
   PlacementSettings settings;
   settings.settle_time = 1.0;
@@ -117,6 +119,17 @@ TEST(RealityWorld, PlacementSettlesOnTheTargetAndTheImpactCheckStopsADescentInto
   EXPECT_GT(second.stopped_above_commanded, 0.015);
   EXPECT_LT(PositionDifference(reality.TrueMeshPose(0), on_site), 0.003);
   EXPECT_EQ(reality.Touching(1), std::vector<int>{0});  // resting on the slab below
+  EXPECT_EQ(reality.engine(), engine);
+}
+
+TEST(RealityWorld, PlacementSettlesOnTheTargetAndTheImpactCheckStopsADescentIntoTheStack) {
+  ExpectPlacementSettlesAndImpactStops(physics::Engine::kBullet);
+}
+
+// Reality in an engine the planner never searched in (issue 16): the same
+// robot, the same checks.
+TEST(RealityWorld, InMujocoThePlacementAndTheImpactCheckBehaveTheSame) {
+  ExpectPlacementSettlesAndImpactStops(physics::Engine::kMujoco);
 }
 
 TEST(Protocol, SubsetsAlternateAndFollowTheSeed) {
@@ -183,6 +196,17 @@ TEST(TwinLoop, StacksTheSlabsWithTruthMeasurementAndIsReproducible) {
               run.steps[k - 1].true_pose.translation().z() + 0.02);
   }
 
+  ExpectSameRunAgain(slabs, settings, run);
+}
+
+TEST(TwinLoop, StacksTheSlabsWhenRealityIsMujoco) {
+  const Slabs slabs;
+  TwinSettings settings = FastSettings(3);
+  settings.reality.engine = physics::Engine::kMujoco;
+  TruthMeasurement sensor(PoseNoise{0.001, 0.5 * kDeg});
+  const RunRecord run = RunTwin(slabs.all(), settings, sensor, 0, 11, {});
+  EXPECT_EQ(run.outcome, "complete") << run.outcome;
+  EXPECT_EQ(run.stacked, 3);
   ExpectSameRunAgain(slabs, settings, run);
 }
 

@@ -5,3 +5,4 @@ cairn_add_test(planning_cli_test SOURCES cli_plan_test.cc LIBS cairn_engine LABE
 add_dependencies(planning_cli_test cairn)
 cairn_add_test(planning_seating_test SOURCES seating_test.cc LIBS cairn_engine LABELS planning)
 cairn_add_test(planning_robustness_test SOURCES robustness_test.cc LIBS cairn_engine LABELS planning)
+cairn_add_test(planning_margin_test SOURCES margin_test.cc LIBS cairn_engine LABELS planning)

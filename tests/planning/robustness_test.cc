@@ -17,16 +17,7 @@ namespace cairn::planning {
 namespace {
 
 using testing::At;
-
-// The message reading `plan` throws, or "" when it is read.
-std::string PlanReadError(const nlohmann::json& plan) {
-  try {
-    PlanFromJson(plan, "plan");
-  } catch (const InputError& error) {
-    return error.what();
-  }
-  return "";
-}
+using testing::PlanReadError;
 
 // A 12 x 12 x 5 cm box on the ground and an 8 x 8 x 4 cm box to put on it.
 struct BoxOnBox {

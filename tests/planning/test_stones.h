@@ -3,9 +3,11 @@
 
 #include <string>
 
+#include "engine/core/error.h"
 #include "engine/geometry/mass_properties.h"
 #include "engine/geometry/support_polygon.h"
 #include "engine/geometry/triangle_mesh.h"
+#include "engine/planning/plan.h"
 #include "engine/planning/pose_search.h"
 #include "engine/stones/stone.h"
 
@@ -46,6 +48,16 @@ inline planning::StackState GroundBoxStack(double collision_margin) {
       geometry::ComputeSupportPolygon(
           {{-0.06, -0.06, 0}, {0.06, -0.06, 0}, {0.06, 0.06, 0}, {-0.06, 0.06, 0}}, 0.002)});
   return stack;
+}
+
+/// The message reading `plan` (as JSON) throws, or "" when it is read.
+inline std::string PlanReadError(const nlohmann::json& plan) {
+  try {
+    planning::PlanFromJson(plan, "plan");
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return "";
 }
 
 /// An ellipsoid of `radii` (m), centred on its mesh frame.

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "engine/analysis/verdict.h"
 #include "engine/core/error.h"
 #include "engine/planning/pose_search.h"
 #include "engine/planning/tower_planner.h"
@@ -774,15 +775,38 @@ void AppState::DropTest() {
     if (!input.skipped.empty())
       throw InputError("stone '" + input.skipped[0] + "' is not in the library");
     planning::PlanningContext context(input.pool, parameters);
-    planning::StabilityVerdict verdict = planning::EvaluateStability(context, input.stack);
+    DropTestResult result;
+    result.revision = revision;
+    analysis::JudgeSelection engines;
+    engines.equilibrium = false;
+    const analysis::TowerVerdicts moved = analysis::JudgeTower(context, input.stack, engines);
+    result.verdict = moved.bullet;
+    result.mujoco = moved.mujoco;
+    control.SetStage("equilibrium and load factor");
+    const analysis::JudgeSelection equilibrium{false, false, true};
+    result.equilibrium = analysis::JudgeTower(context, input.stack, equilibrium).equilibrium;
     return [=](AppState& state) {
-      state.drop_test_ = DropTestResult{verdict, revision};
-      state.project_.plan.stability = verdict;
+      state.drop_test_ = result;
+      state.project_.plan.stability = result.verdict;
+      state.project_.plan.mujoco_stability = result.mujoco;
+      state.project_.plan.equilibrium = result.equilibrium;
+      if (result.equilibrium.levels.size() != state.project_.plan.placements.size()) {
+        state.project_.plan.equilibrium = {};  // refused: nothing per level to record
+      }
       double worst = 0;
-      for (const auto& s : verdict.stones) worst = std::max(worst, s.max_displacement);
-      state.Log(verdict.stands ? LogEntry::Level::kInfo : LogEntry::Level::kWarning,
-                std::string("Drop test: ") + (verdict.stands ? "it stands" : "it does NOT stand") +
-                    Format(" (largest displacement %.1f mm)", worst * 1000.0));
+      for (const auto& s : result.verdict.stones) worst = std::max(worst, s.max_displacement);
+      for (const auto& s : result.mujoco.stones) worst = std::max(worst, s.max_displacement);
+      const planning::EquilibriumVerdict& e = result.equilibrium;
+      std::string margin = ", not in equilibrium: " + e.failure;
+      if (e.feasible) {
+        margin = Format(", load factor %.3f", e.load_factor) +
+                 Format(" (tilt %.1f deg)", e.tilt_angle * 180.0 / M_PI);
+      }
+      state.Log(result.stands() ? LogEntry::Level::kInfo : LogEntry::Level::kWarning,
+                std::string("Drop test: ") + (result.stands() ? "it stands" : "it does NOT stand") +
+                    " (Bullet " + (result.verdict.stands ? "stands" : "falls") + ", MuJoCo " +
+                    (result.mujoco.stands ? "stands" : "falls") +
+                    Format("; largest displacement %.1f mm", worst * 1000.0) + margin + ")");
     };
   });
 }

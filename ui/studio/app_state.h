@@ -98,10 +98,16 @@ struct SimulationPreview {
   long long revision = -1;  ///< design revision the world was built from
 };
 
-/// The result of a drop test: the stack all mobile for the verdict duration.
+/// The result of a drop test: the stack all mobile for the verdict duration
+/// in Bullet (the planner's engine) and in MuJoCo (one it did not search
+/// in), and its rigid-block equilibrium with the margin of each level.
 struct DropTestResult {
-  planning::StabilityVerdict verdict;
+  planning::StabilityVerdict verdict;  ///< Bullet's
+  planning::StabilityVerdict mujoco;
+  planning::EquilibriumVerdict equilibrium;
   long long revision = -1;  ///< design revision it was computed for
+  /// Every judge says it stands.
+  bool stands() const { return verdict.stands && mujoco.stands && equilibrium.feasible; }
 };
 
 /// Everything the studio shows and edits, with no window or GL: the project,

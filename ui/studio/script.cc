@@ -340,9 +340,9 @@ bool ScriptPlayer::BeforeFrame(AppState& state, StudioUi& ui) {
   } else if (name == "expect_stands") {
     if (!state.drop_test()) Fail("no drop test has been run");
     const bool expected = a[0] == "true";
-    if (state.drop_test()->verdict.stands != expected) {
+    if (state.drop_test()->stands() != expected) {
       Fail(std::string("the drop test says it ") +
-           (state.drop_test()->verdict.stands ? "stands" : "does not stand"));
+           (state.drop_test()->stands() ? "stands" : "does not stand") + " by every judge");
     }
   }
   return true;

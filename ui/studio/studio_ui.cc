@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <sstream>
 
@@ -1638,41 +1639,101 @@ void StudioUi::DrawSimulation() {
   const bool busy = state_.job().running();
   if (Button("Drop test", has_design && !busy, "needs a design and an idle planner"))
     state_.DropTest();
-  Tooltip("does it stand? every stone mobile for the verdict time; also plays the preview");
+  Tooltip(
+      "does it stand? every stone mobile for the verdict time in Bullet and in MuJoCo, and "
+      "rigid-block equilibrium with each level's margin; also plays the preview");
   const auto& result = state_.drop_test();
   if (result) {
     const planning::StabilityVerdict& v = result->verdict;
+    const planning::EquilibriumVerdict& e = result->equilibrium;
+    const ImVec4 good(0.4f, 0.95f, 0.4f, 1);
+    const ImVec4 bad(1, 0.35f, 0.3f, 1);
+    const ImVec4 weak(1, 0.75f, 0.25f, 1);
     ImGui::SameLine();
-    if (v.stands) {
-      ImGui::TextColored(ImVec4(0.4f, 0.95f, 0.4f, 1), "IT STANDS");
+    if (result->stands()) {
+      ImGui::TextColored(good, "IT STANDS");
     } else {
-      ImGui::TextColored(ImVec4(1, 0.35f, 0.3f, 1), "IT DOES NOT STAND");
+      ImGui::TextColored(bad, "IT DOES NOT STAND");
     }
     if (result->revision != state_.revision()) {
       ImGui::SameLine();
       ImGui::TextDisabled("(design changed since)");
     }
-    ImGui::TextDisabled("%.1f s, limits %.1f mm and %.1f deg", v.duration,
-                        v.max_displacement * 1000, v.max_rotation * 180 / kPi);
-    if (ImGui::BeginTable("verdict", 4, ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY)) {
-      ImGui::TableSetupColumn("stone");
-      ImGui::TableSetupColumn("moved mm");
-      ImGui::TableSetupColumn("turned deg");
-      ImGui::TableSetupColumn("");
+    ImGui::SameLine();
+    ImGui::TextColored(v.stands ? good : bad, "Bullet %s,", v.stands ? "stands" : "falls");
+    ImGui::SameLine();
+    ImGui::TextColored(result->mujoco.stands ? good : bad, "MuJoCo %s",
+                       result->mujoco.stands ? "stands" : "falls");
+    char limits[160];
+    std::snprintf(limits, sizeof limits,
+                  "both engines: every stone mobile for %.1f s, limits %.1f mm and %.1f deg",
+                  v.duration, v.max_displacement * 1000, v.max_rotation * 180 / kPi);
+    Tooltip(limits);
+    if (e.feasible) {
+      ImGui::TextColored(
+          e.load_factor >= state_.project().plan.parameters.min_load_factor ? good : weak,
+          "load factor %.3f (tilt %.1f deg)", e.load_factor, e.tilt_angle * 180 / kPi);
+      Tooltip(
+          "the smallest sideways acceleration, as a fraction of g, the tower takes in any of 16 "
+          "directions before it cannot stand (rigid blocks, Coulomb friction)");
+    } else {
+      ImGui::TextColored(bad, "not in equilibrium");
+      Tooltip(e.failure.c_str());
+    }
+    ImGui::SameLine();
+    ImGui::TextDisabled("mm; orange: weakest");
+    Tooltip(
+        "margin: from the vertical through the centre of mass of the stone and all it carries to "
+        "the nearest edge of its support; load: the lateral load its level takes; Bullet, "
+        "MuJoCo: how far it moved");
+    if (ImGui::BeginTable("verdict", 6, ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY)) {
+      ImGui::TableSetupColumn("stone", ImGuiTableColumnFlags_WidthStretch, 2.0f);
+      ImGui::TableSetupColumn("margin", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+      ImGui::TableSetupColumn("load", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+      ImGui::TableSetupColumn("Bullet", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+      ImGui::TableSetupColumn("MuJoCo", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+      ImGui::TableSetupColumn("", ImGuiTableColumnFlags_WidthStretch, 1.0f);
       ImGui::TableHeadersRow();
-      for (const planning::StoneStability& s : v.stones) {
+      for (size_t k = 0; k < v.stones.size(); ++k) {
+        const planning::StoneStability& s = v.stones[k];
+        const bool weakest = static_cast<int>(k) == e.weakest_level;
+        const planning::LevelMargin* level = k < e.levels.size() ? &e.levels[k] : nullptr;
+        const planning::StoneStability* m =
+            k < result->mujoco.stones.size() ? &result->mujoco.stones[k] : nullptr;
         ImGui::TableNextRow();
         ImGui::TableNextColumn();
-        ImGui::TextUnformatted(s.stone_id.c_str());
+        if (weakest) {
+          ImGui::TextColored(weak, "%s", s.stone_id.c_str());
+        } else {
+          ImGui::TextUnformatted(s.stone_id.c_str());
+        }
+        ImGui::TableNextColumn();
+        if (level && std::isfinite(level->min_com_margin)) {
+          ImGui::TextColored(weakest ? weak : ImGui::GetStyleColorVec4(ImGuiCol_Text), "%.1f",
+                             level->min_com_margin * 1000);
+        } else {
+          ImGui::TextDisabled("-");
+        }
+        ImGui::TableNextColumn();
+        if (level && std::isfinite(level->level_load_factor)) {
+          ImGui::Text("%.3f", level->level_load_factor);
+        } else {
+          ImGui::TextDisabled("-");
+        }
         ImGui::TableNextColumn();
         ImGui::Text("%.2f", s.max_displacement * 1000);
         ImGui::TableNextColumn();
-        ImGui::Text("%.2f", s.max_rotation * 180 / kPi);
-        ImGui::TableNextColumn();
-        if (s.stands) {
-          ImGui::TextColored(ImVec4(0.4f, 0.95f, 0.4f, 1), "ok");
+        if (m) {
+          ImGui::Text("%.2f", m->max_displacement * 1000);
         } else {
-          ImGui::TextColored(ImVec4(1, 0.35f, 0.3f, 1), "moves");
+          ImGui::TextDisabled("-");
+        }
+        ImGui::TableNextColumn();
+        const bool holds = level == nullptr || level->holds;
+        if (s.stands && (m == nullptr || m->stands) && holds) {
+          ImGui::TextColored(good, "ok");
+        } else {
+          ImGui::TextColored(bad, !holds ? "no equilibrium" : "moves");
         }
       }
       ImGui::EndTable();
