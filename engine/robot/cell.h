@@ -1,0 +1,56 @@
+#pragma once
+
+// The robot cell (issue 17): where the arm, the table, the stone tray, the
+// stacking site and the wrist camera are, read from a JSON cell file
+// (assets/cells/*.json; format in docs/robot.md).
+//
+// The cell frame: the stacking site of Cairn's planner is its origin, z = 0 at
+// the table top, z up. Poses in the file are
+//   {"position": [x, y, z], "rpy_deg": [roll, pitch, yaw]}
+// in metres and degrees, rotations about the fixed axes X, then Y, then Z
+// (R = Rz(yaw) Ry(pitch) Rx(roll)), the convention of UR's RPY.
+
+#include <Eigen/Geometry>
+#include <filesystem>
+
+#include "engine/robot/ur_kinematics.h"
+
+namespace cairn::robot {
+
+/// An axis-aligned box in the cell frame.
+struct Box {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();  ///< full extents, m
+};
+
+/// An axis-aligned xy rectangle (on the table top).
+struct Rectangle {
+  Eigen::Vector2d min = Eigen::Vector2d::Zero();
+  Eigen::Vector2d max = Eigen::Vector2d::Zero();
+  Eigen::Vector2d Centre() const { return (min + max) / 2; }
+};
+
+struct Cell {
+  ArmModel model;       ///< "model": "ur10" or "ur5e"
+  ArmMount mount;       ///< "base_pose" (base in cell), "flange_to_tcp"
+  Box table;            ///< "table": {"centre", "size"}
+  Rectangle tray_area;  ///< "tray_area": {"min": [x,y], "max": [x,y]}
+  Eigen::Vector2d stacking_site_xy = Eigen::Vector2d::Zero();  ///< "stacking_site": {"xy"}
+  double stacking_site_z = 0;  ///< "stacking_site": {"z"}: the table top, m
+  /// "camera_mount": flange -> camera optical frame (z forward, x right, y down).
+  Eigen::Isometry3d flange_to_camera = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d workspace_min = Eigen::Vector3d::Zero();  ///< "workspace_box": {"min"}
+  Eigen::Vector3d workspace_max = Eigen::Vector3d::Zero();  ///< "workspace_box": {"max"}
+};
+
+/// Rotation about fixed X, then Y, then Z by roll, pitch, yaw (degrees).
+Eigen::Matrix3d RotationFromRpyDeg(const Eigen::Vector3d& rpy_deg);
+
+/// Reads a cell file. Every field is required. Throws InputError, one line
+/// naming the file (its name, not the full path) and the field: "cell.json:
+/// cannot open", "cell.json: not JSON (...)", "cell.json: 'workspace_box.min'
+/// must be 3 numbers", "cell.json: unknown robot model 'x' (ur10 or ur5e)",
+/// "cell.json: 'workspace_box': min must be below max in x, y and z", and so on.
+Cell ReadCell(const std::filesystem::path& path);
+
+}  // namespace cairn::robot
