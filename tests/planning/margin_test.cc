@@ -72,14 +72,9 @@ TEST(MinLoadFactor, CandidatesWithoutTheMarginAreRefusedAndCounted) {
 }
 
 TEST(MinLoadFactor, IsValidatedByName) {
-  PlannerParameters p;
-  p.Set("min_load_factor", "1.5");
-  try {
-    p.Validate();
-    FAIL() << "1.5 accepted";
-  } catch (const InputError& error) {
-    EXPECT_STREQ(error.what(), "parameter 'min_load_factor': must be in 0..1");
-  }
+  EXPECT_EQ(testing::ValidationError("min_load_factor", "1.5"),
+            "parameter 'min_load_factor': must be in 0..1");
+  EXPECT_EQ(testing::ValidationError("min_load_factor", "0"), "");
   EXPECT_EQ(PlannerParameters::Paper().min_load_factor, 0.0);  // the paper has no such check
 }
 

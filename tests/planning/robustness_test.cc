@@ -18,6 +18,7 @@ namespace {
 
 using testing::At;
 using testing::PlanReadError;
+using testing::ValidationError;
 
 // A 12 x 12 x 5 cm box on the ground and an 8 x 8 x 4 cm box to put on it.
 struct BoxOnBox {
@@ -230,18 +231,6 @@ TEST(LastStoneFits, APlanRecordsItOnThePenultimatePlacementAndReadsItBack) {
   EXPECT_EQ(PlanReadError(broken),
             "plan: placements[1].last_stone_fit: 'fitted' must be in 0..trials and trials at "
             "least 1");
-}
-
-// The message Validate() throws for `key`=`value`, or "" when it passes.
-std::string ValidationError(const std::string& key, const std::string& value) {
-  PlannerParameters p;
-  p.Set(key, value);
-  try {
-    p.Validate();
-  } catch (const InputError& error) {
-    return error.what();
-  }
-  return "";
 }
 
 TEST(RobustChoice, ParametersAreValidatedByName) {

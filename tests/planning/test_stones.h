@@ -60,6 +60,19 @@ inline std::string PlanReadError(const nlohmann::json& plan) {
   return "";
 }
 
+/// The message PlannerParameters::Validate() throws for `key`=`value` set on
+/// the defaults, or "" when it passes.
+inline std::string ValidationError(const std::string& key, const std::string& value) {
+  planning::PlannerParameters p;
+  p.Set(key, value);
+  try {
+    p.Validate();
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return "";
+}
+
 /// An ellipsoid of `radii` (m), centred on its mesh frame.
 inline stones::Stone MakeEllipsoidStone(const std::string& id, const Eigen::Vector3d& radii) {
   return MakeAnalyticStone(id, geometry::MakeEllipsoid(radii, 12, 16));
