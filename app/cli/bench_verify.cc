@@ -74,10 +74,10 @@ void RunBenchVerify(const BenchVerifyArgs& args) {
     total.push_back(
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
     equilibrium.push_back(outcome.equilibrium->solve_time_s);
-    bullet.push_back(outcome.engines.bullet_time_s);
-    mujoco.push_back(outcome.engines.mujoco_time_s);
+    bullet.push_back(outcome.verdicts.bullet_time_s);
+    mujoco.push_back(outcome.verdicts.mujoco_time_s);
     stones = outcome.plan.placements.size();
-    stands = outcome.StandsByAll();
+    stands = outcome.verdicts.StandsByAll();
   }
   std::cout << "cairn bench verify: `cairn verify --engine all` on " << plan << " (" << stones
             << " stones; " << (stands ? "stands by every judge" : "does NOT stand by every judge")

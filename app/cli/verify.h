@@ -14,13 +14,10 @@ namespace cairn::cli {
 struct VerifyOutcome {
   planning::Plan plan;
   analysis::BlockStructure structure;
-  std::optional<analysis::EquilibriumResult> equilibrium;  ///< when asked
-  analysis::TowerVerdicts engines;                         ///< bullet, mujoco when asked
-  bool StandsByAll() const {
-    return (!equilibrium || equilibrium->feasible) &&
-           (!engines.bullet.evaluated || engines.bullet.stands) &&
-           (!engines.mujoco.evaluated || engines.mujoco.stands);
-  }
+  /// The full analysis, when asked (its verdict is also in `verdicts`).
+  std::optional<analysis::EquilibriumResult> equilibrium;
+  /// Every judge asked, as a plan records them.
+  analysis::TowerVerdicts verdicts;
 };
 
 /// Reads `plan_path`, loads its stones from `library` and judges the tower

@@ -48,7 +48,6 @@ double Degrees(double radians) {
   return radians * 180.0 / M_PI;
 }
 
-
 // One engine's motion columns for stone k.
 void PrintEngineColumns(const planning::StabilityVerdict& verdict, size_t k) {
   if (!verdict.evaluated) return;
@@ -65,7 +64,7 @@ void PrintTable(const planning::Plan& plan, const VerifyOutcome& v) {
   }
   for (const char* engine : {"bullet", "mujoco"}) {
     const planning::StabilityVerdict& verdict =
-        std::string(engine) == "bullet" ? v.engines.bullet : v.engines.mujoco;
+        std::string(engine) == "bullet" ? v.verdicts.bullet : v.verdicts.mujoco;
     if (!verdict.evaluated) continue;
     std::cout << Pad(std::string(engine) + " mm", 9) << Pad("deg", 9) << Pad("stands", 7);
   }
@@ -88,8 +87,8 @@ void PrintTable(const planning::Plan& plan, const VerifyOutcome& v) {
                 << Pad(Fixed(block.min_com_margin * 1e3, 1), 14)
                 << Pad(Fixed(block.level_load_factor, 3), 13) << Pad(block.holds ? "yes" : "NO", 6);
     }
-    PrintEngineColumns(v.engines.bullet, k);
-    PrintEngineColumns(v.engines.mujoco, k);
+    PrintEngineColumns(v.verdicts.bullet, k);
+    PrintEngineColumns(v.verdicts.mujoco, k);
     std::cout << "\n";
   }
 }
@@ -125,8 +124,8 @@ void PrintSummary(const VerifyOutcome& v) {
     std::cout << " (" << r.interfaces.size() << " interfaces, LP " << r.lp_rows << "x"
               << r.lp_columns << ", " << Fixed(r.solve_time_s, 3) << " s)\n";
   }
-  PrintEngineSummary("Bullet", v.engines.bullet, v.engines.bullet_time_s);
-  PrintEngineSummary("MuJoCo", v.engines.mujoco, v.engines.mujoco_time_s);
+  PrintEngineSummary("Bullet", v.verdicts.bullet, v.verdicts.bullet_time_s);
+  PrintEngineSummary("MuJoCo", v.verdicts.mujoco, v.verdicts.mujoco_time_s);
 }
 
 nlohmann::json EngineToJson(const planning::StabilityVerdict& verdict, double seconds) {
@@ -181,8 +180,12 @@ VerifyOutcome VerifyPlan(const std::string& plan_path, const std::string& librar
   // The planner's own verdict (all mobile for verdict_duration), run again
   // in fresh worlds built from the plan's settled poses.
   const planning::PlanningContext context(loaded.pool, out.plan.parameters);
-  out.engines =
+  out.verdicts =
       analysis::JudgeTower(context, planning::StackFromPlan(out.plan, loaded.pool), judges);
+  if (out.equilibrium) {
+    out.verdicts.equilibrium = analysis::EquilibriumVerdictOf(*out.equilibrium, out.structure);
+    out.verdicts.equilibrium_time_s = out.equilibrium->solve_time_s;
+  }
   return out;
 }
 
@@ -195,10 +198,10 @@ void RunVerify(const VerifyArgs& args) {
     nlohmann::json out = {{"plan", args.plan}, {"library", args.library}};
     if (v.equilibrium)
       out["equilibrium"] = analysis::EquilibriumToJson(*v.equilibrium, v.structure);
-    if (v.engines.bullet.evaluated)
-      out["bullet"] = EngineToJson(v.engines.bullet, v.engines.bullet_time_s);
-    if (v.engines.mujoco.evaluated)
-      out["mujoco"] = EngineToJson(v.engines.mujoco, v.engines.mujoco_time_s);
+    if (v.verdicts.bullet.evaluated)
+      out["bullet"] = EngineToJson(v.verdicts.bullet, v.verdicts.bullet_time_s);
+    if (v.verdicts.mujoco.evaluated)
+      out["mujoco"] = EngineToJson(v.verdicts.mujoco, v.verdicts.mujoco_time_s);
     std::cout << out.dump(2) << "\n";
   } else {
     std::cout << "Verifying " << args.plan << " (" << plan.placements.size() << " stones, engine "
@@ -206,7 +209,7 @@ void RunVerify(const VerifyArgs& args) {
     PrintTable(plan, v);
     PrintSummary(v);
   }
-  if (!v.StandsByAll()) {
+  if (!v.verdicts.StandsByAll()) {
     throw CommandExit{2, args.plan + ": the tower does not stand by every engine asked"};
   }
 }

@@ -20,7 +20,7 @@ struct Plan;
 namespace cairn::stones {
 class StoneLibrary;
 struct Stone;
-}
+}  // namespace cairn::stones
 
 namespace cairn::analysis {
 

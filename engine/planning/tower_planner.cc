@@ -144,10 +144,7 @@ Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest
   for (int i = 0; i < static_cast<int>(pool.size()); ++i) all.push_back(i);
   Plan plan = PlanTowerOn(context, pool, request, StackState{}, all, observer);
   if (request.evaluate_stability && !plan.placements.empty()) {
-    const StackState tower = StackFromPlan(plan, pool);
-    analysis::JudgeSelection judges;
-    judges.mujoco = judges.equilibrium = request.cross_check;
-    analysis::RecordVerdicts(analysis::JudgeTower(context, tower, judges), plan);
+    analysis::RecordVerdicts(analysis::JudgeTower(context, StackFromPlan(plan, pool)), plan);
   }
   return plan;
 }

@@ -23,11 +23,10 @@ struct TowerRequest {
   int threads = 0;  ///< 0: all cores
   PlannerParameters parameters;
   bool record_timing = true;
-  /// Judge the finished tower: Bullet's verdict in a fresh world and, with
-  /// `cross_check`, MuJoCo's and the rigid-block equilibrium with its
-  /// margins (analysis::JudgeTower; the plan's stability block).
+  /// Judge the finished tower: Bullet's verdict in a fresh world, MuJoCo's
+  /// and the rigid-block equilibrium with its margins (analysis::JudgeTower;
+  /// the plan's stability block).
   bool evaluate_stability = true;
-  bool cross_check = true;
   /// When set and it turns true (from another thread), the search stops
   /// within one candidate evaluation per thread and returns the deepest
   /// tower found so far with outcome "cancelled". Must outlive the call.
