@@ -20,6 +20,13 @@ target_link_libraries(cairn_engine PRIVATE mujoco::mujoco)
 # GLPK stays inside engine/analysis/equilibrium.cc (no header includes it).
 target_include_directories(cairn_engine SYSTEM PRIVATE ${GLPK_INCLUDE_DIR})
 target_link_libraries(cairn_engine PRIVATE ${GLPK_LIBRARY})
+# FCL (collision and distance) stays inside engine/robot/collision.cc and OMPL
+# (RRT-Connect, path simplification) inside engine/robot/motion.cc: their
+# headers are private, so no engine header pulls in FCL, libccd or Boost.
+find_package(fcl REQUIRED)
+find_package(ompl REQUIRED)
+target_link_libraries(cairn_engine PRIVATE fcl ${OMPL_LIBRARIES})
+target_include_directories(cairn_engine SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 
 # ---- perception (issue 6): point clouds, virtual RGB-D camera, detection ----
 # Its own library so that only it pays for PCL: PCL's headers cost ~30 s per
@@ -48,3 +55,4 @@ if(Open3D_FOUND AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/perception/open3d/open3d_
   target_link_libraries(cairn_perception_open3d PUBLIC cairn_perception PRIVATE cairn_warnings Open3D::Open3D)
   target_compile_definitions(cairn_perception_open3d PUBLIC CAIRN_HAVE_OPEN3D=1)
 endif()
+

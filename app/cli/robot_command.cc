@@ -1,5 +1,5 @@
-// `cairn robot fk|ik`: the arm model of engine/robot for inspection (issue
-// 17). Poses are UR's p[x, y, z, rx, ry, rz]: metres and a rotation vector
+// `cairn robot fk|ik|grasps`: the arm model of engine/robot for inspection
+// (issue 17). Poses are UR's p[x, y, z, rx, ry, rz]: metres and a rotation vector
 // in radians, as the controller's actual_TCP_pose and URScript write them.
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -12,8 +12,12 @@
 #include <vector>
 
 #include "app/cli/commands.h"
+#include "app/cli/plan_support.h"
 #include "engine/core/error.h"
 #include "engine/robot/cell.h"
+#include "engine/robot/grasp.h"
+#include "engine/robot/grasp_cache.h"
+#include "engine/robot/grasp_trial.h"
 #include "engine/robot/ur_kinematics.h"
 
 namespace cairn::cli {
@@ -27,6 +31,11 @@ struct RobotArgs {
   std::string pose;
   std::string unit = "deg";
   bool json = false;
+  // grasps
+  std::string library;
+  std::string stone;
+  std::string cache;
+  std::string stone_unit = "cm";
 };
 
 constexpr double kDegree = M_PI / 180.0;
@@ -67,22 +76,8 @@ robot::ArmModel ChooseModel(const RobotArgs& args) {
   return robot::Ur10();
 }
 
-Eigen::Isometry3d PoseFromUr(const std::array<double, 6>& p) {
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
-  const Eigen::Vector3d rotation(p[3], p[4], p[5]);
-  if (rotation.norm() > 0.0) {
-    pose.linear() = Eigen::AngleAxisd(rotation.norm(), rotation.normalized()).toRotationMatrix();
-  }
-  return pose;
-}
-
-std::array<double, 6> UrFromPose(const Eigen::Isometry3d& pose) {
-  const Eigen::AngleAxisd turn(pose.rotation());
-  const Eigen::Vector3d r = turn.angle() * turn.axis();
-  const Eigen::Vector3d t = pose.translation();
-  return {t.x(), t.y(), t.z(), r.x(), r.y(), r.z()};
-}
+using robot::PoseFromUr;
+using robot::UrFromPose;
 
 std::string Numbers(const std::array<double, 6>& values, double scale, int decimals) {
   std::string out;
@@ -163,6 +158,123 @@ void RunIk(const RobotArgs& args) {
     throw CommandExit{2, "--pose '" + args.pose + "': " + result.reason};
 }
 
+std::string ShippedCellPath() {
+  return std::string(CAIRN_SOURCE_DIR) + "/assets/cells/ur10_table.json";
+}
+
+nlohmann::json PoseJson(const Eigen::Isometry3d& pose) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < 3; ++r) {
+    rows.push_back({pose(r, 0), pose(r, 1), pose(r, 2), pose(r, 3)});
+  }
+  return rows;
+}
+
+// Every stone's best grasp in the acceptance scenario (engine/robot/grasp_trial.h).
+void RunGrasps(const RobotArgs& args) {
+  const robot::Cell cell = robot::ReadCell(args.cell.empty() ? ShippedCellPath() : args.cell);
+  const LoadedPool loaded = LoadPool(args.library, "", args.stone_unit);
+  if (!args.stone.empty()) loaded.library->Get(args.stone);  // an unknown id is one line
+  if (loaded.pool.size() < 4) {
+    throw InputError("library '" + args.library +
+                     "': the grasp scenario needs at least 4 usable stones (a tray stone and a "
+                     "3-stone tower)");
+  }
+  // The cache: --cache, else beside a saved library (a folder with a
+  // manifest); a bare folder of meshes is not written into.
+  std::filesystem::path cache = args.cache;
+  std::error_code error;
+  if (cache.empty() &&
+      std::filesystem::is_regular_file(loaded.library->root() / "manifest.json", error)) {
+    cache = robot::DefaultGraspCachePath(*loaded.library);
+  }
+  // Without a cache, one stone's question needs only that stone's candidates
+  // (the others are obstacles).
+  robot::LibraryGrasps grasps;
+  if (!cache.empty() || args.stone.empty()) {
+    grasps =
+        robot::LoadOrComputeGrasps(*loaded.library, cell.gripper, robot::GraspOptions{}, cache);
+  } else {
+    grasps.by_id[args.stone] =
+        robot::ComputeGraspCandidates(loaded.library->Get(args.stone), cell.gripper);
+    grasps.computed = 1;
+  }
+  for (const std::string& warning : grasps.warnings) {
+    std::cerr << "cairn: warning: " << warning << "\n";
+  }
+  const robot::GraspSet none;
+  std::vector<Eigen::Isometry3d> rests;
+  std::vector<const robot::GraspSet*> sets;
+  for (const stones::Stone* stone : loaded.pool) {
+    rests.push_back(robot::SettleOnTable(*stone));
+    const auto it = grasps.by_id.find(stone->id);
+    sets.push_back(it == grasps.by_id.end() ? &none : &it->second);
+  }
+  nlohmann::json out = nlohmann::json::array();
+  int found = 0, shown = 0;
+  for (size_t i = 0; i < loaded.pool.size(); ++i) {
+    if (!args.stone.empty() && loaded.pool[i]->id != args.stone) continue;
+    const robot::GraspTrial trial =
+        robot::RunGraspTrial(cell, loaded.pool, rests, sets, static_cast<int>(i));
+    ++shown;
+    const robot::GraspAnswer& answer = trial.answer;
+    found += answer.grasp.has_value();
+    if (args.json) {
+      nlohmann::json entry = {{"id", trial.id},
+                              {"candidates", trial.candidates},
+                              {"checked", answer.checked},
+                              {"reason", answer.reason}};
+      if (answer.grasp) {
+        const robot::GraspQuality& q = answer.grasp->quality;
+        entry["grasp"] = {{"index", answer.index},
+                          {"stone_to_tcp", PoseJson(answer.grasp->stone_to_tcp)},
+                          {"width_m", answer.grasp->width},
+                          {"friction_margin_rad", q.friction_margin},
+                          {"com_offset_m", q.com_offset},
+                          {"gravity_torque_nm", q.gravity_torque},
+                          {"hold_margin", q.hold_margin},
+                          {"contact_patch", q.contact_patch},
+                          {"width_margin_m", q.width_margin},
+                          {"score", q.score},
+                          {"tray_joints_rad", answer.reach.tray},
+                          {"tower_joints_rad", answer.reach.tower}};
+      }
+      out.push_back(entry);
+      continue;
+    }
+    char line[256];
+    if (answer.grasp) {
+      const robot::GraspQuality& q = answer.grasp->quality;
+      std::snprintf(line, sizeof line,
+                    "%-12s grasp #%d of %d: width %.3f m, friction margin %.1f deg, CoM %.1f mm "
+                    "off the axis, hold %.1fx, score %.2f",
+                    trial.id.c_str(), answer.index, trial.candidates, answer.grasp->width,
+                    q.friction_margin / kDegree, 1000 * q.com_offset, q.hold_margin, q.score);
+      std::cout << line << "\n";
+    } else {
+      std::cout << trial.id << std::string(trial.id.size() < 12 ? 12 - trial.id.size() : 0, ' ')
+                << " none: " << answer.reason << "\n";
+    }
+  }
+  if (args.json) {
+    std::cout << nlohmann::json{{"gripper", robot::ToString(cell.gripper.kind)},
+                                {"cache", cache.string()},
+                                {"loaded_from_cache", grasps.loaded},
+                                {"stones", out}}
+                     .dump(2)
+              << "\n";
+  } else {
+    std::cout << found << " of " << shown << " stones have a reachable, collision-free grasp ("
+              << robot::ToString(cell.gripper.kind) << " gripper; tray centre, and on a 3-stone "
+              << "tower at the site)";
+    if (!cache.empty()) {
+      std::cout << "; cache " << cache.string() << " (" << grasps.loaded << " loaded, "
+                << grasps.computed << " computed)";
+    }
+    std::cout << "\n";
+  }
+}
+
 const CommandRegistration kRobotCommand(57, [](CLI::App& root) {
   CLI::App* robot = root.add_subcommand(
       "robot", "The arm model: UR10 / UR5e forward and inverse kinematics (docs/robot.md)");
@@ -187,6 +299,20 @@ const CommandRegistration kRobotCommand(57, [](CLI::App& root) {
   common(ik);
   ik->footer("Exit status: 0 with solutions, 2 when the pose has none (the reason is printed).");
   ik->callback([args] { RunIk(*args); });
+  CLI::App* grasps = robot->add_subcommand(
+      "grasps",
+      "Each stone's best grasp: candidates for the cell's gripper (cached beside a saved "
+      "library), checked by IK and collision on the tray and atop a 3-stone tower");
+  grasps->add_option("library", args->library, "stone library (or a bare folder of meshes)")
+      ->required();
+  grasps->add_option("--stone", args->stone, "only this stone id");
+  grasps->add_option("--cell", args->cell, "cell file (default: assets/cells/ur10_table.json)");
+  grasps->add_option("--cache", args->cache,
+                     "grasp cache file (default: LIBRARY/cache/grasps.json for a saved library)");
+  grasps->add_option("--stone-unit", args->stone_unit, "unit of a bare folder's mesh files")
+      ->capture_default_str();
+  grasps->add_flag("--json", args->json, "print JSON");
+  grasps->callback([args] { RunGrasps(*args); });
 });
 
 }  // namespace

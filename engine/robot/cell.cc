@@ -61,7 +61,50 @@ class Reader {
   std::string file_;
 };
 
+Gripper ReadGripper(const Reader& reader, const Json& root) {
+  const Json& object = reader.Field(root, "", "gripper");
+  if (!object.is_object()) reader.Fail("'gripper' must be an object");
+  Gripper gripper;
+  const Json& kind = reader.Field(object, "gripper", "kind");
+  const std::string name = kind.is_string() ? kind.get<std::string>() : kind.dump();
+  if (name == "parallel") {
+    gripper.kind = Gripper::Kind::kParallel;
+  } else if (name == "three_finger") {
+    gripper.kind = Gripper::Kind::kThreeFinger;
+  } else {
+    reader.Fail("unknown gripper kind '" + name + "' (parallel or three_finger)");
+  }
+  auto positive = [&](const std::string& key) {
+    const double value = reader.Number(object, "gripper", key);
+    if (!(value > 0)) reader.Fail("'gripper." + key + "' must be a positive number");
+    return value;
+  };
+  gripper.stroke = positive("stroke");
+  gripper.finger_width = positive("finger_width");
+  gripper.finger_thickness = positive("finger_thickness");
+  gripper.finger_depth = positive("finger_depth");
+  gripper.friction = positive("friction");
+  gripper.max_grip_force = positive("max_grip_force");
+  gripper.max_payload = positive("max_payload");
+  gripper.palm_size = reader.Numbers<3>(object, "gripper", "palm_size");
+  if ((gripper.palm_size.array() <= 0).any()) {
+    reader.Fail("'gripper.palm_size' must be 3 positive numbers");
+  }
+  if (gripper.kind == Gripper::Kind::kThreeFinger) {
+    gripper.finger_spacing = positive("finger_spacing");
+    // B and C side by side must not overlap.
+    if (gripper.finger_spacing < gripper.finger_width) {
+      reader.Fail("'gripper.finger_spacing' must be at least 'gripper.finger_width'");
+    }
+  }
+  return gripper;
+}
+
 }  // namespace
+
+const char* ToString(Gripper::Kind kind) {
+  return kind == Gripper::Kind::kParallel ? "parallel" : "three_finger";
+}
 
 Eigen::Matrix3d RotationFromRpyDeg(const Eigen::Vector3d& rpy_deg) {
   const Eigen::Vector3d rpy = rpy_deg * kDegToRad;
@@ -119,6 +162,7 @@ Cell ReadCell(const std::filesystem::path& path) {
   if ((cell.workspace_min.array() >= cell.workspace_max.array()).any()) {
     reader.Fail("'workspace_box': min must be below max in x, y and z");
   }
+  cell.gripper = ReadGripper(reader, root);
   return cell;
 }
 

@@ -294,4 +294,21 @@ IkResult JointsForTcp(const ArmModel& model, const ArmMount& mount,
   return result;
 }
 
+Eigen::Isometry3d PoseFromUr(const UrPose& p) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
+  const Eigen::Vector3d rotation(p[3], p[4], p[5]);
+  if (rotation.norm() > 0.0) {
+    pose.linear() = Eigen::AngleAxisd(rotation.norm(), rotation.normalized()).toRotationMatrix();
+  }
+  return pose;
+}
+
+UrPose UrFromPose(const Eigen::Isometry3d& pose) {
+  const Eigen::AngleAxisd turn(pose.rotation());
+  const Eigen::Vector3d r = turn.angle() * turn.axis();
+  const Eigen::Vector3d t = pose.translation();
+  return {t.x(), t.y(), t.z(), r.x(), r.y(), r.z()};
+}
+
 }  // namespace cairn::robot

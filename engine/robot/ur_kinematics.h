@@ -105,4 +105,11 @@ IkResult JointsForTcp(const ArmModel& model, const ArmMount& mount,
                       const Eigen::Isometry3d& tcp_pose_in_cell, const Joints& current,
                       double tolerance = 1e-9);
 
+/// UR's pose vector p[x, y, z, rx, ry, rz]: metres and a rotation vector
+/// (axis times angle, rad), as URScript, RTDE and the dashboard write poses.
+using UrPose = std::array<double, 6>;
+Eigen::Isometry3d PoseFromUr(const UrPose& p);
+/// The rotation vector of the smallest angle (in [0, pi]).
+UrPose UrFromPose(const Eigen::Isometry3d& pose);
+
 }  // namespace cairn::robot

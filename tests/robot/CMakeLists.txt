@@ -1,3 +1,6 @@
 cairn_add_test(robot_kinematics_test SOURCES kinematics_test.cc LIBS cairn_engine LABELS robot)
 cairn_add_test(robot_cli_test SOURCES cli_robot_test.cc LIBS cairn_engine LABELS robot)
 add_dependencies(robot_cli_test cairn)
+cairn_add_test(robot_collision_test SOURCES collision_test.cc LIBS cairn_engine LABELS robot)
+cairn_add_test(robot_grasp_test SOURCES grasp_test.cc LIBS cairn_engine LABELS robot)
+cairn_add_test(robot_motion_test SOURCES motion_test.cc LIBS cairn_engine LABELS robot)

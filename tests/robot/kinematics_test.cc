@@ -222,8 +222,8 @@ TEST(Cell, ShippedCellReadsAndReachesSiteAndTray) {
   EXPECT_EQ(cell.model.name, "ur10");
   EXPECT_EQ(cell.stacking_site_xy, Eigen::Vector2d::Zero());
   EXPECT_EQ(cell.stacking_site_z, 0.0);
-  EXPECT_NEAR(cell.table.size.x(), 1.2, 1e-12);
-  EXPECT_NEAR(cell.table.size.y(), 0.8, 1e-12);
+  EXPECT_NEAR(cell.table.size.x(), 1.45, 1e-12);
+  EXPECT_NEAR(cell.table.size.y(), 1.55, 1e-12);
   EXPECT_NEAR(cell.table.centre.z() + cell.table.size.z() / 2, 0.0, 1e-12);  // top at z = 0
   // Workspace box encloses the site and the tray.
   const Eigen::Vector2d site = cell.stacking_site_xy;
@@ -267,7 +267,7 @@ std::string ErrorOf(const std::string& from, const std::string& to) {
 }
 
 TEST(Cell, MalformedWorkspaceBox) {
-  EXPECT_EQ(ErrorOf("\"min\": [-0.35, -0.40, 0.0]", "\"min\": [-0.35, -0.40]"),
+  EXPECT_EQ(ErrorOf("\"min\": [-0.45, -1.15, 0.0]", "\"min\": [-0.45, -1.15]"),
             "cell.json: 'workspace_box.min' must be 3 numbers");
 }
 
@@ -285,7 +285,7 @@ TEST(Cell, BadPoseNumbers) {
 }
 
 TEST(Cell, InvertedWorkspaceBox) {
-  EXPECT_EQ(ErrorOf("\"max\": [0.85, 0.40, 0.70]", "\"max\": [0.85, 0.40, -0.10]"),
+  EXPECT_EQ(ErrorOf("\"max\": [1.05, 0.45, 0.80]", "\"max\": [1.05, 0.45, -0.10]"),
             "cell.json: 'workspace_box': min must be below max in x, y and z");
 }
 
@@ -293,6 +293,44 @@ TEST(Cell, NotJson) {
   const std::string message = ErrorOf("{", "");
   EXPECT_EQ(message.rfind("cell.json: not JSON (", 0), 0u) << message;
   EXPECT_EQ(message.find('\n'), std::string::npos);
+}
+
+TEST(Cell, ShippedGripperIsTheRobotiqThreeFinger) {
+  const Gripper gripper = ReadCell(ShippedCell()).gripper;
+  EXPECT_EQ(gripper.kind, Gripper::Kind::kThreeFinger);
+  EXPECT_STREQ(ToString(gripper.kind), "three_finger");
+  EXPECT_DOUBLE_EQ(gripper.stroke, 0.155);
+  EXPECT_DOUBLE_EQ(gripper.finger_width, 0.03);
+  EXPECT_DOUBLE_EQ(gripper.finger_thickness, 0.02);
+  EXPECT_DOUBLE_EQ(gripper.finger_depth, 0.10);
+  EXPECT_DOUBLE_EQ(gripper.finger_spacing, 0.07);
+  EXPECT_EQ(gripper.palm_size, Eigen::Vector3d(0.15, 0.15, 0.10));
+  EXPECT_DOUBLE_EQ(gripper.friction, 0.5);
+  EXPECT_DOUBLE_EQ(gripper.max_grip_force, 60.0);
+  EXPECT_DOUBLE_EQ(gripper.max_payload, 7.7);
+  // Fingertip to flange is the tool's length: the palm's top sits on the flange.
+  const Cell cell = ReadCell(ShippedCell());
+  EXPECT_NEAR(gripper.finger_depth + gripper.palm_size.z(),
+              cell.mount.flange_to_tcp.translation().z(), 1e-12);
+}
+
+TEST(Cell, GripperErrors) {
+  EXPECT_EQ(ErrorOf("\"gripper\"", "\"hand\""), "cell.json: 'gripper' is missing");
+  EXPECT_EQ(ErrorOf("\"three_finger\"", "\"suction\""),
+            "cell.json: unknown gripper kind 'suction' (parallel or three_finger)");
+  EXPECT_EQ(ErrorOf("\"stroke\": 0.155", "\"stroke\": -0.155"),
+            "cell.json: 'gripper.stroke' must be a positive number");
+  EXPECT_EQ(ErrorOf("\"friction\": 0.5", "\"friction\": \"high\""),
+            "cell.json: 'gripper.friction' must be a number");
+  EXPECT_EQ(ErrorOf("\"finger_depth\": 0.10,", ""), "cell.json: 'gripper.finger_depth' is missing");
+  EXPECT_EQ(ErrorOf("[0.15, 0.15, 0.10]", "[0.15, 0.15]"),
+            "cell.json: 'gripper.palm_size' must be 3 numbers");
+  EXPECT_EQ(ErrorOf("[0.15, 0.15, 0.10]", "[0.15, 0.0, 0.10]"),
+            "cell.json: 'gripper.palm_size' must be 3 positive numbers");
+  EXPECT_EQ(ErrorOf("\"finger_spacing\": 0.07", "\"finger_spacing\": 0.02"),
+            "cell.json: 'gripper.finger_spacing' must be at least 'gripper.finger_width'");
+  // A parallel gripper needs no finger spacing.
+  EXPECT_EQ(ErrorOf("\"kind\": \"three_finger\",", "\"kind\": \"parallel\","), "no error");
 }
 
 TEST(Cell, MissingFile) {
