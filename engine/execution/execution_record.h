@@ -138,7 +138,7 @@ struct StepRecord {
   double measurement_position_error = 0.0;  ///< m, measured vs true CoM, placed stone
   double measurement_rotation_error = 0.0;  ///< rad
   bool success = false;
-  std::string failure;               ///< why it failed, empty on success
+  std::string failure;               ///< why it failed (or stopped), empty on success
   double placed_displacement = 0.0;  ///< m, CoM from the planned CoM
   double placed_rotation = 0.0;      ///< rad, from the planned orientation
   double stack_displacement = 0.0;   ///< m, largest of the stones below

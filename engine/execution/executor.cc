@@ -516,6 +516,7 @@ void Executor::Impl::Execute() {
     if (result.ok()) return true;
     if (result.status == DriverStatus::kStopped || stop_requested.load()) {
       phase = Phase::kStopped;
+      s.failure = std::string("robot: ") + what + ": " + result.reason;
       Transition(PlacementState::kStopped, json{{"reason", result.reason}, {"during", what}});
       return false;
     }
@@ -525,16 +526,21 @@ void Executor::Impl::Execute() {
     Finish("placement failed at step " + std::to_string(s.step) + ": " + s.failure);
     return false;
   };
+  if (!check(driver.PrepareScene(stone, chosen.mesh_pose, belief, placed), "plan the motion")) {
+    return;
+  }
+  json moving{{"command", {{"carry_to", planning::PoseToJson(chosen.mesh_pose)}}}};
   if (driver.ReadState().held_stone != stone) {
     Transition(
         PlacementState::kPicking,
         json{{"command",
               {{"pick", s.stone_id},
                {"measured_pose", planning::PoseToJson(belief[static_cast<size_t>(stone)])}}}});
-    if (!check(driver.Pick(stone, belief[static_cast<size_t>(stone)]), "pick")) return;
+    const DriverResult picked = driver.Pick(stone, belief[static_cast<size_t>(stone)]);
+    if (!check(picked, "pick")) return;
+    if (picked.grasp) moving["grasp"] = planning::PoseToJson(*picked.grasp);
   }
-  Transition(PlacementState::kMoving,
-             json{{"command", {{"carry_to", planning::PoseToJson(chosen.mesh_pose)}}}});
+  Transition(PlacementState::kMoving, moving);
   if (!check(driver.Carry(chosen.mesh_pose), "carry")) return;
   Transition(PlacementState::kPlacing,
              json{{"command", {{"place_at", planning::PoseToJson(chosen.mesh_pose)}}}});

@@ -117,8 +117,19 @@ RealityWorld::RealityWorld(const std::vector<const stones::Stone*>& stones,
     if (stone != nullptr) largest = std::max(largest, stone->mesh.Bounds().sizes().maxCoeff());
   }
   const double spacing = largest + options.slot_gap;
-  const Eigen::Vector2d first_row =
-      options.site + Eigen::Vector2d(0.0, options.site_clearance + largest);
+  Eigen::Vector2d first_row = options.site + Eigen::Vector2d(0.0, options.site_clearance + largest);
+  if (options.tray) {
+    const int rows = (static_cast<int>(stones.size()) + columns - 1) / columns;
+    first_row = options.tray->min() + Eigen::Vector2d(spacing * 0.5 * columns, spacing * 0.5);
+    const Eigen::Vector2d used(spacing * columns, spacing * rows);
+    if ((options.tray->min() + used).x() > options.tray->max().x() + 1e-9 ||
+        (options.tray->min() + used).y() > options.tray->max().y() + 1e-9) {
+      throw InputError("reality: " + std::to_string(stones.size()) + " stones (" +
+                       std::to_string(columns) + " per row, " +
+                       std::to_string(static_cast<int>(std::lround(spacing * 1e3))) +
+                       " mm apart) do not fit the cell's tray");
+    }
+  }
   for (size_t i = 0; i < stones.size(); ++i) {
     const stones::Stone* stone = stones[i];
     if (stone == nullptr || stone->collision_parts.empty() || !(stone->mass.mass > 0.0)) {

@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 #include <atomic>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,10 @@ struct RealityOptions {
   /// stone lies within reach of the tower.
   int slot_columns = 3;
   double slot_gap = 0.04;
+  /// A robot cell's stone tray (robot::Cell::tray_area): when set, the slot
+  /// grid starts at its min corner instead (columns along +x, rows along +y),
+  /// where the arm reaches, and every slot must lie inside it.
+  std::optional<Eigen::AlignedBox2d> tray;
   double site_clearance = 0.15;
   double drop_height = 0.01;  ///< lowest point above the table when dropped, m
   double settle_time = 3.0;   ///< s of simulated time the dropped stones get to come to rest

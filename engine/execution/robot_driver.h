@@ -7,11 +7,12 @@
 // nothing here checks approvals — that gate lives in one place, the executor.
 //
 // The first driver is `sim` (sim_driver.h): the digital twin's reality world
-// with the stone carried kinematically. A UR driver over RTDE + URScript
-// implements the same interface (engine/robot/ur, a later issue).
+// with the stone carried kinematically. The UR driver over RTDE + URScript
+// (engine/robot/ur/ur_driver.h) implements the same interface.
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,8 +20,11 @@ namespace cairn::execution {
 
 /// How a driver call ended.
 enum class DriverStatus {
-  kOk,       ///< done as asked
-  kStopped,  ///< Stop() interrupted it; the robot holds still where it was
+  kOk,  ///< done as asked
+  /// Stop() or the robot's own safety interrupted it (a protective stop, an
+  /// emergency stop, a lost connection, a missed deadline): the robot holds
+  /// still where it was; the executor stops, resumable once it is cleared.
+  kStopped,
   kFault,    ///< the robot could not do it (lost the stone, protective stop, …): see reason
   kRefused,  ///< not attempted: the call made no sense in the robot's state (see reason)
 };
@@ -34,6 +38,9 @@ struct DriverResult {
   double robot_time = 0.0;          ///< s the motion took (simulated time for `sim`)
   bool impact_detected = false;     ///< Place: the force–torque threshold ended the descent
   double peak_contact_force = 0.0;  ///< Place: N, the largest contact force felt
+  /// Pick: the grasp used, the stone's mesh frame -> TCP (journaled), when
+  /// the driver plans grasps.
+  std::optional<Eigen::Isometry3d> grasp = std::nullopt;
   bool ok() const { return status == DriverStatus::kOk; }
   static DriverResult Ok(double robot_time = 0.0) { return {DriverStatus::kOk, "", robot_time}; }
   static DriverResult Refused(std::string why) { return {DriverStatus::kRefused, std::move(why)}; }
@@ -72,6 +79,22 @@ class RobotDriver {
   virtual void BeginPlacement(int step, std::uint64_t error_seed) {
     (void)step;
     (void)error_seed;
+  }
+  /// After BeginPlacement, before the first motion: what the executor
+  /// believes about the cell — every stone's measured mesh pose (`measured`,
+  /// by the cell's index) and which of them stand on the stack — and the
+  /// placement's stone and target, so that a driver that plans grasps and
+  /// collision-free motions plans them in the measured scene. A refusal
+  /// (no grasp, no path) fails the placement before anything moves. The sim
+  /// driver needs none of it.
+  virtual DriverResult PrepareScene(int stone, const Eigen::Isometry3d& target_mesh_pose,
+                                    const std::vector<Eigen::Isometry3d>& measured,
+                                    const std::vector<bool>& on_stack) {
+    (void)stone;
+    (void)target_mesh_pose;
+    (void)measured;
+    (void)on_stack;
+    return DriverResult::Ok();
   }
   /// Grasps stone `stone` (the cell's index) where it was measured.
   virtual DriverResult Pick(int stone, const Eigen::Isometry3d& measured_mesh_pose) = 0;

@@ -51,6 +51,7 @@ const std::vector<Field>& Fields() {
       {"robust_hold_time", nullptr, &P::robust_hold_time},
       {"robust_creep", nullptr, &P::robust_creep},
       {"min_load_factor", nullptr, &P::min_load_factor},
+      {"max_tray_tilt", nullptr, &P::max_tray_tilt},
       {"area_scale", nullptr, &P::area_scale},
       {"energy_scale", nullptr, &P::energy_scale},
       {"distance_scale", nullptr, &P::distance_scale},
@@ -195,6 +196,7 @@ void PlannerParameters::Validate() const {
   require(robust_hold_time >= 0, "robust_hold_time", "must be >= 0");
   require(robust_creep > 0, "robust_creep", "must be > 0");
   require(min_load_factor >= 0 && min_load_factor <= 1, "min_load_factor", "must be in 0..1");
+  require(max_tray_tilt >= 0 && max_tray_tilt <= M_PI, "max_tray_tilt", "must be in 0..pi");
   require(rest_orientations >= 1 && rest_orientations <= 6, "rest_orientations", "must be in 1..6");
   require(area_scale > 0, "area_scale", "must be > 0");
   require(energy_scale > 0, "energy_scale", "must be > 0");

@@ -123,6 +123,15 @@ struct PlannerParameters {
   /// not topple, and an engine other than the planner's agrees it stands
   /// (docs/stability.md measures both). 0 turns the check off (the paper).
   double min_load_factor = 0.05;
+  /// For a robot (issue 17): a gripper from above turns a stone about the
+  /// vertical freely but tilts it little between the tray and the tower
+  /// (grasps at most 35° from vertical at either end, engine/robot/grasp.h).
+  /// When > 0 (rad), a candidate whose principal axis of largest inertia —
+  /// vertical for a stone lying on its broad face, as stones lie in the
+  /// tray — is tilted more than this from vertical is refused
+  /// ("tilted_from_tray"). 0: any orientation (the paper; plans not meant
+  /// for the arm).
+  double max_tray_tilt = 0.0;
   double area_scale = 2.0e-3;    ///< m², area that gives an area term of 1
   double energy_scale = 1.0e-3;  ///< J, kinetic energy that gives an energy term of 1
   double distance_scale = 0.03;  ///< m, CoM distance that gives a distance term of 1

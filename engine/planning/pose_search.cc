@@ -704,6 +704,16 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
       result.found = false;
       break;
     }
+    if (p.max_tray_tilt > 0.0) {
+      // The stone's broad-face normal (body z: the largest principal axis)
+      // in the candidate pose; the sign is the tray's, body z up.
+      const Eigen::Vector3d up =
+          c.mesh_pose.rotation() * context.model(c.stone_index)->mesh_from_body().rotation().col(2);
+      if (std::acos(std::clamp(up.z(), -1.0, 1.0)) > p.max_tray_tilt) {
+        ++result.summary.rejections["tilted_from_tray"];
+        continue;
+      }
+    }
     long long steps = 0;
     StackState settled;
     if (!VerifyPlacement(context, stack, c, &settled, &steps)) {

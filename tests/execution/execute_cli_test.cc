@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "engine/execution/journal.h"
+#include "tests/cli_run.h"
 #include "engine/planning/random.h"
 
 namespace cairn::execution {
@@ -28,45 +29,14 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-const fs::path kCairn = fs::path(CAIRN_BINARY_DIR) / "bin" / "cairn";
 const fs::path kLibrary = fs::path(CAIRN_SOURCE_DIR) / "assets" / "stones" / "default";
 
-// Starts cairn with `args`, standard input from `input` (a file, or
-// /dev/null), output into `log`.
 pid_t Spawn(const std::vector<std::string>& args, const fs::path& log,
             const fs::path& input = "/dev/null") {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int in = open(input.c_str(), O_RDONLY);
-    const int out = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(in, 0);
-    dup2(out, 1);
-    dup2(out, 2);
-    std::vector<char*> argv;
-    std::string program = kCairn.string();
-    argv.push_back(program.data());
-    std::vector<std::string> copy = args;
-    for (std::string& a : copy) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(program.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
+  return testing::SpawnCairn(args, log, input);
 }
-
-// The exit code, or 128 + the signal that ended it.
-int Wait(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
-std::string Read(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+int Wait(pid_t pid) { return testing::WaitExit(pid); }
+std::string Read(const fs::path& path) { return testing::ReadText(path); }
 
 struct Outcome {
   int code = 0;
