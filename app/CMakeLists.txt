@@ -2,7 +2,7 @@
 # lives in the libraries.
 file(GLOB CAIRN_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cc)
 add_executable(cairn ${CAIRN_CLI_SOURCES})
-target_link_libraries(cairn PRIVATE cairn_engine cairn_render cairn_web CLI11::CLI11 cairn_warnings)
+target_link_libraries(cairn PRIVATE cairn_engine cairn_ur cairn_render cairn_web CLI11::CLI11 cairn_warnings)
 target_compile_definitions(cairn PRIVATE CAIRN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 add_executable(cairn-studio studio/main.cc)

@@ -4,6 +4,8 @@
 file(GLOB_RECURSE CAIRN_ENGINE_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 list(FILTER CAIRN_ENGINE_SOURCES EXCLUDE REGEX "/perception/")
+# engine/robot/ur holds sockets (the UR driver and emulator): its own target below.
+list(FILTER CAIRN_ENGINE_SOURCES EXCLUDE REGEX "/robot/ur/")
 
 add_library(cairn_engine STATIC ${CAIRN_ENGINE_SOURCES})
 target_include_directories(cairn_engine PUBLIC ${CMAKE_SOURCE_DIR})
@@ -56,3 +58,9 @@ if(Open3D_FOUND AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/perception/open3d/open3d_
   target_compile_definitions(cairn_perception_open3d PUBLIC CAIRN_HAVE_OPEN3D=1)
 endif()
 
+# ---- the UR driver's clients and the controller emulator (issue 17) ----
+# Their own library: the only engine code that opens sockets (POSIX), so
+# that cairn_engine keeps none on its link line.
+file(GLOB CAIRN_UR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/robot/ur/*.cc)
+add_library(cairn_ur STATIC ${CAIRN_UR_SOURCES})
+target_link_libraries(cairn_ur PUBLIC cairn_engine PRIVATE cairn_warnings Threads::Threads)

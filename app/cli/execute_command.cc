@@ -29,6 +29,9 @@
 #include "engine/execution/sim_driver.h"
 #include "engine/perception/library_models.h"
 #include "engine/planning/plan.h"
+#include "engine/robot/cell.h"
+#include "engine/robot/ur/ur_clients.h"
+#include "engine/robot/ur/ur_driver.h"
 #include "engine/stones/stone_library.h"
 
 namespace cairn::cli {
@@ -55,6 +58,9 @@ struct ExecuteArgs {
   int threads = 0;
   std::string output;
   bool no_render = false;
+  std::string cell;    // ur://: the robot cell file
+  double speed = 0.1;  // ur://: fraction of the arm's limits
+  bool dry_run = false;
 };
 
 std::string DefaultOperator() {
@@ -110,7 +116,9 @@ class ExecuteSession {
   std::vector<const stones::Stone*> stones_;
   std::optional<execution::JournalReplay> replay_;
   std::optional<execution::JournalWriter> journal_;
-  std::unique_ptr<execution::SimDriver> robot_;
+  std::unique_ptr<execution::SimDriver> robot_;  // the cell's stones (the twin)
+  std::unique_ptr<robot::ur::UrDriver> ur_;      // --robot ur://: the arm
+  execution::RobotDriver* driver_ = nullptr;     // what the executor drives
   std::unique_ptr<TowerRenderer> renderer_;
   std::string render_problem_;
   std::string operator_;
@@ -123,11 +131,19 @@ void ExecuteSession::CheckArgs() const {
       throw InputError("--approve all: simulation only; a real robot (" + args_.robot +
                        ") needs --approve each");
     }
-    throw InputError("--robot " + args_.robot +
-                     ": the UR driver is not built yet (RTDE + URScript, issue 17); use --robot "
-                     "sim");
+    robot::ur::ParseUrAddress(args_.robot);
+    if (args_.cell.empty()) {
+      throw InputError("--robot " + args_.robot +
+                       ": needs --cell FILE (the robot cell, e.g. assets/cells/ur10_table.json)");
+    }
+    if (!(args_.speed > 0.0 && args_.speed <= 1.0)) {
+      throw InputError("--speed " + std::to_string(args_.speed) +
+                       ": a fraction of the arm's limits in (0, 1]");
+    }
+  } else if (args_.dry_run) {
+    throw InputError("--dry-run: only for --robot ur://HOST (the sim robot sends nothing anyway)");
   }
-  if (args_.robot != "sim") {
+  if (args_.robot != "sim" && args_.robot.rfind("ur://", 0) != 0) {
     throw InputError("--robot '" + args_.robot + "': must be sim or ur://HOST");
   }
   if (args_.approve != "each" && args_.approve != "all") {
@@ -325,12 +341,20 @@ void ExecuteSession::WriteReport(const execution::Executor& executor) {
 
 int ExecuteSession::Run() {
   CheckArgs();
+  const bool ur = args_.robot.rfind("ur://", 0) == 0;
+  std::optional<robot::Cell> cell;
+  if (ur) cell = robot::ReadCell(args_.cell);
   operator_ = args_.operator_name.empty() ? DefaultOperator() : args_.operator_name;
   plan_ = execution::ReadPlanOrProject(args_.input);
   if (plan_.placements.empty()) throw InputError(args_.input + ": the plan has no placements");
   const std::string plan_hash = execution::FileFingerprint(args_.input);
   const stones::StoneLibrary library = perception::OpenStoneLibrary(args_.library, args_.unit);
   execution::ExecutionSettings settings;
+  if (ur) {
+    // The stones lie in the cell's tray, where the arm reaches them.
+    settings.reality.tray = Eigen::AlignedBox2d(cell->tray_area.min, cell->tray_area.max);
+    settings.reality.slot_columns = 2;
+  }
   stones_ = execution::CellStonesForPlan(plan_, library, args_.input, args_.library,
                                          execution::TableSlots(settings.reality));
 
@@ -368,8 +392,29 @@ int ExecuteSession::Run() {
   if (!args_.resume) fs::remove(cell_file);
   robot_ = std::make_unique<execution::SimDriver>(stones_, settings.planner, settings.reality,
                                                   settings.placement, cell_file);
-  if (const execution::DriverResult connected = robot_->Connect(); !connected.ok()) {
+  console_ = std::make_unique<OperatorConsole>(args_.approve == "all");
+  driver_ = robot_.get();
+  if (ur) {
+    robot::ur::UrDriverOptions options;
+    options.url = args_.robot;
+    options.cell = *cell;
+    options.speed = args_.speed;
+    options.dry_run = args_.dry_run;
+    options.state_file = fs::path(args_.journal).string() + ".ur.json";
+    if (!args_.resume) fs::remove(options.state_file);
+    options.confirm_unlock = [this](const std::string& question) {
+      const std::string answer = console_->Ask(question + " [y/n]: ");
+      return answer == "y" || answer == "yes";
+    };
+    ur_ = std::make_unique<robot::ur::UrDriver>(options, *robot_, stones_);
+    driver_ = ur_.get();
+  }
+  if (const execution::DriverResult connected = driver_->Connect(); !connected.ok()) {
     throw InputError("--robot " + args_.robot + ": " + connected.reason);
+  }
+  if (ur_ && !args_.dry_run) {
+    std::cout << "connected to " << args_.robot << " (controller " << ur_->controller_version()
+              << "), speed " << args_.speed << " of the arm's limits\n";
   }
   std::unique_ptr<execution::SceneMeasurement> sensor;
   if (args_.measure == "truth") {
@@ -382,7 +427,8 @@ int ExecuteSession::Run() {
   execution::ExecutorObservers observers;
   observers.transition = [](const execution::StepRecord& s) {
     if (s.state == execution::PlacementState::kPlaced ||
-        s.state == execution::PlacementState::kFailed) {
+        s.state == execution::PlacementState::kFailed ||
+        (s.state == execution::PlacementState::kStopped && !s.failure.empty())) {
       std::cout << "  step " << s.step << " " << s.stone_id << ": " << execution::ToString(s.state)
                 << (s.failure.empty() ? "" : " (" + s.failure + ")")
                 << (s.reconciled ? " (found done after the crash)" : "") << "\n";
@@ -392,7 +438,7 @@ int ExecuteSession::Run() {
                                              std::uint64_t seed) {
     return sensor->Measure(robot_->reality(), priors, seed);
   };
-  execution::Executor executor(stones_, settings, *robot_, measure, judge, args_.seed, 0,
+  execution::Executor executor(stones_, settings, *driver_, measure, judge, args_.seed, 0,
                                &*journal_, observers);
   if (replay_) {
     executor.Replay(*replay_, args_.journal);
@@ -403,7 +449,6 @@ int ExecuteSession::Run() {
   // (re-planned on the way); a journal cut before its first plan entry
   // follows the approved one too, never a plan of its own.
   if (executor.followed_plan().placements.empty()) executor.Follow(plan_);
-  console_ = std::make_unique<OperatorConsole>(args_.approve == "all");
   std::cout << "executing " << args_.input << " (" << settings.count << " placements) with robot "
             << args_.robot << ", measuring by " << args_.measure << ", approvals: " << args_.approve
             << " by " << operator_ << "\n";
@@ -420,7 +465,9 @@ int ExecuteSession::Run() {
             << (output_ / "report.json").string() << ", journal " << args_.journal << "\n";
   if (status == ExecutorStatus::kStopped) {
     std::cout << "resume with: cairn execute " << args_.input << " --library " << args_.library
-              << " --journal " << args_.journal << " --resume\n";
+              << " --journal " << args_.journal << " --resume";
+    if (ur_) std::cout << " --robot '" << args_.robot << "' --cell " << args_.cell;
+    std::cout << "\n";
     return 3;
   }
   return record.stacked == settings.count && record.outcome == "complete" ? 0 : 2;
@@ -436,7 +483,9 @@ const CommandRegistration kExecuteCommand(55, [](CLI::App& root) {
       ->required();
   cmd->add_option("--unit", args->unit, "unit of bare mesh files: mm, cm or m")
       ->capture_default_str();
-  cmd->add_option("--robot", args->robot, "sim (the digital twin's cell) or ur://HOST")
+  cmd->add_option("--robot", args->robot,
+                  "sim (the digital twin's cell) or a UR controller: ur://HOST or "
+                  "ur://HOST?rtde=P&script=P&dashboard=P")
       ->capture_default_str();
   cmd->add_option("--journal", args->journal,
                   "execution journal (JSON Lines; default: beside the plan, PLAN.journal.jsonl)");
@@ -465,6 +514,14 @@ const CommandRegistration kExecuteCommand(55, [](CLI::App& root) {
                   "report folder: report.json, previews, as-built.png (default: beside the plan, "
                   "execution/)");
   cmd->add_flag("--no-render", args->no_render, "no preview or as-built renders (no OpenGL)");
+  cmd->add_option("--cell", args->cell,
+                  "--robot ur://: the robot cell (arm, tool, table, tray, workspace), e.g. "
+                  "assets/cells/ur10_table.json");
+  cmd->add_option("--speed", args->speed,
+                  "--robot ur://: fraction of the arm's speed and acceleration limits")
+      ->capture_default_str();
+  cmd->add_flag("--dry-run", args->dry_run,
+                "--robot ur://: send nothing; print the URScript each placement would send");
   cmd->callback([args] {
     if (args->journal.empty()) {
       fs::path journal = args->input;
