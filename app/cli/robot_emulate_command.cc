@@ -72,9 +72,11 @@ void RunEmulate(const EmulateArgs& args) {
             << emulator->dashboard_port() << "\n  drive it with --robot "
             << ports["url"].get<std::string>() << "\n"
             << std::flush;
-  if (!args.ports_file.empty()) WriteFileAtomically(args.ports_file, ports.dump(2) + "\n");
+  // Before the ports file tells anyone to connect: a SIGTERM then still
+  // ends the emulator in order, its record complete.
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
+  if (!args.ports_file.empty()) WriteFileAtomically(args.ports_file, ports.dump(2) + "\n");
   const auto started = std::chrono::steady_clock::now();
   while (!g_stop) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));

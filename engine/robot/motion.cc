@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -103,6 +104,15 @@ std::string StateProblem(const ArmSetup& arm, ArmBody& body, const CollisionScen
                          const Joints& q, const ClearanceOptions& c) {
   const std::string limits = OutsideLimits(arm.model, q);
   if (!limits.empty()) return "outside joint limits: " + limits;
+  if (arm.tcp_box) {
+    const Eigen::Vector3d tcp = TcpPose(arm.model, arm.mount, q).translation();
+    if (!arm.tcp_box->contains(tcp)) {
+      char text[128];
+      std::snprintf(text, sizeof text, "TCP (%.0f, %.0f, %.0f) mm outside the workspace box",
+                    tcp.x() * 1e3, tcp.y() * 1e3, tcp.z() * 1e3);
+      return text;
+    }
+  }
   body.SetJoints(q);
   if (auto hit = body.FirstHit(scene, c.clearance, c.self_clearance)) return Describe(*hit);
   return "";

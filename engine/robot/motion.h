@@ -16,6 +16,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,10 @@ struct ArmSetup {
   ArmModel model;
   ArmMount mount;
   ToolGeometry tool;
+  /// When set, the TCP (cell frame) stays inside this box at every state of
+  /// a path, planned or validated: the cell's workspace box, a safety
+  /// envelope the arm's transit must not leave either.
+  std::optional<Eigen::AlignedBox3d> tcp_box = std::nullopt;
 };
 
 /// Collision settings shared by planning and validation.

@@ -267,7 +267,7 @@ std::string ErrorOf(const std::string& from, const std::string& to) {
 }
 
 TEST(Cell, MalformedWorkspaceBox) {
-  EXPECT_EQ(ErrorOf("\"min\": [-0.45, -1.15, 0.0]", "\"min\": [-0.45, -1.15]"),
+  EXPECT_EQ(ErrorOf("\"min\": [-0.75, -1.15, 0.0]", "\"min\": [-0.75, -1.15]"),
             "cell.json: 'workspace_box.min' must be 3 numbers");
 }
 
@@ -285,7 +285,7 @@ TEST(Cell, BadPoseNumbers) {
 }
 
 TEST(Cell, InvertedWorkspaceBox) {
-  EXPECT_EQ(ErrorOf("\"max\": [1.05, 0.45, 0.80]", "\"max\": [1.05, 0.45, -0.10]"),
+  EXPECT_EQ(ErrorOf("\"max\": [1.05, 0.45, 0.90]", "\"max\": [1.05, 0.45, -0.10]"),
             "cell.json: 'workspace_box': min must be below max in x, y and z");
 }
 

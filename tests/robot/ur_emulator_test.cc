@@ -184,10 +184,16 @@ TEST(UrEmulator, ProtectiveStopHaltsAndUnlocksOnlyAfterFiveSeconds) {
             "Cannot unlock protective stop until 5s after occurrence. Always inspect cause of "
             "protective stop before unlocking");
   // A program sent now is refused, as the controller refuses it.
+  const size_t errors = emulator.Snapshot().errors.size();
   script.Send("movej([0, -1.57, 1.57, -1.57, -1.57, 0])\n");
-  std::this_thread::sleep_for(50ms);
+  for (int i = 0; i < 400 && emulator.Snapshot().errors.size() == errors; ++i) {
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_GT(emulator.Snapshot().errors.size(), errors);
   EXPECT_EQ(emulator.Snapshot().errors.back(), "program refused: the robot is in PROTECTIVE_STOP");
-  std::this_thread::sleep_for(300ms);  // 5 s of controller time at x20
+  // 5 s of controller time after the stop (x20: a quarter second of wall time).
+  const double stopped_at = emulator.Snapshot().robot_time;
+  while (emulator.Snapshot().robot_time < stopped_at + 5.1) std::this_thread::sleep_for(5ms);
   EXPECT_EQ(dashboard.Ask("unlock protective stop"), "Protective stop releasing");
   EXPECT_EQ(dashboard.Ask("safetystatus"), "Safetystatus: NORMAL");
 }
@@ -235,7 +241,19 @@ TEST(UrEmulator, BadSetupsAreOneLine) {
     FAIL();
   } catch (const InputError& error) {
     EXPECT_STREQ(error.what(),
-                 "--inject 'meteor@3': the fault must be protective-stop@T or drop@T");
+                 "--inject 'meteor@3': the fault must be protective-stop@T or drop@T (T: seconds, "
+                 "or PROGRAM[#K]+seconds)");
+  }
+  const InjectedFault relative = ParseInjection("drop@cairn_carry#2+1.5");
+  EXPECT_EQ(relative.kind, InjectedFault::Kind::kDrop);
+  EXPECT_EQ(relative.program, "cairn_carry");
+  EXPECT_EQ(relative.occurrence, 2);
+  EXPECT_EQ(relative.at, 1.5);
+  try {
+    ParseInjection("drop@cairn_carry#0+1");
+    FAIL();
+  } catch (const InputError& error) {
+    EXPECT_STREQ(error.what(), "--inject 'drop@cairn_carry#0+1': #K must be a count >= 1");
   }
 }
 

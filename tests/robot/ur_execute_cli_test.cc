@@ -167,13 +167,14 @@ std::vector<Eigen::Isometry3d> ApprovedPlaceTcps(const fs::path& journal, const 
   return poses;
 }
 
-// The smallest distance from `pose` to any TCP sample of the record, m.
-double ClosestSample(const std::vector<json>& record, const Eigen::Isometry3d& pose) {
-  double best = 1e9;
+// The TCP sample of the record nearest `pose`: its distance (m) and its
+// rotation from `pose` (rad).
+PoseError ClosestSample(const std::vector<json>& record, const Eigen::Isometry3d& pose) {
+  PoseError best{1e9, 1e9};
   for (const json& line : record) {
     if (!line.contains("tcp")) continue;
-    const UrPose p = line.at("tcp").get<UrPose>();
-    best = std::min(best, (Eigen::Vector3d(p[0], p[1], p[2]) - pose.translation()).norm());
+    const PoseError error = PoseDifference(PoseFromUr(line.at("tcp").get<UrPose>()), pose);
+    if (error.position < best.position) best = error;
   }
   return best;
 }
@@ -188,17 +189,19 @@ TEST_F(UrExecute, BuildsTheTowerAndTheTcpPassesEveryApprovedPlacePose) {
   ASSERT_EQ(places.size(), 4u);
   const std::vector<json> record = JsonLines(Record(1));
   for (size_t i = 0; i < places.size(); ++i) {
-    EXPECT_LT(ClosestSample(record, places[i]), 1e-3) << "place " << i;
+    const PoseError error = ClosestSample(record, places[i]);
+    EXPECT_LT(error.position, 1e-3) << "place " << i;
+    EXPECT_LT(error.angle, 1e-3) << "place " << i;
   }
   // Every program the emulator ran was the driver's, and none was refused.
   for (const json& line : record)
     EXPECT_NE(line.value("event", ""), "program_refused") << line.dump();
 }
 
-// The second placement's carry runs from about 60 to 87 s of program time
-// at --speed 0.1 (the record of the test above): a fault at 70 s comes in
-// the middle of a motion, with one stone on the stack.
-constexpr const char* kMidCarry = "70";
+// Two seconds into the second placement's carry (each carry takes 8 s or
+// more at --speed 0.1): in the middle of a motion, with a stone in the
+// gripper and one on the stack.
+constexpr const char* kMidCarry = "cairn_carry#2+2";
 
 TEST_F(UrExecute, ProtectiveStopMidMotionStopsAndResumesAfterTheOperatorUnlocks) {
   const std::string url = StartEmulator({"--inject", std::string("protective-stop@") + kMidCarry});
@@ -261,7 +264,7 @@ TEST_F(UrExecute, ATargetOutsideTheWorkspaceIsRefusedBeforeAnyByteIsSent) {
   // The same cell with a workspace box that ends 5 cm above the table: the
   // approach above every stone lies outside it.
   std::string text = ReadText(kCell);
-  const std::string box = "\"max\": [1.05, 0.45, 0.80]";
+  const std::string box = "\"max\": [1.05, 0.45, 0.90]";
   ASSERT_NE(text.find(box), std::string::npos);
   text.replace(text.find(box), box.size(), "\"max\": [1.05, 0.45, 0.05]");
   const fs::path low = dir_ / "low-workspace.json";

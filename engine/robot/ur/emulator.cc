@@ -4,7 +4,9 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <list>
+#include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -26,11 +28,28 @@ InjectedFault ParseInjection(const std::string& text) {
   } else if (kind == "drop") {
     fault.kind = InjectedFault::Kind::kDrop;
   } else {
-    throw InputError("--inject '" + text + "': the fault must be protective-stop@T or drop@T");
+    throw InputError("--inject '" + text +
+                     "': the fault must be protective-stop@T or drop@T (T: seconds, or "
+                     "PROGRAM[#K]+seconds)");
   }
   if (at == std::string::npos) throw InputError("--inject '" + text + "': needs @T (seconds)");
+  std::string time = text.substr(at + 1);
+  if (const size_t plus = time.find('+'); plus != std::string::npos) {
+    std::string program = time.substr(0, plus);
+    time = time.substr(plus + 1);
+    if (const size_t hash = program.find('#'); hash != std::string::npos) {
+      char* end = nullptr;
+      const std::string count = program.substr(hash + 1);
+      fault.occurrence = static_cast<int>(std::strtol(count.c_str(), &end, 10));
+      if (count.empty() || *end != '\0' || fault.occurrence < 1) {
+        throw InputError("--inject '" + text + "': #K must be a count >= 1");
+      }
+      program = program.substr(0, hash);
+    }
+    if (program.empty()) throw InputError("--inject '" + text + "': no program name before +");
+    fault.program = program;
+  }
   char* end = nullptr;
-  const std::string time = text.substr(at + 1);
   fault.at = std::strtod(time.c_str(), &end);
   if (time.empty() || *end != '\0' || !(fault.at >= 0.0)) {
     throw InputError("--inject '" + text + "': T must be seconds >= 0");
@@ -152,6 +171,8 @@ struct UrEmulator::Impl {
   std::optional<urscript::Program> pending;  // waits for the arm to brake
   Motion motion;
   std::vector<bool> fired;
+  std::vector<double> armed_at;             // program time a program-relative fault fires at
+  std::map<std::string, int> program_runs;  // how often each program started
   int programs_received = 0;
   std::vector<std::string> errors;
   std::vector<std::shared_ptr<RtdeSession>> rtde_sessions;
@@ -160,7 +181,8 @@ struct UrEmulator::Impl {
 
   void Record(const json& line) {
     if (!record.is_open()) return;
-    record << line.dump() << "\n";
+    // Clients send arbitrary bytes: a line is never refused for bad UTF-8.
+    record << line.dump(-1, ' ', false, json::error_handler_t::replace) << "\n";
     if (!line.contains("q")) record.flush();
   }
 
@@ -424,7 +446,7 @@ struct UrEmulator::Impl {
 
   void CheckFaults() {
     for (size_t i = 0; i < options.faults.size(); ++i) {
-      if (fired[i] || program_time < options.faults[i].at) continue;
+      if (fired[i] || program_time < armed_at[i]) continue;
       fired[i] = true;
       if (options.faults[i].kind == InjectedFault::Kind::kProtectiveStop) {
         ProtectiveStop("injected at " + std::to_string(options.faults[i].at) + " s");
@@ -443,6 +465,11 @@ struct UrEmulator::Impl {
       next_call = 0;
       motion = Motion{};
       Record({{"t", time}, {"event", "program"}, {"name", program->name}});
+      const int run = ++program_runs[program->name];
+      for (size_t i = 0; i < options.faults.size(); ++i) {
+        const InjectedFault& f = options.faults[i];
+        if (f.program == program->name && f.occurrence == run) armed_at[i] = program_time + f.at;
+      }
     }
     // Immediate calls run within the cycle; a timed one then takes it.
     for (int guard = 0; program && motion.kind == Motion::Kind::kNone && guard < 64; ++guard) {
@@ -495,10 +522,12 @@ struct UrEmulator::Impl {
     }
     if (name == "safety_status_bits") {
       std::uint32_t bits = 0;
+      // UR's RTDE guide: bit 0 normal, 1 reduced, 2 protective stopped,
+      // 4 safeguard stopped, 10 stopped due to safety.
       if (safety_mode == rtde::kSafetyNormal) bits |= 1u;
       if (safety_mode == rtde::kSafetyReduced) bits |= 2u;
-      if (safety_mode == rtde::kSafetyProtectiveStop) bits |= 4u;
-      if (safety_mode == rtde::kSafetySafeguardStop) bits |= 32u;
+      if (safety_mode == rtde::kSafetyProtectiveStop) bits |= 4u | (1u << 10);
+      if (safety_mode == rtde::kSafetySafeguardStop) bits |= 16u | (1u << 10);
       return bits;
     }
     if (name == "tool_output_voltage") return std::int32_t{24};
@@ -609,9 +638,11 @@ struct UrEmulator::Impl {
               }
               {
                 std::lock_guard<std::mutex> lock(mutex);
-                recipe.id = all_found ? static_cast<int>(session->outputs.size()) + 1 : 0;
+                // The controller keeps one output recipe: a new setup replaces it.
+                recipe.id = all_found ? 1 : 0;
                 recipe.next_emit = time;
-                if (all_found) session->outputs.push_back(recipe);
+                if (all_found && !session->started) session->outputs = {recipe};
+                if (session->started) recipe.id = 0;
               }
               if (!frequency_ok) {
                 reply(rtde::kTextMessage,
@@ -694,20 +725,23 @@ struct UrEmulator::Impl {
         }
       }
     } catch (const ConnectionError&) {
-    } catch (const ProtocolError& error) {
+    } catch (const std::exception& error) {
+      // A malformed packet ends this client's session, never the emulator.
       std::lock_guard<std::mutex> lock(mutex);
       errors.push_back(std::string("RTDE client sent a bad packet: ") + error.what());
     }
     session->closed = true;
+    session->stream.Shutdown();
   }
 
   void ReceiveProgram(const std::string& text) {
     std::lock_guard<std::mutex> lock(mutex);
     ++programs_received;
     Record({{"t", time}, {"event", "script"}, {"text", text}});
-    if (safety_mode != rtde::kSafetyNormal) {
+    if (safety_mode != rtde::kSafetyNormal || robot_mode != rtde::kRobotModeRunning) {
       errors.push_back(std::string("program refused: the robot is in ") +
-                       rtde::SafetyModeName(safety_mode));
+                       (safety_mode != rtde::kSafetyNormal ? rtde::SafetyModeName(safety_mode)
+                                                           : rtde::RobotModeName(robot_mode)));
       Record({{"t", time}, {"event", "program_refused"}, {"reason", errors.back()}});
       return;
     }
@@ -748,8 +782,9 @@ struct UrEmulator::Impl {
               const size_t next = text.find('\n', at + 1);
               const std::string line = text.substr(
                   at + 1, next == std::string::npos ? std::string::npos : next - at - 1);
-              if (line.find_first_not_of(" \t\r") != std::string::npos &&
-                  line.substr(line.find_first_not_of(" \t\r"), 3) == "end" &&
+              const size_t begin = line.find_first_not_of(" \t\r");
+              const size_t last = line.find_last_not_of(" \t\r");
+              if (begin != std::string::npos && line.substr(begin, last - begin + 1) == "end" &&
                   next != std::string::npos) {
                 end = next + 1;
                 break;
@@ -764,7 +799,8 @@ struct UrEmulator::Impl {
           text.erase(0, end);
         }
       }
-    } catch (const ConnectionError&) {
+    } catch (const std::exception&) {
+      // A lost or misbehaving client ends its own connection only.
     }
   }
 
@@ -844,7 +880,8 @@ struct UrEmulator::Impl {
           stream->SendAll(Dashboard(command) + "\n");
         }
       }
-    } catch (const ConnectionError&) {
+    } catch (const std::exception&) {
+      // A lost or misbehaving client ends its own connection only.
     }
   }
 
@@ -867,6 +904,9 @@ struct UrEmulator::Impl {
         if (kind == 0) {
           session = std::make_shared<RtdeSession>();
           session->stream = std::move(accepted);
+          // The control loop sends data packages with the state locked: a
+          // client that stops reading for 200 ms is dropped, not waited for.
+          session->stream.SetSendTimeout(std::chrono::milliseconds(200));
           rtde_sessions.erase(std::remove_if(rtde_sessions.begin(), rtde_sessions.end(),
                                              [](const auto& s) { return s->closed.load(); }),
                               rtde_sessions.end());
@@ -923,6 +963,10 @@ UrEmulator::UrEmulator(EmulatorOptions options)
   m.q = m.options.start_joints;
   m.previous_tcp = m.Tcp(m.q);
   m.fired.assign(m.options.faults.size(), false);
+  for (const InjectedFault& f : m.options.faults) {
+    // A fault at a program's start waits (infinitely far) until it starts.
+    m.armed_at.push_back(f.program.empty() ? f.at : std::numeric_limits<double>::infinity());
+  }
   m.rtde_listener = std::make_unique<TcpListener>(m.options.host, m.options.rtde_port);
   m.script_listener = std::make_unique<TcpListener>(m.options.host, m.options.script_port);
   m.dashboard_listener = std::make_unique<TcpListener>(m.options.host, m.options.dashboard_port);

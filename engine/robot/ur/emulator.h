@@ -37,9 +37,16 @@ namespace cairn::robot::ur {
 struct InjectedFault {
   enum class Kind { kProtectiveStop, kDrop };
   Kind kind = Kind::kProtectiveStop;
-  double at = 0.0;  ///< robot seconds of program execution
+  /// Robot seconds of program execution: from the emulator's start, or from
+  /// the `occurrence`-th start of the program named `program`.
+  double at = 0.0;
+  std::string program;
+  int occurrence = 1;
 };
-/// "protective-stop@2.5" or "drop@4". @throws InputError naming the text.
+/// "protective-stop@2.5", "drop@4", or relative to a program:
+/// "protective-stop@cairn_carry#2+3" (3 s into the second run of the program
+/// `def cairn_carry()`; "#K" defaults to the first). @throws InputError
+/// naming the text.
 InjectedFault ParseInjection(const std::string& text);
 
 struct EmulatorOptions {

@@ -133,18 +133,25 @@ std::optional<Type> InputType(const std::string& name) {
   if (name == "standard_digital_output_mask" || name == "standard_digital_output") {
     return Type::kUint8;
   }
-  const auto numbered = [&](const char* prefix, Type type) -> std::optional<Type> {
+  // Registers as the controller numbers them: int and double 0..47, bits
+  // 64..127 (0..63 are the program's own bit registers).
+  const auto numbered = [&](const char* prefix, int low, int high,
+                            Type type) -> std::optional<Type> {
     const size_t n = std::strlen(prefix);
-    if (name.compare(0, n, prefix) != 0 || name.size() == n) return std::nullopt;
+    if (name.compare(0, n, prefix) != 0 || name.size() == n || name.size() > n + 3) {
+      return std::nullopt;
+    }
+    int number = 0;
     for (size_t i = n; i < name.size(); ++i) {
       if (name[i] < '0' || name[i] > '9') return std::nullopt;
+      number = number * 10 + (name[i] - '0');
     }
-    if (std::stoi(name.substr(n)) > 47) return std::nullopt;
+    if (number < low || number > high) return std::nullopt;
     return type;
   };
-  if (auto t = numbered("input_int_register_", Type::kInt32)) return t;
-  if (auto t = numbered("input_double_register_", Type::kDouble)) return t;
-  if (auto t = numbered("input_bit_register_", Type::kBool)) return t;
+  if (auto t = numbered("input_int_register_", 0, 47, Type::kInt32)) return t;
+  if (auto t = numbered("input_double_register_", 0, 47, Type::kDouble)) return t;
+  if (auto t = numbered("input_bit_register_", 64, 127, Type::kBool)) return t;
   return std::nullopt;
 }
 

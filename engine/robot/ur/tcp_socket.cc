@@ -7,6 +7,7 @@
 #include <netinet/tcp.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/time.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -103,6 +104,9 @@ void TcpStream::SendAll(const void* data, size_t size) {
     const ssize_t sent = send(fd_, bytes, size, MSG_NOSIGNAL);
     if (sent < 0) {
       if (errno == EINTR) continue;
+      if (errno == EAGAIN || errno == EWOULDBLOCK) {
+        throw ConnectionError(peer_ + ": the peer stopped reading (send timed out)");
+      }
       throw ConnectionError(peer_ + ": connection lost (" + std::strerror(errno) + ")");
     }
     bytes += sent;
@@ -128,6 +132,14 @@ bool TcpStream::ReceiveSome(std::vector<std::uint8_t>& buffer, std::chrono::mill
   }
   buffer.insert(buffer.end(), chunk, chunk + got);
   return true;
+}
+
+void TcpStream::SetSendTimeout(std::chrono::milliseconds timeout) {
+  if (fd_ < 0) return;
+  timeval limit{};
+  limit.tv_sec = static_cast<time_t>(timeout.count() / 1000);
+  limit.tv_usec = static_cast<suseconds_t>((timeout.count() % 1000) * 1000);
+  setsockopt(fd_, SOL_SOCKET, SO_SNDTIMEO, &limit, sizeof limit);
 }
 
 void TcpStream::Shutdown() {

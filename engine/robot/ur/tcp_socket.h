@@ -43,8 +43,11 @@ class TcpStream {
   /// to `buffer`. Returns false on timeout. @throws ConnectionError when the
   /// peer closed or the socket failed.
   bool ReceiveSome(std::vector<std::uint8_t>& buffer, std::chrono::milliseconds timeout);
-  /// Closes now (a second Close does nothing). Thread safe against a
-  /// concurrent ReceiveSome, which then fails.
+  /// Gives up a send that cannot proceed for `timeout` (the peer stopped
+  /// reading): SendAll then throws ConnectionError.
+  void SetSendTimeout(std::chrono::milliseconds timeout);
+  /// Closes now (a second Close does nothing). Not while another thread uses
+  /// the stream: Shutdown wakes it first.
   void Close();
   /// Shuts the stream down without releasing the descriptor, waking a thread
   /// blocked in ReceiveSome.

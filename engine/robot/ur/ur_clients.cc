@@ -135,6 +135,11 @@ RtdeClient::RtdeClient(const std::string& host, int port, double frequency,
         throw ConnectionError("RTDE " + stream_.peer() + ": output '" + RecipeFields()[i] +
                               "' not found on the controller");
       }
+      if (type != rtde::OutputType(RecipeFields()[i])) {
+        throw ConnectionError("RTDE " + stream_.peer() + ": output '" + RecipeFields()[i] +
+                              "' comes as " + rtde::TypeName(*type) + ", not " +
+                              rtde::TypeName(*rtde::OutputType(RecipeFields()[i])));
+      }
       types_.push_back(*type);
     }
   }
@@ -221,13 +226,21 @@ DashboardClient::DashboardClient(const std::string& host, int port,
 }
 
 std::string DashboardClient::Ask(const std::string& command) {
-  if (!command.empty()) stream_.SendAll(command + "\n");
+  // After a timeout the answers would come one behind the questions.
+  if (out_of_step_)
+    throw ConnectionError("dashboard " + stream_.peer() + ": out of step after a timeout");
+  try {
+    if (!command.empty()) stream_.SendAll(command + "\n");
+  } catch (const ConnectionError& error) {
+    throw ConnectionError(std::string("dashboard ") + error.what());
+  }
   const auto deadline = std::chrono::steady_clock::now() + timeout_;
   std::vector<std::uint8_t> bytes;
   while (pending_.find('\n') == std::string::npos) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
         deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) {
+      out_of_step_ = true;
       throw ConnectionError("dashboard " + stream_.peer() + ": no answer to '" + command + "'");
     }
     bytes.clear();

@@ -97,6 +97,7 @@ class DashboardClient {
   TcpStream stream_;
   std::string pending_;
   std::chrono::milliseconds timeout_;
+  bool out_of_step_ = false;
 };
 
 /// The secondary interface: URScript programs out (the state stream it

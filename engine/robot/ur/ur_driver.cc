@@ -10,7 +10,6 @@
 
 #include "engine/core/atomic_file.h"
 #include "engine/planning/plan.h"
-#include "engine/robot/gripper.h"
 #include "engine/robot/ur/urscript.h"
 
 namespace cairn::robot::ur {
@@ -49,7 +48,10 @@ bool Moving(const Joints& qd) {
 
 UrDriver::UrDriver(UrDriverOptions options, execution::SimDriver& twin,
                    std::vector<const stones::Stone*> stones)
-    : options_(std::move(options)), twin_(twin), stones_(std::move(stones)) {
+    : options_(std::move(options)),
+      twin_(twin),
+      stones_(std::move(stones)),
+      placement_(options_.cell, stones_, options_.placement) {
   if (options_.dry_run_output == nullptr) options_.dry_run_output = &std::cout;
   dry_joints_ = HomeJoints();
 }
@@ -85,12 +87,28 @@ DriverResult UrDriver::Connect() {
     rtde_ = std::make_unique<RtdeClient>(address.host, address.rtde_port, options_.rtde_frequency,
                                          options_.connect_timeout);
     controller_version_ = rtde_->controller_version();
-    script_ =
-        std::make_unique<ScriptClient>(address.host, address.script_port, options_.connect_timeout);
-    ControllerState first;
-    if (!rtde_->WaitNewer(0, options_.silence_timeout, first)) {
+    {
+      std::lock_guard<std::mutex> lock(script_mutex_);
+      script_ = std::make_unique<ScriptClient>(address.host, address.script_port,
+                                               options_.connect_timeout);
+    }
+    ControllerState state;
+    if (!rtde_->WaitNewer(0, options_.silence_timeout, state)) {
       return DriverResult::Fault("RTDE: no data from the controller within " +
                                  std::to_string(options_.silence_timeout.count()) + " ms");
+    }
+    // A program sent before a lost connection runs on: stop it and wait for
+    // the arm to rest, so that nothing moves that this driver did not send.
+    if (state.runtime_state != rtde::kRuntimeStopped || Moving(state.qd)) {
+      dashboard_->Ask("stop");
+      for (int i = 0;
+           i < 2000 && (state.runtime_state != rtde::kRuntimeStopped || Moving(state.qd)); ++i) {
+        if (!rtde_->WaitNewer(state.sequence, options_.silence_timeout, state)) break;
+      }
+      if (state.runtime_state != rtde::kRuntimeStopped || Moving(state.qd)) {
+        return DriverResult::Fault(
+            "a program is still running on the controller and does not stop");
+      }
     }
   } catch (const ConnectionError& error) {
     return DriverResult::Fault(error.what());
@@ -124,12 +142,26 @@ DriverResult UrDriver::Unlock(const std::string& safety) {
 
 void UrDriver::Stop() {
   stop_ = true;
-  if (options_.dry_run || !script_) return;
+  SendStopj();
+}
+
+// A new program replaces the running one: stopj brakes the arm at 2 rad/s².
+void UrDriver::SendStopj() {
+  if (options_.dry_run) return;
+  std::lock_guard<std::mutex> lock(script_mutex_);
+  if (!script_) return;
   try {
-    std::lock_guard<std::mutex> lock(script_mutex_);
     script_->Send("stopj(2.0)\n");
   } catch (const ConnectionError&) {
     // The motion call that is waiting reports the lost connection.
+  }
+}
+
+// Reads RTDE until the arm rests (at most `packages` packages).
+void UrDriver::WaitAtRest(ControllerState& state, int packages) const {
+  for (int i = 0;
+       i < packages && (Moving(state.qd) || state.runtime_state == rtde::kRuntimePlaying); ++i) {
+    if (!rtde_->WaitNewer(state.sequence, options_.silence_timeout, state)) return;
   }
 }
 
@@ -174,159 +206,42 @@ execution::RobotState UrDriver::ReadState() const {
 
 // ---- planning in the measured scene ----
 
-CollisionScene UrDriver::SceneWithout(int skip, bool include_target) const {
-  std::vector<PlacedStone> obstacles;
-  for (size_t i = 0; i < measured_.size() && i < stones_.size(); ++i) {
-    if (static_cast<int>(i) == skip || static_cast<int>(i) == stone_) continue;
-    obstacles.push_back({stones_[i], measured_[i]});
-  }
-  if (include_target && stone_ >= 0)
-    obstacles.push_back({stones_[static_cast<size_t>(stone_)], target_});
-  return CellScene(options_.cell, obstacles);
-}
-
-ArmSetup UrDriver::Arm(double opening, bool carrying) const {
-  ArmSetup arm;
-  arm.model = options_.cell.model;
-  arm.mount = options_.cell.mount;
-  arm.tool.tool =
-      GripperSolids(options_.cell.gripper, std::clamp(opening, 0.0, options_.cell.gripper.stroke));
-  if (carrying && grasp_ && stone_ >= 0) {
-    ToolGeometry::Carried carried;
-    carried.name = stones_[static_cast<size_t>(stone_)]->id;
-    for (const stones::ConvexPart& part : stones_[static_cast<size_t>(stone_)]->collision_parts) {
-      carried.hull_points.insert(carried.hull_points.end(), part.points.begin(), part.points.end());
-    }
-    carried.tcp_to_stone = grasp_->stone_to_tcp.inverse();
-    arm.tool.stone = carried;
-  }
-  return arm;
-}
-
 DriverResult UrDriver::PrepareScene(int stone, const Eigen::Isometry3d& target,
                                     const std::vector<Eigen::Isometry3d>& measured,
                                     const std::vector<bool>& on_stack) {
   if (stone < 0 || stone >= static_cast<int>(stones_.size())) {
     return DriverResult::Refused("no stone " + std::to_string(stone) + " in the cell");
   }
-  stone_ = stone;
-  target_ = target;
-  measured_ = measured;
-  on_stack_ = on_stack;
-  grasp_.reset();
-  const stones::Stone& s = *stones_[static_cast<size_t>(stone)];
-  if (twin_.ReadState().held_stone == stone) return ResumeHeld(s);
-  auto found = grasp_sets_.find(stone);
-  if (found == grasp_sets_.end()) {
-    found = grasp_sets_.emplace(stone, ComputeGraspCandidates(s, options_.cell.gripper)).first;
-  }
-  std::vector<PlacedStone> table, stack;
-  for (size_t i = 0; i < measured.size() && i < stones_.size(); ++i) {
-    if (static_cast<int>(i) == stone) continue;
-    const bool stacked = i < on_stack.size() && on_stack[i];
-    (stacked ? stack : table).push_back({stones_[i], measured[i]});
-  }
-  const CollisionScene tray_scene = CellScene(options_.cell, table);
-  const CollisionScene tower_scene = CellScene(options_.cell, stack);
-  const GraspSite tray{"tray", measured.at(static_cast<size_t>(stone)), &tray_scene};
-  const GraspSite tower{"tower", target, &tower_scene};
-  const std::vector<std::pair<int, GraspReach>> reachable =
-      ReachableGrasps(options_.cell, s, found->second, tray, tower, 40, options_.reach);
-  if (reachable.empty()) {
-    const GraspAnswer answer =
-        BestReachableGrasp(options_.cell, s, found->second, tray, tower, options_.reach);
-    return DriverResult::Refused("no grasp of " + s.id + ": " + answer.reason);
-  }
-  // The grasp check clears the gripper only: the arm's links must clear the
-  // cell too, in some IK branch at each end. The first grasp (best score)
-  // that has such branches is taken.
-  std::string first_miss;
-  for (const auto& [index, reach] : reachable) {
-    grasp_ = found->second.candidates[static_cast<size_t>(index)];
-    const std::string miss = ChooseBranches(measured.at(static_cast<size_t>(stone)));
-    if (miss.empty()) return DriverResult::Ok();
-    if (first_miss.empty()) first_miss = miss;
-  }
-  grasp_.reset();
-  return DriverResult::Refused("no grasp of " + s.id + " leaves the arm clear: " + first_miss);
-}
-
-// Joints for the four poses of the placement — above the stone, at the
-// grasp, above the target, at the release — each an IK branch whose links,
-// gripper and (when carrying) stone clear the cell. Empty when found (in
-// reach_); else the first reason.
-std::string UrDriver::ChooseBranches(const Eigen::Isometry3d& pose) {
-  const double back = options_.reach.approach_distance;
-  const double open =
-      std::min(options_.cell.gripper.stroke, grasp_->width + options_.opening_margin);
-  const CollisionScene everything = SceneWithout(-1, false);
-  const CollisionScene around = SceneWithout(stone_, false);
-  const Eigen::Isometry3d tcp_grasp = pose * grasp_->stone_to_tcp;
-  Eigen::Isometry3d release = target_;
-  release.translation().z() += options_.release_height;
-  const Eigen::Isometry3d tcp_release = release * grasp_->stone_to_tcp;
-  // A branch at `tcp`, nearest `near` first, whose arm clears `scene`.
-  std::string why;
-  const auto branch = [&](const Eigen::Isometry3d& tcp, const Joints& near, const ArmSetup& arm,
-                          const CollisionScene& scene, const char* where) {
-    const IkResult ik = JointsForTcp(options_.cell.model, options_.cell.mount, tcp, near);
-    std::string first;
-    for (const Joints& q : ik.solutions) {
-      const PathValidation check = ValidateJointPath(arm, scene, {q}, options_.motion.clearance,
-                                                     options_.motion.validation_step);
-      if (check.valid) return std::optional<Joints>(q);
-      if (first.empty()) first = check.reason;
+  if (twin_.ReadState().held_stone == stone) {
+    // Interrupted after its pick: the grasp is the one saved then.
+    const std::optional<GraspCandidate> held = LoadHeldGrasp(stone);
+    if (!held) {
+      return DriverResult::Refused(stones_[static_cast<size_t>(stone)]->id +
+                                   " is in the gripper but its grasp was not saved (" +
+                                   options_.state_file.string() + "); take it out by hand");
     }
-    why = std::string(where) + ": " + (ik.solutions.empty() ? ik.reason : first);
-    return std::optional<Joints>();
-  };
-  const auto above = branch(tcp_grasp * Eigen::Translation3d(0, 0, -back), CurrentJoints(),
-                            Arm(open, false), everything, "above the stone");
-  if (!above) return why;
-  const auto at_grasp = branch(tcp_grasp, *above, Arm(open, false), around, "at the grasp");
-  if (!at_grasp) return why;
-  const auto above_target = branch(tcp_release * Eigen::Translation3d(0, 0, -back), *above,
-                                   Arm(grasp_->width, true), around, "above the target");
-  if (!above_target) return why;
-  const auto at_release =
-      branch(tcp_release, *above_target, Arm(grasp_->width, false), around, "at the release");
-  if (!at_release) return why;
-  reach_.tray_approach = *above;
-  reach_.tray = *at_grasp;
-  reach_.tower_approach = *above_target;
-  reach_.tower = *at_release;
-  return "";
-}
-
-// The stone is already in the gripper (a placement interrupted after its
-// pick): its grasp is the one saved when it was picked, and only the tower
-// end needs joints.
-DriverResult UrDriver::ResumeHeld(const stones::Stone& stone) {
-  const std::optional<GraspCandidate> held = LoadHeldGrasp(stone_);
-  if (!held) {
-    return DriverResult::Refused(stone.id + " is in the gripper but its grasp was not saved (" +
-                                 options_.state_file.string() + "); take it out by hand");
+    const std::string why =
+        placement_.PrepareHeld(stone, *held, target, measured, on_stack, CurrentJoints());
+    return why.empty() ? DriverResult::Ok() : DriverResult::Refused(why);
   }
-  grasp_ = held;
-  const Eigen::Isometry3d tcp_tower = target_ * held->stone_to_tcp;
-  const Eigen::Isometry3d tcp_approach =
-      tcp_tower * Eigen::Translation3d(0, 0, -options_.reach.approach_distance);
-  const IkResult ik =
-      JointsForTcp(options_.cell.model, options_.cell.mount, tcp_approach, CurrentJoints());
-  if (ik.solutions.empty()) {
-    return DriverResult::Refused("the approach above the target is " + ik.reason);
+  // A gripper closed on nothing Cairn knows of (a pick cut short after it
+  // closed): descending onto the next stone with it closed would crush it.
+  if (!options_.dry_run && rtde_ && ((rtde_->Latest().digital_outputs >> 16) & 1u)) {
+    return DriverResult::Refused(
+        "the gripper is closed but holds no stone Cairn knows of: open it and check the cell by "
+        "hand");
   }
-  reach_.tower_approach = ik.solutions.front();
-  return DriverResult::Ok();
+  const std::string why = placement_.Prepare(stone, target, measured, on_stack, CurrentJoints());
+  return why.empty() ? DriverResult::Ok() : DriverResult::Refused(why);
 }
 
 void UrDriver::SaveHeldGrasp() const {
   if (options_.state_file.empty()) return;
   nlohmann::json state{{"schema", "cairn.ur-driver/1"}};
-  if (grasp_ && stone_ >= 0) {
-    state["held"] = {{"stone", stones_[static_cast<size_t>(stone_)]->id},
-                     {"stone_to_tcp", planning::PoseToJson(grasp_->stone_to_tcp)},
-                     {"width", grasp_->width}};
+  if (const auto& grasp = placement_.grasp(); grasp && placement_.stone() >= 0) {
+    state["held"] = {{"stone", stones_[static_cast<size_t>(placement_.stone())]->id},
+                     {"stone_to_tcp", planning::PoseToJson(grasp->stone_to_tcp)},
+                     {"width", grasp->width}};
   }
   WriteFileAtomically(options_.state_file, state.dump(2) + "\n");
 }
@@ -360,11 +275,11 @@ DriverResult UrDriver::CheckTargets(const std::vector<Joints>& joints, const cha
       }
     }
   }
-  // The program's end: the TCP must stay in the cell's workspace box.
-  if (!joints.empty()) {
-    const Eigen::Vector3d tcp = TcpPose(model, options_.cell.mount, joints.back()).translation();
-    const Eigen::Vector3d& low = options_.cell.workspace_min;
-    const Eigen::Vector3d& high = options_.cell.workspace_max;
+  // Every target's TCP must lie in the cell's workspace box.
+  const Eigen::Vector3d& low = options_.cell.workspace_min;
+  const Eigen::Vector3d& high = options_.cell.workspace_max;
+  for (const Joints& q : joints) {
+    const Eigen::Vector3d tcp = TcpPose(model, options_.cell.mount, q).translation();
     if ((tcp.array() < low.array() - 1e-9).any() || (tcp.array() > high.array() + 1e-9).any()) {
       return DriverResult::Refused(std::string(what) + ": the TCP target " + Millimetres(tcp) +
                                    " lies outside the cell's workspace box " + Millimetres(low) +
@@ -440,10 +355,7 @@ DriverResult UrDriver::WaitForProgram(const std::string& name, double deadline) 
                                    " (the controller's safety system stopped the arm)");
     }
     if (stop_) {
-      // Stop() sent stopj; wait for the arm to come to rest.
-      for (int i = 0; i < 200 && Moving(state.qd); ++i) {
-        rtde_->WaitNewer(state.sequence, options_.silence_timeout, state);
-      }
+      WaitAtRest(state, 2000);  // Stop() sent stopj
       return DriverResult::Stopped("stopped by the operator");
     }
     if (state.runtime_state == rtde::kRuntimePlaying) started = true;
@@ -453,8 +365,8 @@ DriverResult UrDriver::WaitForProgram(const std::string& name, double deadline) 
     }
     if (started && state.runtime_state == rtde::kRuntimeStopped) return DriverResult::Ok(elapsed);
     if (elapsed > deadline) {
-      Stop();
-      stop_ = false;
+      SendStopj();
+      WaitAtRest(state, 2000);
       return DriverResult::Stopped("missed deadline: " + name + " took longer than " +
                                    std::to_string(deadline) + " s");
     }
@@ -472,95 +384,68 @@ double LinearSeconds(double length, double speed) {
 
 }  // namespace
 
-DriverResult UrDriver::Home() {
-  const bool carrying = grasp_ && twin_.ReadState().held_stone >= 0;
-  const JointPathResult path =
-      PlanJointPath(Arm(carrying ? grasp_->width : options_.cell.gripper.stroke, carrying),
-                    SceneWithout(-1, false), CurrentJoints(), HomeJoints(), options_.motion);
-  if (!path.ok) return DriverResult::Refused("no collision-free path home: " + path.reason);
+// One program for one planned motion: movej through joint paths, movel for
+// lines, the tool output and a wait for the gripper.
+DriverResult UrDriver::RunMotion(const std::string& name, const ArmMotion& motion) {
+  if (!motion.ok()) return DriverResult::Refused(motion.reason);
   const ArmModel& model = options_.cell.model;
+  const double v = options_.speed * MinOf(model.velocity_limit);
+  const double a = options_.speed * MinOf(model.acceleration_limit);
   std::vector<std::string> lines;
-  for (size_t i = 1; i < path.waypoints.size(); ++i) {
-    lines.push_back(urscript::Movej(path.waypoints[i],
-                                    options_.speed * MinOf(model.acceleration_limit),
-                                    options_.speed * MinOf(model.velocity_limit)));
+  double seconds = 0.0;
+  for (const MotionSegment& segment : motion.segments) {
+    switch (segment.kind) {
+      case MotionSegment::Kind::kJointPath: {
+        for (size_t i = 1; i < segment.joints.size(); ++i) {
+          lines.push_back(urscript::Movej(segment.joints[i], a, v));
+        }
+        if (segment.joints.size() > 1) {
+          Trajectory estimate;
+          estimate.AppendJointPath(model, segment.joints, options_.speed);
+          seconds += estimate.duration();
+        }
+        break;
+      }
+      case MotionSegment::Kind::kLine:
+        lines.push_back(ToBase(segment.tcp_goal));
+        seconds += LinearSeconds(segment.length, options_.speed);
+        break;
+      case MotionSegment::Kind::kCloseGripper:
+      case MotionSegment::Kind::kOpenGripper:
+        lines.push_back(
+            urscript::SetToolDigitalOut(0, segment.kind == MotionSegment::Kind::kCloseGripper));
+        lines.push_back(urscript::Sleep(options_.gripper_time));
+        seconds += options_.gripper_time;
+        break;
+    }
   }
-  if (lines.empty()) return twin_.Home();
-  Trajectory estimate;
-  estimate.AppendJointPath(model, path.waypoints, options_.speed);
-  DriverResult moved = Run("home", lines, path.waypoints, estimate.duration());
+  if (lines.empty()) lines.push_back(urscript::Sleep(0.008));  // already there: one cycle
+  return Run(name, lines, motion.Targets(), seconds);
+}
+
+DriverResult UrDriver::Home() {
+  const bool carrying = twin_.ReadState().held_stone >= 0;
+  DriverResult moved = RunMotion("home", placement_.Home(CurrentJoints(), HomeJoints(), carrying));
   if (!moved.ok()) return moved;
   return twin_.Home();
 }
 
 DriverResult UrDriver::Pick(int stone, const Eigen::Isometry3d& measured_mesh_pose) {
-  if (!grasp_ || stone != stone_) return DriverResult::Refused("Pick without PrepareScene");
-  const ArmModel& model = options_.cell.model;
-  const double open =
-      std::min(options_.cell.gripper.stroke, grasp_->width + options_.opening_margin);
-  const Eigen::Isometry3d tcp_grasp = measured_mesh_pose * grasp_->stone_to_tcp;
-  const Eigen::Isometry3d tcp_above = TcpPose(model, options_.cell.mount, reach_.tray_approach);
-  // Transit to the approach pose among every stone; the descent and the lift
-  // only near the stone itself (the grasp check cleared the open gripper).
-  const JointPathResult transit =
-      PlanJointPath(Arm(open, false), SceneWithout(-1, false), CurrentJoints(),
-                    reach_.tray_approach, options_.motion);
-  if (!transit.ok)
-    return DriverResult::Refused("no collision-free path to " +
-                                 stones_[static_cast<size_t>(stone)]->id + ": " + transit.reason);
-  CartesianOptions line;
-  line.clearance.clearance = 0.0;
-  const CollisionScene around = SceneWithout(stone, false);
-  const CartesianPathResult down =
-      PlanCartesianLine(Arm(open, false), around, reach_.tray_approach, tcp_grasp, line);
-  if (!down.ok) return DriverResult::Refused("approach to the grasp: " + down.reason);
-  const CartesianPathResult up =
-      PlanCartesianLine(Arm(grasp_->width, true), around, down.waypoints.back(), tcp_above, line);
-  if (!up.ok) return DriverResult::Refused("lift after the grasp: " + up.reason);
-
-  std::vector<std::string> lines;
-  const double v = options_.speed * MinOf(model.velocity_limit);
-  const double a = options_.speed * MinOf(model.acceleration_limit);
-  for (size_t i = 1; i < transit.waypoints.size(); ++i)
-    lines.push_back(urscript::Movej(transit.waypoints[i], a, v));
-  lines.push_back(ToBase(tcp_grasp));
-  lines.push_back(urscript::SetToolDigitalOut(0, true));
-  lines.push_back(urscript::Sleep(options_.gripper_time));
-  lines.push_back(ToBase(tcp_above));
-  Trajectory estimate;
-  estimate.AppendJointPath(model, transit.waypoints, options_.speed);
-  const double seconds = estimate.duration() + LinearSeconds(down.length, options_.speed) +
-                         LinearSeconds(up.length, options_.speed) + options_.gripper_time;
-  std::vector<Joints> targets = transit.waypoints;
-  targets.push_back(down.waypoints.back());
-  targets.push_back(up.waypoints.back());
-  DriverResult moved = Run("pick", lines, targets, seconds);
+  if (!placement_.grasp() || stone != placement_.stone()) {
+    return DriverResult::Refused("Pick without PrepareScene");
+  }
+  DriverResult moved = RunMotion("pick", placement_.Pick(CurrentJoints(), measured_mesh_pose));
   if (!moved.ok()) return moved;
   dry_gripper_closed_ = true;
   DriverResult mirrored = twin_.Pick(stone, measured_mesh_pose);
   if (!mirrored.ok()) return mirrored;
   SaveHeldGrasp();
-  moved.grasp = grasp_->stone_to_tcp;
+  moved.grasp = placement_.grasp()->stone_to_tcp;
   return moved;
 }
 
 DriverResult UrDriver::Carry(const Eigen::Isometry3d& target_mesh_pose) {
-  if (!grasp_) return DriverResult::Refused("Carry without a grasp");
-  const ArmModel& model = options_.cell.model;
-  const JointPathResult transfer =
-      PlanJointPath(Arm(grasp_->width, true), SceneWithout(-1, false), CurrentJoints(),
-                    reach_.tower_approach, options_.motion);
-  if (!transfer.ok)
-    return DriverResult::Refused("no collision-free transfer to the stack: " + transfer.reason);
-  std::vector<std::string> lines;
-  const double v = options_.speed * MinOf(model.velocity_limit);
-  const double a = options_.speed * MinOf(model.acceleration_limit);
-  for (size_t i = 1; i < transfer.waypoints.size(); ++i)
-    lines.push_back(urscript::Movej(transfer.waypoints[i], a, v));
-  if (lines.empty()) lines.push_back(urscript::Sleep(0.01));
-  Trajectory estimate;
-  estimate.AppendJointPath(model, transfer.waypoints, options_.speed);
-  DriverResult moved = Run("carry", lines, transfer.waypoints, estimate.duration());
+  DriverResult moved = RunMotion("carry", placement_.Carry(CurrentJoints()));
   if (!moved.ok()) return moved;
   DriverResult mirrored = twin_.Carry(target_mesh_pose);
   if (!mirrored.ok()) return mirrored;
@@ -569,19 +454,7 @@ DriverResult UrDriver::Carry(const Eigen::Isometry3d& target_mesh_pose) {
 }
 
 DriverResult UrDriver::Place(const Eigen::Isometry3d& target_mesh_pose) {
-  if (!grasp_) return DriverResult::Refused("Place without a grasp");
-  Eigen::Isometry3d release = target_mesh_pose;
-  release.translation().z() += options_.release_height;
-  const Eigen::Isometry3d tcp_release = release * grasp_->stone_to_tcp;
-  // The descent checks the arm and the gripper; the carried stone comes down
-  // onto its support by design, within the planner's verified pose.
-  CartesianOptions line;
-  line.clearance.clearance = 0.0;
-  const CartesianPathResult down = PlanCartesianLine(
-      Arm(grasp_->width, false), SceneWithout(-1, false), CurrentJoints(), tcp_release, line);
-  if (!down.ok) return DriverResult::Refused("descent to the target: " + down.reason);
-  DriverResult moved = Run("place", {ToBase(tcp_release)}, {down.waypoints.back()},
-                           LinearSeconds(down.length, options_.speed));
+  DriverResult moved = RunMotion("place", placement_.Place(CurrentJoints()));
   if (!moved.ok()) return moved;
   DriverResult mirrored = twin_.Place(target_mesh_pose);
   if (!mirrored.ok()) return mirrored;
@@ -590,29 +463,12 @@ DriverResult UrDriver::Place(const Eigen::Isometry3d& target_mesh_pose) {
 }
 
 DriverResult UrDriver::OpenGripper() {
-  if (!grasp_) return DriverResult::Refused("nothing to release");
-  const ArmModel& model = options_.cell.model;
-  const Eigen::Isometry3d tcp_now = TcpPose(model, options_.cell.mount, CurrentJoints());
-  // Back out along the approach (the TCP's -z: out of the fingers).
-  const Eigen::Isometry3d retreat =
-      tcp_now * Eigen::Translation3d(0, 0, -options_.reach.approach_distance);
-  const double open =
-      std::min(options_.cell.gripper.stroke, grasp_->width + options_.opening_margin);
-  CartesianOptions line;
-  line.clearance.clearance = 0.0;
-  const CartesianPathResult up =
-      PlanCartesianLine(Arm(open, false), SceneWithout(-1, true), CurrentJoints(), retreat, line);
-  if (!up.ok) return DriverResult::Refused("retreat after the release: " + up.reason);
-  DriverResult moved =
-      Run("release",
-          {urscript::SetToolDigitalOut(0, false), urscript::Sleep(options_.gripper_time),
-           ToBase(retreat)},
-          {up.waypoints.back()}, options_.gripper_time + LinearSeconds(up.length, options_.speed));
+  DriverResult moved = RunMotion("release", placement_.Release(CurrentJoints()));
   if (!moved.ok()) return moved;
   dry_gripper_closed_ = false;
   DriverResult mirrored = twin_.OpenGripper();
   if (!mirrored.ok()) return mirrored;
-  grasp_.reset();
+  placement_.Released();
   SaveHeldGrasp();
   mirrored.robot_time = moved.robot_time;
   return mirrored;

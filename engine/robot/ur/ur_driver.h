@@ -34,8 +34,7 @@
 #include "engine/execution/robot_driver.h"
 #include "engine/execution/sim_driver.h"
 #include "engine/robot/cell.h"
-#include "engine/robot/grasp.h"
-#include "engine/robot/motion.h"
+#include "engine/robot/placement_motion.h"
 #include "engine/robot/ur/ur_clients.h"
 
 namespace cairn::robot::ur {
@@ -56,17 +55,11 @@ struct UrDriverOptions {
   /// No RTDE package for this long (wall time) means the connection is lost:
   /// the controller sends 125 a second.
   std::chrono::milliseconds silence_timeout{1000};
-  /// The approach and retreat run this far (m) along the grasp's approach.
-  ReachOptions reach;
+  /// The grasp checks and the motion planner's settings.
+  PlacementMotionOptions placement;
   /// The gripper closes or opens within this (s): a Robotiq 3-finger
   /// closes its full stroke in about 1.1 s at full speed.
   double gripper_time = 1.2;
-  JointPathOptions motion;
-  /// The open gripper stands this far (m) beyond the stone's width when it
-  /// closes on it (the planner's tool while approaching).
-  double opening_margin = 0.02;
-  /// The gripper opens this far (m) above the target along +z.
-  double release_height = 0.002;
   /// Asked at Connect when the robot is in a protective stop: true unlocks
   /// it. Without it, a protective stop is never unlocked.
   std::function<bool(const std::string& question)> confirm_unlock;
@@ -110,15 +103,14 @@ class UrDriver : public execution::RobotDriver {
 
  private:
   Joints CurrentJoints() const;
-  CollisionScene SceneWithout(int skip, bool include_target) const;
-  ArmSetup Arm(double opening, bool carrying) const;
   DriverResult CheckTargets(const std::vector<Joints>& joints, const char* what) const;
+  DriverResult RunMotion(const std::string& name, const ArmMotion& motion);
   DriverResult Run(const std::string& name, const std::vector<std::string>& lines,
                    const std::vector<Joints>& targets, double expected_seconds);
   DriverResult WaitForProgram(const std::string& name, double deadline);
   DriverResult Unlock(const std::string& safety);
-  DriverResult ResumeHeld(const stones::Stone& stone);
-  std::string ChooseBranches(const Eigen::Isometry3d& pose);
+  void SendStopj();
+  void WaitAtRest(ControllerState& state, int packages) const;
   void SaveHeldGrasp() const;
   std::optional<GraspCandidate> LoadHeldGrasp(int stone) const;
   std::string ToBase(const Eigen::Isometry3d& tcp_in_cell) const;
@@ -131,19 +123,12 @@ class UrDriver : public execution::RobotDriver {
   std::unique_ptr<ScriptClient> script_;
   std::mutex script_mutex_;  // Stop() sends from another thread
   std::string controller_version_;
-  bool connected_ = false;
+  std::atomic<bool> connected_{false};
   std::atomic<bool> stop_{false};
   Joints dry_joints_{};  // the dry run's arm
   bool dry_gripper_closed_ = false;
 
-  // The placement being planned (PrepareScene) and done.
-  std::map<int, GraspSet> grasp_sets_;
-  int stone_ = -1;
-  Eigen::Isometry3d target_ = Eigen::Isometry3d::Identity();
-  std::vector<Eigen::Isometry3d> measured_;
-  std::vector<bool> on_stack_;
-  std::optional<GraspCandidate> grasp_;
-  GraspReach reach_;
+  PlacementMotion placement_;  // the grasp and the motions, planned here
 };
 
 }  // namespace cairn::robot::ur

@@ -1,6 +1,7 @@
 #include "engine/robot/ur/urscript.h"
 
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <set>
 #include <sstream>
@@ -96,6 +97,7 @@ class LineParser {
     char* end = nullptr;
     const double value = std::strtod(begin, &end);
     if (end == begin) Fail("expected a number");
+    if (!std::isfinite(value)) Fail("a number must be finite");
     at_ += static_cast<size_t>(end - begin);
     return value;
   }

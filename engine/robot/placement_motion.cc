@@ -1,0 +1,294 @@
+#include "engine/robot/placement_motion.h"
+
+#include <algorithm>
+
+#include "engine/robot/gripper.h"
+
+namespace cairn::robot {
+
+std::vector<Joints> ArmMotion::Targets() const {
+  std::vector<Joints> targets;
+  for (const MotionSegment& segment : segments) {
+    if (segment.kind == MotionSegment::Kind::kJointPath) {
+      targets.insert(targets.end(), segment.joints.begin() + (segment.joints.empty() ? 0 : 1),
+                     segment.joints.end());
+    } else if (segment.kind == MotionSegment::Kind::kLine && !segment.joints.empty()) {
+      targets.push_back(segment.joints.back());
+    }
+  }
+  return targets;
+}
+
+PlacementMotion::PlacementMotion(Cell cell, std::vector<const stones::Stone*> stones,
+                                 PlacementMotionOptions options)
+    : cell_(std::move(cell)), stones_(std::move(stones)), options_(std::move(options)) {}
+
+CollisionScene PlacementMotion::SceneWithout(int skip, bool include_target) const {
+  std::vector<PlacedStone> obstacles;
+  for (size_t i = 0; i < measured_.size() && i < stones_.size(); ++i) {
+    if (static_cast<int>(i) == skip || static_cast<int>(i) == stone_) continue;
+    obstacles.push_back({stones_[i], measured_[i]});
+  }
+  if (include_target && stone_ >= 0) {
+    obstacles.push_back({stones_[static_cast<size_t>(stone_)], target_});
+  }
+  return CellScene(cell_, obstacles);
+}
+
+ArmSetup PlacementMotion::Arm(double opening, bool carrying) const {
+  ArmSetup arm;
+  arm.model = cell_.model;
+  arm.mount = cell_.mount;
+  arm.tool.tool = GripperSolids(cell_.gripper, std::clamp(opening, 0.0, cell_.gripper.stroke));
+  arm.tcp_box = Eigen::AlignedBox3d(cell_.workspace_min, cell_.workspace_max);
+  if (carrying && grasp_ && stone_ >= 0) {
+    ToolGeometry::Carried carried;
+    carried.name = stones_[static_cast<size_t>(stone_)]->id;
+    for (const stones::ConvexPart& part : stones_[static_cast<size_t>(stone_)]->collision_parts) {
+      carried.hull_points.insert(carried.hull_points.end(), part.points.begin(), part.points.end());
+    }
+    carried.tcp_to_stone = grasp_->stone_to_tcp.inverse();
+    arm.tool.stone = carried;
+  }
+  return arm;
+}
+
+double PlacementMotion::Opening() const {
+  return std::min(cell_.gripper.stroke, grasp_->width + options_.opening_margin);
+}
+
+Eigen::Isometry3d PlacementMotion::ReleaseTcp() const {
+  Eigen::Isometry3d release = target_;
+  release.translation().z() += options_.release_height;
+  return release * grasp_->stone_to_tcp;
+}
+
+std::string PlacementMotion::Prepare(int stone, const Eigen::Isometry3d& target,
+                                     const std::vector<Eigen::Isometry3d>& measured,
+                                     const std::vector<bool>& on_stack, const Joints& current) {
+  if (stone < 0 || stone >= static_cast<int>(stones_.size()) ||
+      stone >= static_cast<int>(measured.size())) {
+    return "no stone " + std::to_string(stone) + " in the cell";
+  }
+  stone_ = stone;
+  target_ = target;
+  measured_ = measured;
+  grasp_.reset();
+  const stones::Stone& s = *stones_[static_cast<size_t>(stone)];
+  auto found = grasp_sets_.find(stone);
+  if (found == grasp_sets_.end()) {
+    found = grasp_sets_.emplace(stone, ComputeGraspCandidates(s, cell_.gripper)).first;
+  }
+  std::vector<PlacedStone> table, stack;
+  for (size_t i = 0; i < measured.size() && i < stones_.size(); ++i) {
+    if (static_cast<int>(i) == stone) continue;
+    const bool stacked = i < on_stack.size() && on_stack[i];
+    (stacked ? stack : table).push_back({stones_[i], measured[i]});
+  }
+  const CollisionScene tray_scene = CellScene(cell_, table);
+  const CollisionScene tower_scene = CellScene(cell_, stack);
+  const GraspSite tray{"tray", measured[static_cast<size_t>(stone)], &tray_scene};
+  const GraspSite tower{"tower", target, &tower_scene};
+  const std::vector<std::pair<int, GraspReach>> reachable =
+      ReachableGrasps(cell_, s, found->second, tray, tower, 40, options_.reach);
+  if (reachable.empty()) {
+    const GraspAnswer answer =
+        BestReachableGrasp(cell_, s, found->second, tray, tower, options_.reach);
+    return "no grasp of " + s.id + ": " + answer.reason;
+  }
+  // The grasp check clears the gripper only: the arm's links must clear the
+  // cell too, in some IK branch at each end. The first grasp (best score)
+  // that has such branches is taken.
+  std::string first_miss;
+  for (const auto& [index, reach] : reachable) {
+    grasp_ = found->second.candidates[static_cast<size_t>(index)];
+    const std::string miss = ChooseBranches(measured[static_cast<size_t>(stone)], current);
+    if (miss.empty()) return "";
+    if (first_miss.empty()) first_miss = miss;
+  }
+  grasp_.reset();
+  return "no grasp of " + s.id + " leaves the arm clear: " + first_miss;
+}
+
+std::string PlacementMotion::PrepareHeld(int stone, const GraspCandidate& grasp,
+                                         const Eigen::Isometry3d& target,
+                                         const std::vector<Eigen::Isometry3d>& measured,
+                                         const std::vector<bool>& on_stack, const Joints& current) {
+  (void)on_stack;
+  stone_ = stone;
+  target_ = target;
+  measured_ = measured;
+  grasp_ = grasp;
+  const Eigen::Isometry3d above =
+      ReleaseTcp() * Eigen::Translation3d(0, 0, -options_.reach.approach_distance);
+  const IkResult ik = JointsForTcp(cell_.model, cell_.mount, above, current);
+  if (ik.solutions.empty()) return "the approach above the target is " + ik.reason;
+  const CollisionScene around = SceneWithout(stone_, false);
+  for (const Joints& q : ik.solutions) {
+    if (ValidateJointPath(Arm(grasp.width, true), around, {q}, options_.motion.clearance,
+                          options_.motion.validation_step)
+            .valid) {
+      reach_.tower_approach = q;
+      return "";
+    }
+  }
+  return "above the target: no IK branch leaves the arm clear of the cell";
+}
+
+// Joints for the four poses of the placement — above the stone, at the
+// grasp, above the target, at the release — each an IK branch whose links,
+// gripper and (when carrying) stone clear the cell. Empty when found (in
+// reach_); else the first reason.
+std::string PlacementMotion::ChooseBranches(const Eigen::Isometry3d& pose, const Joints& current) {
+  const double back = options_.reach.approach_distance;
+  const CollisionScene everything = SceneWithout(-1, false);
+  const CollisionScene around = SceneWithout(stone_, false);
+  const Eigen::Isometry3d tcp_grasp = pose * grasp_->stone_to_tcp;
+  const Eigen::Isometry3d tcp_release = ReleaseTcp();
+  std::string why;
+  // A branch at `tcp`, nearest `near` first, whose arm clears `scene`.
+  const auto branch = [&](const Eigen::Isometry3d& tcp, const Joints& near, const ArmSetup& arm,
+                          const CollisionScene& scene, const char* where) {
+    const IkResult ik = JointsForTcp(cell_.model, cell_.mount, tcp, near);
+    std::string first;
+    for (const Joints& q : ik.solutions) {
+      const PathValidation check = ValidateJointPath(arm, scene, {q}, options_.motion.clearance,
+                                                     options_.motion.validation_step);
+      if (check.valid) return std::optional<Joints>(q);
+      if (first.empty()) first = check.reason;
+    }
+    why = std::string(where) + ": " + (ik.solutions.empty() ? ik.reason : first);
+    return std::optional<Joints>();
+  };
+  const auto above = branch(tcp_grasp * Eigen::Translation3d(0, 0, -back), current,
+                            Arm(Opening(), false), everything, "above the stone");
+  if (!above) return why;
+  const auto at_grasp = branch(tcp_grasp, *above, Arm(Opening(), false), around, "at the grasp");
+  if (!at_grasp) return why;
+  const auto above_target = branch(tcp_release * Eigen::Translation3d(0, 0, -back), *above,
+                                   Arm(grasp_->width, true), around, "above the target");
+  if (!above_target) return why;
+  const auto at_release =
+      branch(tcp_release, *above_target, Arm(grasp_->width, false), around, "at the release");
+  if (!at_release) return why;
+  reach_.tray_approach = *above;
+  reach_.tray = *at_grasp;
+  reach_.tower_approach = *above_target;
+  reach_.tower = *at_release;
+  return "";
+}
+
+namespace {
+
+MotionSegment JointSegment(std::vector<Joints> waypoints) {
+  MotionSegment segment;
+  segment.kind = MotionSegment::Kind::kJointPath;
+  segment.joints = std::move(waypoints);
+  return segment;
+}
+
+MotionSegment LineSegment(const CartesianPathResult& line) {
+  MotionSegment segment;
+  segment.kind = MotionSegment::Kind::kLine;
+  segment.joints = line.waypoints;
+  segment.tcp_goal = line.goal_pose;
+  segment.length = line.length;
+  return segment;
+}
+
+MotionSegment GripperSegment(bool close) {
+  MotionSegment segment;
+  segment.kind = close ? MotionSegment::Kind::kCloseGripper : MotionSegment::Kind::kOpenGripper;
+  return segment;
+}
+
+// The straight lines next to the stones come within millimetres of them by
+// design (the fingers reach around a stone; a stone comes down onto its
+// support): checked for contact, with no clearance.
+CartesianOptions Touching() {
+  CartesianOptions line;
+  line.clearance.clearance = 0.0;
+  return line;
+}
+
+ArmMotion Refusal(std::string why) {
+  ArmMotion motion;
+  motion.reason = std::move(why);
+  return motion;
+}
+
+}  // namespace
+
+ArmMotion PlacementMotion::Pick(const Joints& current,
+                                const Eigen::Isometry3d& measured_pose) const {
+  if (!grasp_) return Refusal("Pick without Prepare");
+  const Eigen::Isometry3d tcp_grasp = measured_pose * grasp_->stone_to_tcp;
+  const Eigen::Isometry3d tcp_above = TcpPose(cell_.model, cell_.mount, reach_.tray_approach);
+  // Transit to the approach pose among every stone; the descent and the lift
+  // only near the stone itself (the grasp check cleared the open gripper).
+  const JointPathResult transit = PlanJointPath(Arm(Opening(), false), SceneWithout(-1, false),
+                                                current, reach_.tray_approach, options_.motion);
+  if (!transit.ok) {
+    return Refusal("no collision-free path to " + stones_[static_cast<size_t>(stone_)]->id + ": " +
+                   transit.reason);
+  }
+  const CollisionScene around = SceneWithout(stone_, false);
+  const CartesianPathResult down =
+      PlanCartesianLine(Arm(Opening(), false), around, reach_.tray_approach, tcp_grasp, Touching());
+  if (!down.ok) return Refusal("approach to the grasp: " + down.reason);
+  const CartesianPathResult up = PlanCartesianLine(Arm(grasp_->width, true), around,
+                                                   down.waypoints.back(), tcp_above, Touching());
+  if (!up.ok) return Refusal("lift after the grasp: " + up.reason);
+  ArmMotion motion;
+  motion.segments = {JointSegment(transit.waypoints), LineSegment(down), GripperSegment(true),
+                     LineSegment(up)};
+  return motion;
+}
+
+ArmMotion PlacementMotion::Carry(const Joints& current) const {
+  if (!grasp_) return Refusal("Carry without a grasp");
+  const JointPathResult transfer = PlanJointPath(Arm(grasp_->width, true), SceneWithout(-1, false),
+                                                 current, reach_.tower_approach, options_.motion);
+  if (!transfer.ok) return Refusal("no collision-free transfer to the stack: " + transfer.reason);
+  ArmMotion motion;
+  motion.segments = {JointSegment(transfer.waypoints)};
+  return motion;
+}
+
+ArmMotion PlacementMotion::Place(const Joints& current) const {
+  if (!grasp_) return Refusal("Place without a grasp");
+  // The descent checks the arm and the gripper; the carried stone comes down
+  // onto its support by design, within the planner's verified pose.
+  const CartesianPathResult down = PlanCartesianLine(
+      Arm(grasp_->width, false), SceneWithout(-1, false), current, ReleaseTcp(), Touching());
+  if (!down.ok) return Refusal("descent to the target: " + down.reason);
+  ArmMotion motion;
+  motion.segments = {LineSegment(down)};
+  return motion;
+}
+
+ArmMotion PlacementMotion::Release(const Joints& current) const {
+  if (!grasp_) return Refusal("nothing to release");
+  // Back out along the approach (the TCP's -z: out of the fingers).
+  const Eigen::Isometry3d retreat = TcpPose(cell_.model, cell_.mount, current) *
+                                    Eigen::Translation3d(0, 0, -options_.reach.approach_distance);
+  const CartesianPathResult up = PlanCartesianLine(Arm(Opening(), false), SceneWithout(-1, true),
+                                                   current, retreat, Touching());
+  if (!up.ok) return Refusal("retreat after the release: " + up.reason);
+  ArmMotion motion;
+  motion.segments = {GripperSegment(false), LineSegment(up)};
+  return motion;
+}
+
+ArmMotion PlacementMotion::Home(const Joints& current, const Joints& home, bool carrying) const {
+  const bool with_stone = carrying && grasp_;
+  const JointPathResult path =
+      PlanJointPath(Arm(with_stone ? grasp_->width : cell_.gripper.stroke, with_stone),
+                    SceneWithout(-1, false), current, home, options_.motion);
+  if (!path.ok) return Refusal("no collision-free path home: " + path.reason);
+  ArmMotion motion;
+  motion.segments = {JointSegment(path.waypoints)};
+  return motion;
+}
+
+}  // namespace cairn::robot
