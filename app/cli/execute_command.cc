@@ -416,6 +416,12 @@ int ExecuteSession::Run() {
     std::cout << "connected to " << args_.robot << " (controller " << ur_->controller_version()
               << "), speed " << args_.speed << " of the arm's limits\n";
   }
+  if (ur_ && !(plan_.parameters.max_tray_tilt > 0.0)) {
+    std::cerr << "cairn execute: warning: " << args_.input
+              << " was planned for any orientation (max_tray_tilt 0): a gripper from above cannot "
+                 "turn a stone over, so such placements will be refused; plan with --set "
+                 "max_tray_tilt=0.35 for the arm\n";
+  }
   std::unique_ptr<execution::SceneMeasurement> sensor;
   if (args_.measure == "truth") {
     sensor = std::make_unique<execution::TruthMeasurement>(

@@ -184,6 +184,7 @@ TEST_F(UrExecute, BuildsTheTowerAndTheTcpPassesEveryApprovedPlacePose) {
   const Run run = Execute(url, "a\na\na\na\n");
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("complete: 4 of 4 placed"), std::string::npos) << run.output;
+  EXPECT_EQ(run.output.find("warning"), std::string::npos) << run.output;
   StopEmulator();
   const std::vector<Eigen::Isometry3d> places = ApprovedPlaceTcps(Journal(), ReadCell(kCell));
   ASSERT_EQ(places.size(), 4u);
