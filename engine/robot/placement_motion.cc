@@ -113,8 +113,7 @@ std::string PlacementMotion::Prepare(int stone, const Eigen::Isometry3d& target,
 std::string PlacementMotion::PrepareHeld(int stone, const GraspCandidate& grasp,
                                          const Eigen::Isometry3d& target,
                                          const std::vector<Eigen::Isometry3d>& measured,
-                                         const std::vector<bool>& on_stack, const Joints& current) {
-  (void)on_stack;
+                                         const Joints& current) {
   stone_ = stone;
   target_ = target;
   measured_ = measured;

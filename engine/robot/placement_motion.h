@@ -76,8 +76,7 @@ class PlacementMotion {
   /// The same for a stone already in the gripper with `grasp` (a placement
   /// interrupted after its pick): only the tower end is planned.
   std::string PrepareHeld(int stone, const GraspCandidate& grasp, const Eigen::Isometry3d& target,
-                          const std::vector<Eigen::Isometry3d>& measured,
-                          const std::vector<bool>& on_stack, const Joints& current);
+                          const std::vector<Eigen::Isometry3d>& measured, const Joints& current);
 
   /// A joint path to above the stone, the line down, close, the line up.
   ArmMotion Pick(const Joints& current, const Eigen::Isometry3d& measured_pose) const;

@@ -19,8 +19,8 @@
 #include <vector>
 
 #include "engine/execution/journal.h"
-#include "tests/cli_run.h"
 #include "engine/planning/random.h"
+#include "tests/cli_run.h"
 
 namespace cairn::execution {
 namespace {
@@ -35,8 +35,12 @@ pid_t Spawn(const std::vector<std::string>& args, const fs::path& log,
             const fs::path& input = "/dev/null") {
   return testing::SpawnCairn(args, log, input);
 }
-int Wait(pid_t pid) { return testing::WaitExit(pid); }
-std::string Read(const fs::path& path) { return testing::ReadText(path); }
+int Wait(pid_t pid) {
+  return testing::WaitExit(pid);
+}
+std::string Read(const fs::path& path) {
+  return testing::ReadText(path);
+}
 
 struct Outcome {
   int code = 0;

@@ -131,7 +131,7 @@ struct Client {
   std::shared_ptr<std::atomic<bool>> finished;
 };
 
-double WrappedMax(const Joints& a, const Joints& b) {
+double LargestJointMove(const Joints& a, const Joints& b) {
   double largest = 0;
   for (int i = 0; i < 6; ++i) largest = std::max(largest, std::abs(b[i] - a[i]));
   return largest;
@@ -288,7 +288,7 @@ struct UrEmulator::Impl {
         m.q0 = q;
         m.q1 = *target;
         // The leading axis moves at v, a; no joint may exceed its own limit.
-        const double lead = WrappedMax(m.q0, m.q1);
+        const double lead = LargestJointMove(m.q0, m.q1);
         double vv = v, aa = a;
         for (int i = 0; i < 6; ++i) {
           const double share = std::abs(m.q1[i] - m.q0[i]) / std::max(lead, 1e-12);
@@ -315,7 +315,8 @@ struct UrEmulator::Impl {
         m.kind = Motion::Kind::kLinear;
         m.p0 = Tcp(q);
         m.p1 = goal;
-        // Tool speed v in m/s; a pure rotation takes v as rad/s.
+        // Tool speed v in m/s along the line; a turn counts 0.1 m a radian
+        // (a point 10 cm from the TCP), so a pure rotation takes time too.
         const double length = (m.p1.translation() - m.p0.translation()).norm();
         const double angle =
             Eigen::AngleAxisd(m.p0.rotation().transpose() * m.p1.rotation()).angle();
@@ -391,7 +392,7 @@ struct UrEmulator::Impl {
     Joints before = q;
     switch (motion.kind) {
       case Motion::Kind::kJoint: {
-        const double lead = WrappedMax(motion.q0, motion.q1);
+        const double lead = LargestJointMove(motion.q0, motion.q1);
         const double s = lead > 0 ? motion.profile.Position(t) / lead : 1.0;
         for (int i = 0; i < 6; ++i) q[i] = motion.q0[i] + s * (motion.q1[i] - motion.q0[i]);
         break;
@@ -1031,10 +1032,6 @@ EmulatorSnapshot UrEmulator::Snapshot() const {
   s.digital_outputs = m.digital;
   s.programs_received = m.programs_received;
   s.errors = m.errors;
-  {
-    std::lock_guard<std::mutex> clients(m.clients_mutex);
-    s.clients = static_cast<int>(m.clients.size());
-  }
   return s;
 }
 

@@ -3,7 +3,7 @@
 // A Universal Robots controller emulator (issue 17): the three interfaces
 // Cairn's UR driver uses, on 127.0.0.1, with the real controller's framing,
 // so that the driver — and UR's own RTDE clients — run against it unchanged:
-//   RTDE (30004): protocol version 2; the output fields of rtde::OutputNames
+//   RTDE (30004): protocol version 2; the output fields rtde::OutputType knows
 //     streamed at the requested frequency of robot time; inputs accepted.
 //   secondary interface (30002): URScript programs (the subset of
 //     urscript.h) run as the controller runs them: a new program replaces
@@ -82,7 +82,6 @@ struct EmulatorSnapshot {
   std::uint32_t runtime_state = 0;
   std::uint64_t digital_outputs = 0;
   int programs_received = 0;
-  int clients = 0;
   std::vector<std::string> errors;  ///< programs refused or aborted, one line each
 };
 

@@ -118,15 +118,6 @@ std::optional<Type> OutputType(const std::string& name) {
   return std::nullopt;
 }
 
-const std::vector<std::string>& OutputNames() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> out;
-    for (const auto& entry : OutputTable()) out.push_back(entry.first);
-    return out;
-  }();
-  return names;
-}
-
 std::optional<Type> InputType(const std::string& name) {
   if (name == "speed_slider_mask") return Type::kUint32;
   if (name == "speed_slider_fraction") return Type::kDouble;

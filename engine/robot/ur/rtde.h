@@ -105,8 +105,6 @@ using Value = std::variant<bool, std::uint8_t, std::uint32_t, std::uint64_t, std
 /// The output fields Cairn's emulator serves, with their types (a subset of
 /// the controller's table; docs/robot.md lists them). nullopt: not served.
 std::optional<Type> OutputType(const std::string& name);
-/// Every output field the emulator serves, in the order of the docs.
-const std::vector<std::string>& OutputNames();
 /// The input fields the emulator accepts (and ignores but `speed_slider_*`).
 std::optional<Type> InputType(const std::string& name);
 

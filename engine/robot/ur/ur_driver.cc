@@ -220,8 +220,7 @@ DriverResult UrDriver::PrepareScene(int stone, const Eigen::Isometry3d& target,
                                    " is in the gripper but its grasp was not saved (" +
                                    options_.state_file.string() + "); take it out by hand");
     }
-    const std::string why =
-        placement_.PrepareHeld(stone, *held, target, measured, on_stack, CurrentJoints());
+    const std::string why = placement_.PrepareHeld(stone, *held, target, measured, CurrentJoints());
     return why.empty() ? DriverResult::Ok() : DriverResult::Refused(why);
   }
   // A gripper closed on nothing Cairn knows of (a pick cut short after it
