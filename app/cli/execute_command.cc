@@ -30,6 +30,7 @@
 #include "engine/perception/library_models.h"
 #include "engine/planning/plan.h"
 #include "engine/robot/cell.h"
+#include "engine/robot/sim_arm_driver.h"
 #include "engine/robot/ur/ur_clients.h"
 #include "engine/robot/ur/ur_driver.h"
 #include "engine/stones/stone_library.h"
@@ -118,6 +119,7 @@ class ExecuteSession {
   std::optional<execution::JournalWriter> journal_;
   std::unique_ptr<execution::SimDriver> robot_;  // the cell's stones (the twin)
   std::unique_ptr<robot::ur::UrDriver> ur_;      // --robot ur://: the arm
+  std::unique_ptr<robot::SimArmDriver> arm_;     // --robot sim --cell: the cell's arm, simulated
   execution::RobotDriver* driver_ = nullptr;     // what the executor drives
   std::unique_ptr<TowerRenderer> renderer_;
   std::string render_problem_;
@@ -343,18 +345,14 @@ int ExecuteSession::Run() {
   CheckArgs();
   const bool ur = args_.robot.rfind("ur://", 0) == 0;
   std::optional<robot::Cell> cell;
-  if (ur) cell = robot::ReadCell(args_.cell);
+  if (!args_.cell.empty()) cell = robot::ReadCell(args_.cell);
   operator_ = args_.operator_name.empty() ? DefaultOperator() : args_.operator_name;
   plan_ = execution::ReadPlanOrProject(args_.input);
   if (plan_.placements.empty()) throw InputError(args_.input + ": the plan has no placements");
   const std::string plan_hash = execution::FileFingerprint(args_.input);
   const stones::StoneLibrary library = perception::OpenStoneLibrary(args_.library, args_.unit);
   execution::ExecutionSettings settings;
-  if (ur) {
-    // The stones lie in the cell's tray, where the arm reaches them.
-    settings.reality.tray = Eigen::AlignedBox2d(cell->tray_area.min, cell->tray_area.max);
-    settings.reality.slot_columns = 2;
-  }
+  if (cell) robot::LayStonesInTray(*cell, settings.reality);
   stones_ = execution::CellStonesForPlan(plan_, library, args_.input, args_.library,
                                          execution::TableSlots(settings.reality));
 
@@ -381,7 +379,9 @@ int ExecuteSession::Run() {
   header.plan_hash = plan_hash;
   header.library = args_.library;
   header.library_hash = execution::CellFingerprint(stones_);
-  header.robot = args_.robot;
+  // The sim robot with the cell's arm is another robot than the one without:
+  // a journal of one does not resume with the other.
+  header.robot = cell && !ur ? "sim+arm" : args_.robot;
   header.measurement = args_.measure;
   header.seed = args_.seed;
   header.approval_mode = args_.approve;
@@ -394,6 +394,14 @@ int ExecuteSession::Run() {
                                                   settings.placement, cell_file);
   console_ = std::make_unique<OperatorConsole>(args_.approve == "all");
   driver_ = robot_.get();
+  if (cell && !ur) {
+    robot::SimArmOptions options;
+    options.cell = *cell;
+    options.state_file = fs::path(args_.journal).string() + ".arm.json";
+    if (!args_.resume) fs::remove(options.state_file);
+    arm_ = std::make_unique<robot::SimArmDriver>(options, *robot_, stones_);
+    driver_ = arm_.get();
+  }
   if (ur) {
     robot::ur::UrDriverOptions options;
     options.url = args_.robot;
@@ -416,7 +424,7 @@ int ExecuteSession::Run() {
     std::cout << "connected to " << args_.robot << " (controller " << ur_->controller_version()
               << "), speed " << args_.speed << " of the arm's limits\n";
   }
-  if (ur_ && !(plan_.parameters.max_tray_tilt > 0.0)) {
+  if (cell && !(plan_.parameters.max_tray_tilt > 0.0)) {
     std::cerr << "cairn execute: warning: " << args_.input
               << " was planned for any orientation (max_tray_tilt 0): a gripper from above cannot "
                  "turn a stone over, so such placements will be refused; plan with --set "
@@ -472,7 +480,8 @@ int ExecuteSession::Run() {
   if (status == ExecutorStatus::kStopped) {
     std::cout << "resume with: cairn execute " << args_.input << " --library " << args_.library
               << " --journal " << args_.journal << " --resume";
-    if (ur_) std::cout << " --robot '" << args_.robot << "' --cell " << args_.cell;
+    if (ur_) std::cout << " --robot '" << args_.robot << "'";
+    if (cell) std::cout << " --cell " << args_.cell;
     std::cout << "\n";
     return 3;
   }
@@ -521,8 +530,9 @@ const CommandRegistration kExecuteCommand(55, [](CLI::App& root) {
                   "execution/)");
   cmd->add_flag("--no-render", args->no_render, "no preview or as-built renders (no OpenGL)");
   cmd->add_option("--cell", args->cell,
-                  "--robot ur://: the robot cell (arm, tool, table, tray, workspace), e.g. "
-                  "assets/cells/ur10_table.json");
+                  "the robot cell (arm, tool, table, tray, workspace), e.g. "
+                  "assets/cells/ur10_table.json: required by --robot ur://; with --robot sim "
+                  "the sim robot moves that arm, every motion checked against the true cell");
   cmd->add_option("--speed", args->speed,
                   "--robot ur://: fraction of the arm's speed and acceleration limits")
       ->capture_default_str();

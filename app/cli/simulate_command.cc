@@ -29,6 +29,8 @@
 #include "engine/planning/parameters.h"
 #include "engine/planning/plan.h"
 #include "engine/planning/stackability.h"
+#include "engine/robot/cell.h"
+#include "engine/robot/sim_arm_driver.h"
 #include "engine/stones/stone_library.h"
 
 namespace cairn::cli {
@@ -68,7 +70,15 @@ struct SimulateArgs {
   std::string sweep_positions = "0,2,5";
   std::string sweep_rotations = "0,1,3";
   int sweep_runs = 0;
+  std::string cell;           // the robot cell: stones in its tray, its arm in the loop
+  std::string carry = "arm";  // with --cell: arm, or kinematic (the stone alone)
 };
+
+// With --cell and no tilt limit of its own, the planner keeps each stone
+// within 20° of how it lies in the tray, as the UR execute tests plan: a
+// gripper from above turns a stone about the vertical freely but tilts it
+// little (grasps at most 35° from vertical at either end).
+constexpr double kArmTrayTilt = 0.35;  // rad
 
 std::string Fixed(double value, int decimals) {
   char buffer[64];
@@ -100,10 +110,11 @@ std::vector<double> ParseNumberList(const std::string& text, const std::string& 
 // The stones a protocol draws from: --pool-ids, or --pool usable stones,
 // the most stackable ones or drawn by the seed (--pool-select).
 std::vector<const stones::Stone*> ChoosePool(const stones::StoneLibrary& library,
-                                             const SimulateArgs& args, const planning::Plan* plan) {
+                                             const SimulateArgs& args, const planning::Plan* plan,
+                                             const execution::RealityOptions& reality) {
   if (plan != nullptr) {  // the cell `cairn execute` builds the plan in
     return execution::CellStonesForPlan(*plan, library, args.plan, args.library,
-                                        execution::TableSlots(execution::RealityOptions{}));
+                                        execution::TableSlots(reality));
   }
   std::vector<const stones::Stone*> usable;
   for (const stones::Stone& stone : library.stones()) {
@@ -178,7 +189,7 @@ ProtocolResult RunProtocol(const SimulateArgs& args, const TwinSettings& setting
                            const std::vector<const stones::Stone*>& pool,
                            execution::SceneMeasurement& sensor, const fs::path& folder,
                            const json& header, TowerRenderer* towers, bool print,
-                           const planning::Plan* plan) {
+                           const planning::Plan* plan, const robot::SimArmOptions* arm) {
   fs::create_directories(folder);
   const ProtocolWriter writer(folder, header);
   const auto subsets = execution::ProtocolSubsets(
@@ -198,7 +209,8 @@ ProtocolResult RunProtocol(const SimulateArgs& args, const TwinSettings& setting
     observers.progress = [&](const RunRecord& partial) {
       writer.WriteResults(result.runs, partial, settings.count, args.runs);
     };
-    RunRecord run = execution::RunTwin(run_stones, settings, sensor, r, args.seed, observers, plan);
+    RunRecord run =
+        execution::RunTwin(run_stones, settings, sensor, r, args.seed, observers, plan, arm);
     result.runs.push_back(run);
     writer.WriteResults(result.runs, std::nullopt, settings.count, args.runs);
 
@@ -284,6 +296,28 @@ void RunSimulate(const SimulateArgs& args) {
     throw InputError("--reality: " + std::string(error.what()));
   }
   const execution::PoseNoise measure_noise = execution::ParsePoseNoise(args.measure_noise);
+  // The robot cell: the stones lie in its tray; its arm carries them unless
+  // --carry kinematic (the same cell and plans without the arm, to compare).
+  std::optional<robot::SimArmOptions> arm;
+  if (!args.cell.empty()) {
+    const robot::Cell cell = robot::ReadCell(args.cell);
+    robot::LayStonesInTray(cell, settings.reality);
+    if (!(settings.planner.max_tray_tilt > 0.0)) {
+      settings.planner.max_tray_tilt = kArmTrayTilt;
+      std::cerr << "cairn simulate: --cell: the planner keeps each stone within "
+                << Fixed(kArmTrayTilt * 180.0 / M_PI, 0)
+                << " deg of how it lies in the tray (max_tray_tilt " << Fixed(kArmTrayTilt, 2)
+                << "), as a gripper from above can\n";
+    }
+    if (args.carry == "arm") {
+      arm.emplace();
+      arm->cell = cell;
+    }
+  } else if (args.carry != "arm") {
+    throw InputError("--carry " + args.carry +
+                     ": only with --cell (without a cell the stone is "
+                     "always carried kinematically)");
+  }
 
   const fs::path output = args.output;
   fs::create_directories(output);
@@ -291,7 +325,8 @@ void RunSimulate(const SimulateArgs& args) {
 
   std::cerr << "cairn simulate: loading " << args.library << "\n";
   const stones::StoneLibrary library = perception::OpenStoneLibrary(args.library, args.unit);
-  const std::vector<const stones::Stone*> pool = ChoosePool(library, args, plan ? &*plan : nullptr);
+  const std::vector<const stones::Stone*> pool =
+      ChoosePool(library, args, plan ? &*plan : nullptr, settings.reality);
   std::string pool_text;
   for (const auto* stone : pool) pool_text += (pool_text.empty() ? "" : ", ") + stone->id;
   std::cerr << "cairn simulate: pool " << pool_text << "; measuring by " << args.measure << "\n";
@@ -314,7 +349,9 @@ void RunSimulate(const SimulateArgs& args) {
               {"measurement_noise",
                args.measure == "truth" ? execution::FormatPoseNoise(measure_noise) : "detector"},
               {"mismatch", args.mismatch},
-              {"reality", args.reality}};
+              {"reality", args.reality},
+              {"cell", args.cell},
+              {"carry", args.cell.empty() ? "kinematic" : args.carry}};
   json pool_ids = json::array();
   for (const auto* stone : pool) pool_ids.push_back(stone->id);
   header["pool"] = pool_ids;
@@ -324,7 +361,7 @@ void RunSimulate(const SimulateArgs& args) {
   if (!args.sweep) {
     header["settings"] = execution::SettingsToJson(settings);
     RunProtocol(args, settings, pool, *sensor, output, header, towers.get(), true,
-                plan ? &*plan : nullptr);
+                plan ? &*plan : nullptr, arm ? &*arm : nullptr);
     std::cout << "wrote " << (output / "results.json").string() << ", summary.txt, fig7-costs.png"
               << (towers ? ", run-NN/tower.png" : "") << "\n";
     return;
@@ -353,7 +390,7 @@ void RunSimulate(const SimulateArgs& args) {
       std::cerr << "cairn simulate: sweep " << name << "\n";
       const ProtocolResult result =
           RunProtocol(sweep_args, cell, pool, *sensor, output / name, cell_header, nullptr, false,
-                      plan ? &*plan : nullptr);
+                      plan ? &*plan : nullptr, arm ? &*arm : nullptr);
       const auto& s = result.summary;
       // Runs stacking all, mean stacked, and the share of placements that
       // succeeded (what placement noise acts on directly).
@@ -440,6 +477,15 @@ const CommandRegistration kSimulateCommand(50, [](CLI::App& root) {
                 "whole tower first and follow it, each placement re-anchored on the measured "
                 "stone below, the rest planned again when a placement would not stand)");
   cmd->add_flag("--no-render", args->no_render, "skip the tower renders (no OpenGL needed)");
+  cmd->add_option("--cell", args->cell,
+                  "robot cell file (e.g. assets/cells/ur10_table.json): the stones lie in its "
+                  "tray and its arm carries them, every motion planned in the measured cell and "
+                  "checked against the true one");
+  cmd->add_option("--carry", args->carry,
+                  "with --cell: arm (the cell's arm) or kinematic (the stone alone, in the same "
+                  "cell: the comparison)")
+      ->check(CLI::IsMember({"arm", "kinematic"}))
+      ->capture_default_str();
   cmd->add_flag("--sweep", args->sweep, "run the protocol for each placement noise of the grid");
   cmd->add_option("--sweep-pos", args->sweep_positions, "position sigmas of the sweep, mm")
       ->capture_default_str();

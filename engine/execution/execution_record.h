@@ -6,6 +6,7 @@
 // `cairn execute`'s report read them.
 
 #include <Eigen/Geometry>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -101,6 +102,11 @@ struct ExecutionSettings {
   /// as in the paper, or `lookahead`).
   bool follow_plan = true;
   int threads = 0;  ///< pose-search threads, 0: all cores
+  /// Ask the robot whether it can place each candidate that stands in the
+  /// model (RobotDriver::CanPlace: a grasp reachable at the tray and at the
+  /// tower, the arm clear), and choose only such a one. Needs
+  /// verify_placements. A robot without an arm model answers yes.
+  bool check_reach = true;
 };
 
 /// Wall time of one step by phase, as Table II of the paper, seconds.
@@ -127,6 +133,7 @@ struct StepRecord {
   bool verified = false;          ///< the chosen pose stood in the planner's model
   int verification_checked = 0;   ///< candidates checked
   int verification_rejected = 0;  ///< of them, unstable in the planner's model
+  int unreachable = 0;            ///< of them, standing but the robot cannot place (CanPlace)
   int search_rounds = 0;          ///< searches run (1 + replanning rounds used)
   bool followed_plan = false;     ///< follow_plan: the plan's placement, re-anchored, was used
   bool replanned = false;         ///< follow_plan: the rest of the tower was planned at this step
@@ -146,6 +153,11 @@ struct StepRecord {
   double creep = 0.0;                ///< m, largest motion of any stack stone during the hold
   PhaseTimes times;
   double robot_time = 0.0;  ///< s of simulated robot motion
+  /// With the sim arm (engine/robot/sim_arm_driver.h): the least distance
+  /// (m) its links, gripper and carried stone kept from the cell's true
+  /// stones and table over the placement's motions — <= 0 is a hit; +inf
+  /// without an arm.
+  double arm_clearance = std::numeric_limits<double>::infinity();
   PlacementState state = PlacementState::kPending;
   std::string approved_by;  ///< the operator of the approval that was executed
   bool reconciled = false;  ///< resumed: judged done from a fresh measurement after a crash

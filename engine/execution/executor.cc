@@ -352,6 +352,14 @@ bool Executor::Impl::Choose() {
   planning::PlacementSearchResult search;
   planning::CandidateOutcome best;
   bool have_candidate = false;
+  // The robot's own answer for a candidate, in the measured cell.
+  PlaceableCheck placeable;
+  std::string unreachable_reason;  // the robot's first refusal
+  if (settings.check_reach) {
+    placeable = [&](const planning::CandidateOutcome& candidate) {
+      return driver.CanPlace(candidate.stone_index, candidate.mesh_pose, belief, placed);
+    };
+  }
   // Follow the plan: its next placement, moved with the stone below from
   // where the plan put it to where it was measured, if it stands there in
   // the model.
@@ -374,10 +382,11 @@ bool Executor::Impl::Choose() {
       from_plan.best = planned;
       from_plan.candidates = {planned};
       from_plan.summary = next.candidates;
-      const VerifiedChoice choice =
-          ChooseVerifiedPlacement(context, planner_stack, from_plan, settings.verification);
+      const VerifiedChoice choice = ChooseVerifiedPlacement(context, planner_stack, from_plan,
+                                                            settings.verification, placeable);
       s.verification_checked += choice.checked;
       s.verification_rejected += choice.rejected;
+      s.unreachable += choice.unplaceable;
       if (choice.verified) {
         search = from_plan;
         best = planned;
@@ -436,9 +445,23 @@ bool Executor::Impl::Choose() {
       break;
     }
     const VerifiedChoice choice =
-        ChooseVerifiedPlacement(context, planner_stack, attempt, settings.verification);
+        ChooseVerifiedPlacement(context, planner_stack, attempt, settings.verification, placeable);
     s.verification_checked += choice.checked;
     s.verification_rejected += choice.rejected;
+    s.unreachable += choice.unplaceable;
+    if (unreachable_reason.empty()) unreachable_reason = choice.unplaceable_reason;
+    if (!choice.verified && placeable) {
+      // Not even the fallback can the robot place: search again without
+      // its stone (a stone lying where no grasp reaches it).
+      const std::string why = placeable(choice.chosen);
+      if (!why.empty()) {
+        if (unreachable_reason.empty()) unreachable_reason = why;
+        if (!have_candidate) search = attempt;
+        available.erase(std::remove(available.begin(), available.end(), choice.chosen.stone_index),
+                        available.end());
+        continue;
+      }
+    }
     if (!have_candidate || choice.verified) {  // the first found is the fallback
       search = attempt;
       best = choice.chosen;
@@ -450,13 +473,21 @@ bool Executor::Impl::Choose() {
   s.times.pose_search = Seconds(step_started);
   s.candidates = search.summary;
   if (!have_candidate) {
-    s.failure = available.empty() ? (s.available == 0 && (skipped.size() + excluded.size()) > 0
-                                         ? "no stone left that the operator did not reject"
-                                         : "no stone detected on the table")
-                                  : "no feasible pose";
+    if (!unreachable_reason.empty()) {
+      s.failure = "no feasible pose the robot can place (" + unreachable_reason + ")";
+    } else if (available.empty()) {
+      s.failure = s.available == 0 && (skipped.size() + excluded.size()) > 0
+                      ? "no stone left that the operator did not reject"
+                      : "no stone detected on the table";
+    } else {
+      s.failure = "no feasible pose";
+    }
     s.times.other = 0.0;
     record.steps.push_back(s);
-    Finish("no feasible pose at step " + std::to_string(step));
+    // The robot's refusal is the operator's to read where the run ends.
+    Finish(unreachable_reason.empty() ? "no feasible pose at step " + std::to_string(step)
+                                      : "no feasible pose the robot can place at step " +
+                                            std::to_string(step) + " (" + unreachable_reason + ")");
     return false;
   }
   s.planned = true;

@@ -11,7 +11,8 @@ namespace cairn::execution {
 VerifiedChoice ChooseVerifiedPlacement(const planning::PlanningContext& context,
                                        const planning::StackState& stack,
                                        const planning::PlacementSearchResult& search,
-                                       const VerificationTolerance& tolerance) {
+                                       const VerificationTolerance& tolerance,
+                                       const PlaceableCheck& placeable) {
   VerifiedChoice choice;
   if (!search.found) return choice;
   choice.found = true;
@@ -48,6 +49,14 @@ VerifiedChoice ChooseVerifiedPlacement(const planning::PlanningContext& context,
                    .norm() < tolerance.stack_displacement;
     }
     if (stable) stable = planning::EvaluateStability(context, settled).stands;
+    if (stable && placeable) {
+      const std::string why = placeable(candidate);
+      if (!why.empty()) {
+        ++choice.unplaceable;
+        if (choice.unplaceable_reason.empty()) choice.unplaceable_reason = why;
+        continue;
+      }
+    }
     if (stable) {
       choice.verified = true;
       choice.chosen = candidate;

@@ -10,6 +10,8 @@
 // Built on planning's public API (SettleStack, EvaluateStability) and given
 // the measured stack only, like the search itself.
 
+#include <functional>
+#include <string>
 #include <vector>
 
 #include "engine/planning/pose_search.h"
@@ -30,17 +32,26 @@ struct VerifiedChoice {
   bool found = false;     ///< some valid candidate exists
   bool verified = false;  ///< the chosen one passed the check (else: the cheapest, unverified)
   planning::CandidateOutcome chosen;
-  int checked = 0;   ///< candidates checked
-  int rejected = 0;  ///< of them, judged unstable
+  int checked = 0;                 ///< candidates checked
+  int rejected = 0;                ///< of them, judged unstable
+  int unplaceable = 0;             ///< of them, standing but refused by `placeable`
+  std::string unplaceable_reason;  ///< the first refusal's reason
 };
+
+/// The robot's answer for a candidate: empty when it can place it, else why not.
+using PlaceableCheck = std::function<std::string(const planning::CandidateOutcome&)>;
 
 /// The first valid candidate of `search` that stands in the planner's model
 /// on `stack`, trying the planner's choice (`search.best`) first and then the
 /// others in cost order; when none of the first max_candidates does, the
-/// planner's choice, unverified. Deterministic (ties by index).
+/// planner's choice, unverified. Deterministic (ties by index). With
+/// `placeable`, a candidate that stands must also be one the robot can
+/// place (RobotDriver::CanPlace); a refused one counts as checked, not as
+/// rejected.
 VerifiedChoice ChooseVerifiedPlacement(const planning::PlanningContext& context,
                                        const planning::StackState& stack,
                                        const planning::PlacementSearchResult& search,
-                                       const VerificationTolerance& tolerance);
+                                       const VerificationTolerance& tolerance,
+                                       const PlaceableCheck& placeable = {});
 
 }  // namespace cairn::execution

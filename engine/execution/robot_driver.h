@@ -96,6 +96,22 @@ class RobotDriver {
     (void)on_stack;
     return DriverResult::Ok();
   }
+  /// Whether the robot could place `stone` at `target_mesh_pose` in the
+  /// measured cell (as PrepareScene's arguments): empty when it can, else
+  /// why not ("no grasp of stone_004: ..."). The executor asks before it
+  /// chooses a candidate (ExecutionSettings::check_reach), so that the
+  /// planner never proposes a placement the robot cannot make. Moves
+  /// nothing; may replace what PrepareScene prepared (it is called again for
+  /// the chosen placement). A robot without an arm model places anything.
+  virtual std::string CanPlace(int stone, const Eigen::Isometry3d& target_mesh_pose,
+                               const std::vector<Eigen::Isometry3d>& measured,
+                               const std::vector<bool>& on_stack) {
+    (void)stone;
+    (void)target_mesh_pose;
+    (void)measured;
+    (void)on_stack;
+    return "";
+  }
   /// Grasps stone `stone` (the cell's index) where it was measured.
   virtual DriverResult Pick(int stone, const Eigen::Isometry3d& measured_mesh_pose) = 0;
   /// Carries the held stone to the start of the final descent above

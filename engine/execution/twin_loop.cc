@@ -12,6 +12,7 @@
 #include "engine/execution/sim_driver.h"
 #include "engine/planning/random.h"
 #include "engine/planning/tower_planner.h"
+#include "engine/robot/sim_arm_driver.h"
 #include "engine/stones/stone.h"
 
 namespace cairn::execution {
@@ -35,7 +36,8 @@ PhaseTimes& PhaseTimes::operator+=(const PhaseTimes& o) {
 
 RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSettings& settings,
                   SceneMeasurement& measurement, int run, unsigned long long seed,
-                  const TwinObservers& observers, const planning::Plan* plan) {
+                  const TwinObservers& observers, const planning::Plan* plan,
+                  const robot::SimArmOptions* arm) {
   const auto run_started = Clock::now();
   if (settings.count < 1 || settings.count > static_cast<int>(stones.size())) {
     throw InputError("twin: cannot stack " + std::to_string(settings.count) + " of " +
@@ -45,9 +47,12 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
   // seeded per run), the truth judge, and approvals given by the protocol.
   RealityOptions reality_options = settings.reality;
   reality_options.seed = StreamSeed(seed, run, ExecutionStream::kReality);
-  SimDriver robot(stones, settings.planner, reality_options, settings.placement);
+  SimDriver cell(stones, settings.planner, reality_options, settings.placement);
+  std::unique_ptr<robot::SimArmDriver> arm_driver;
+  if (arm != nullptr) arm_driver = std::make_unique<robot::SimArmDriver>(*arm, cell, stones);
+  RobotDriver& robot = arm_driver ? static_cast<RobotDriver&>(*arm_driver) : cell;
   robot.Connect();
-  TruthJudge judge(robot.reality(), settings.tolerance);
+  TruthJudge judge(cell.reality(), settings.tolerance);
   auto named = [&](RunRecord record) {
     record.measurement = measurement.name();
     return record;
@@ -55,15 +60,19 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
   ExecutorObservers hooks;
   hooks.planner_input = observers.planner_input;
   hooks.judged = [&](StepRecord& step) {
-    step.execution = robot.placement();
-    step.robot_time = step.execution.robot_time;
+    step.execution = cell.placement();
+    if (arm_driver) {  // the arm's motions, timed (the executor's sum)
+      step.arm_clearance = arm_driver->current_placement().nearest.distance;
+    } else {
+      step.robot_time = step.execution.robot_time;
+    }
   };
   if (observers.progress) {
     hooks.progress = [&](const RunRecord& partial) { observers.progress(named(partial)); };
   }
   const MeasureCell measure = [&](const std::vector<Eigen::Isometry3d>& priors,
                                   std::uint64_t measure_seed) {
-    return measurement.Measure(robot.reality(), priors, measure_seed);
+    return measurement.Measure(cell.reality(), priors, measure_seed);
   };
   Executor executor(stones, settings, robot, measure, judge, seed, run, nullptr, hooks);
   if (plan != nullptr) executor.Follow(*plan);
@@ -72,7 +81,13 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
   }
 
   RunRecord record = named(executor.record());
-  const RealityWorld& reality = robot.reality();
+  // A placement the arm ended (a refusal or a hit) is not judged: its
+  // clearance is recorded here, where the run ended.
+  if (arm_driver && !record.steps.empty() && !record.steps.back().success &&
+      !std::isfinite(record.steps.back().arm_clearance)) {
+    record.steps.back().arm_clearance = arm_driver->current_placement().nearest.distance;
+  }
+  const RealityWorld& reality = cell.reality();
   for (int i = 0; i < reality.stone_count(); ++i)
     record.final_true_poses.push_back(reality.TrueMeshPose(i));
   const std::vector<int> stack = executor.StackIndices();
@@ -157,6 +172,11 @@ TwinSummary Summarize(const std::vector<RunRecord>& runs, int requested) {
       }
       step_times.push_back(step.times);
       robot_time += step.robot_time;
+      if (std::isfinite(step.arm_clearance)) {
+        ++summary.arm_placements;
+        if (step.arm_clearance <= 0.0) ++summary.arm_contacts;
+        summary.min_arm_clearance = std::min(summary.min_arm_clearance, step.arm_clearance);
+      }
       if (step.success) {
         ++summary.successes;
         success_cost += step.cost.total;

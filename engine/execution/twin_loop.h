@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,9 @@
 
 namespace cairn::stones {
 struct Stone;
+}
+namespace cairn::robot {
+struct SimArmOptions;
 }
 
 namespace cairn::execution {
@@ -47,10 +51,16 @@ struct TwinObservers {
 ///   than the stones, bad planner parameters) or a stone is unusable.
 /// `plan`, when given, is the approved plan the run follows from its first
 /// step (`cairn simulate --plan`), as `cairn execute` does; without one the
-/// tower is planned on the measured table.
+/// tower is planned on the measured table. `arm`, when given, puts the
+/// cell's arm in the loop (robot::SimArmDriver): every motion is planned in
+/// the measured cell and checked against the true one, and a step's
+/// arm_clearance and robot_time are the arm's; without it the stone is
+/// carried kinematically. (The stones lie where settings.reality says: give
+/// it the cell's tray for the arm.)
 RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSettings& settings,
                   SceneMeasurement& measurement, int run, unsigned long long seed,
-                  const TwinObservers& observers = {}, const planning::Plan* plan = nullptr);
+                  const TwinObservers& observers = {}, const planning::Plan* plan = nullptr,
+                  const robot::SimArmOptions* arm = nullptr);
 
 /// The protocol's stone subsets: every `subset`-of-`pool` combination in a
 /// seeded random order, repeated when `runs` exceeds their number (the paper
@@ -76,6 +86,12 @@ struct TwinSummary {
   PhaseTimes mean_step_times;    ///< per placement step (steps with a placement)
   PhaseTimes sd_step_times;      ///< standard deviation of each phase
   double mean_robot_time = 0.0;  ///< s of simulated robot time per step
+  /// With the sim arm: placements whose motions were checked against the
+  /// true cell, those in which the arm, gripper or carried stone touched
+  /// it, and the least clearance over all of them (m; +inf without an arm).
+  int arm_placements = 0;
+  int arm_contacts = 0;
+  double min_arm_clearance = std::numeric_limits<double>::infinity();
 };
 TwinSummary Summarize(const std::vector<RunRecord>& runs, int requested);
 

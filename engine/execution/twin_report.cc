@@ -55,37 +55,40 @@ json StepToJson(const StepRecord& s) {
     return step;
   }
   const PlacementExecution& e = s.execution;
-  step.update(json{{"stone", s.stone_id},
-                   {"restart", s.restart},
-                   {"robustness", {{"trials", s.robust_trials}, {"survived", s.robust_passed}}},
-                   {"verified", s.verified},
-                   {"verification_checked", s.verification_checked},
-                   {"verification_rejected", s.verification_rejected},
-                   {"search_rounds", s.search_rounds},
-                   {"followed_plan", s.followed_plan},
-                   {"replanned", s.replanned},
-                   {"cost", TwinCostToJson(s.cost)},
-                   {"success", s.success},
-                   {"failure", s.failure},
-                   {"target_pose", planning::PoseToJson(s.target)},
-                   {"commanded_pose", planning::PoseToJson(e.commanded)},
-                   {"released_pose", planning::PoseToJson(e.released)},
-                   {"true_pose", planning::PoseToJson(s.true_pose)},
-                   {"measured_pose", planning::PoseToJson(s.measured_pose)},
-                   {"measured_found", s.measured_found},
-                   {"measurement_error",
-                    {{"position_m", s.measurement_position_error},
-                     {"rotation_deg", s.measurement_rotation_error * kDeg}}},
-                   {"impact_detected", e.impact_detected},
-                   {"peak_contact_force_n", e.peak_contact_force},
-                   {"released_above_commanded_m", e.stopped_above_commanded},
-                   {"placed_displacement_m", s.placed_displacement},
-                   {"placed_rotation_deg", s.placed_rotation * kDeg},
-                   {"stack_displacement_m", s.stack_displacement},
-                   {"stack_rotation_deg", s.stack_rotation * kDeg},
-                   {"creep_m", s.creep},
-                   {"robot_time_s", s.robot_time},
-                   {"physics_steps", e.physics_steps}});
+  step.update(json{
+      {"stone", s.stone_id},
+      {"restart", s.restart},
+      {"robustness", {{"trials", s.robust_trials}, {"survived", s.robust_passed}}},
+      {"verified", s.verified},
+      {"verification_checked", s.verification_checked},
+      {"verification_rejected", s.verification_rejected},
+      {"unreachable", s.unreachable},
+      {"search_rounds", s.search_rounds},
+      {"followed_plan", s.followed_plan},
+      {"replanned", s.replanned},
+      {"cost", TwinCostToJson(s.cost)},
+      {"success", s.success},
+      {"failure", s.failure},
+      {"target_pose", planning::PoseToJson(s.target)},
+      {"commanded_pose", planning::PoseToJson(e.commanded)},
+      {"released_pose", planning::PoseToJson(e.released)},
+      {"true_pose", planning::PoseToJson(s.true_pose)},
+      {"measured_pose", planning::PoseToJson(s.measured_pose)},
+      {"measured_found", s.measured_found},
+      {"measurement_error",
+       {{"position_m", s.measurement_position_error},
+        {"rotation_deg", s.measurement_rotation_error * kDeg}}},
+      {"impact_detected", e.impact_detected},
+      {"peak_contact_force_n", e.peak_contact_force},
+      {"released_above_commanded_m", e.stopped_above_commanded},
+      {"placed_displacement_m", s.placed_displacement},
+      {"placed_rotation_deg", s.placed_rotation * kDeg},
+      {"stack_displacement_m", s.stack_displacement},
+      {"stack_rotation_deg", s.stack_rotation * kDeg},
+      {"creep_m", s.creep},
+      {"robot_time_s", s.robot_time},
+      {"arm_clearance_m", std::isfinite(s.arm_clearance) ? json(s.arm_clearance) : json(nullptr)},
+      {"physics_steps", e.physics_steps}});
   return step;
 }
 
@@ -132,6 +135,10 @@ json SummaryToJson(const TwinSummary& s) {
               {"mean_step_times", PhaseTimesToJson(s.mean_step_times)},
               {"sd_step_times", PhaseTimesToJson(s.sd_step_times)},
               {"mean_robot_time_s", s.mean_robot_time},
+              {"arm", s.arm_placements > 0 ? json{{"placements_checked", s.arm_placements},
+                                                  {"contacts_with_the_true_cell", s.arm_contacts},
+                                                  {"min_clearance_m", s.min_arm_clearance}}
+                                           : json(nullptr)},
               {"paper",
                {{"complete", 2},
                 {"runs", 11},
@@ -214,6 +221,11 @@ std::string FormatSummary(const TwinSummary& s, int requested) {
       << "   (paper: 0.74 vs 1.80)\n";
   out << "placements: " << s.successes << " succeeded, " << s.failures << " failed; " << s.no_pose
       << " steps found no feasible pose; " << s.errors << " runs ended in errors\n";
+  if (s.arm_placements > 0) {
+    out << "arm (checked against the true cell): " << s.arm_contacts << " of " << s.arm_placements
+        << " placements touched it"
+        << Printf("; least clearance %.1f mm", s.min_arm_clearance * 1e3) << "\n";
+  }
   return out.str();
 }
 

@@ -291,19 +291,13 @@ JointPathResult PlanJointPath(const ArmSetup& arm, const CollisionScene& scene, 
   };
 
   ArmBody body(arm.model, arm.mount, arm.tool);
+  // The sampler's own validity check, so that an invalid end is named
+  // rather than left to OMPL (which then finds "no path").
   for (const auto& [what, q] : {std::pair{"start", &start}, std::pair{"goal", &goal}}) {
-    const std::string limits = OutsideLimits(arm.model, *q);
-    if (!limits.empty()) {
-      result.reason = std::string(what) + " outside joint limits: " + limits;
-      return finish(result);
-    }
-    body.SetJoints(*q);
-    if (auto hit = body.SceneHit(scene, options.clearance.clearance)) {
-      result.reason = std::string(what) + " in collision: " + Describe(*hit);
-      return finish(result);
-    }
-    if (auto hit = body.SelfHit(options.clearance.self_clearance)) {
-      result.reason = std::string(what) + " in self-collision: " + Describe(*hit);
+    const std::string problem = StateProblem(arm, body, scene, *q, options.clearance);
+    if (!problem.empty()) {
+      const bool placement = problem.rfind("outside", 0) == 0 || problem.rfind("TCP", 0) == 0;
+      result.reason = std::string(what) + (placement ? " " : " in collision: ") + problem;
       return finish(result);
     }
   }
@@ -328,7 +322,10 @@ JointPathResult PlanJointPath(const ArmSetup& arm, const CollisionScene& scene, 
     Attempt attempt = RunPlanner(arm, scene, start, goal, options, resolution);
     result.validity_checks += attempt.checks;
     if (!attempt.solved) {
-      result.reason = "no path found in " + Number(options.time_limit) + " s";
+      // What blocks the straight path is what the search could not get round.
+      result.reason = "no path found in " + Number(options.time_limit) + " s, " +
+                      std::to_string(attempt.checks) +
+                      " states checked (the straight path: " + direct.reason + ")";
       return finish(result);
     }
     result.raw_waypoints = attempt.raw_waypoints;

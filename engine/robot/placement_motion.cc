@@ -1,6 +1,7 @@
 #include "engine/robot/placement_motion.h"
 
 #include <algorithm>
+#include <limits>
 
 #include "engine/robot/gripper.h"
 
@@ -17,6 +18,34 @@ std::vector<Joints> ArmMotion::Targets() const {
     }
   }
   return targets;
+}
+
+double LineSeconds(double length, double speed) {
+  const double v = speed * kToolSpeedLimit, a = speed * kToolAccelerationLimit;
+  return length / v + v / a;
+}
+
+double ArmMotion::Seconds(const ArmModel& model, double speed, double gripper_time) const {
+  double seconds = 0.0;
+  for (const MotionSegment& segment : segments) {
+    switch (segment.kind) {
+      case MotionSegment::Kind::kJointPath:
+        if (segment.joints.size() > 1) {
+          Trajectory timed;
+          timed.AppendJointPath(model, segment.joints, speed);
+          seconds += timed.duration();
+        }
+        break;
+      case MotionSegment::Kind::kLine:
+        seconds += LineSeconds(segment.length, speed);
+        break;
+      case MotionSegment::Kind::kCloseGripper:
+      case MotionSegment::Kind::kOpenGripper:
+        seconds += gripper_time;
+        break;
+    }
+  }
+  return seconds;
 }
 
 PlacementMotion::PlacementMotion(Cell cell, std::vector<const stones::Stone*> stones,
@@ -74,6 +103,7 @@ std::string PlacementMotion::Prepare(int stone, const Eigen::Isometry3d& target,
   target_ = target;
   measured_ = measured;
   grasp_.reset();
+  released_ = false;
   const stones::Stone& s = *stones_[static_cast<size_t>(stone)];
   auto found = grasp_sets_.find(stone);
   if (found == grasp_sets_.end()) {
@@ -118,6 +148,7 @@ std::string PlacementMotion::PrepareHeld(int stone, const GraspCandidate& grasp,
   target_ = target;
   measured_ = measured;
   grasp_ = grasp;
+  released_ = false;
   const Eigen::Isometry3d above =
       ReleaseTcp() * Eigen::Translation3d(0, 0, -options_.reach.approach_distance);
   const IkResult ik = JointsForTcp(cell_.model, cell_.mount, above, current);
@@ -235,22 +266,37 @@ ArmMotion PlacementMotion::Pick(const Joints& current,
   const CartesianPathResult down =
       PlanCartesianLine(Arm(Opening(), false), around, reach_.tray_approach, tcp_grasp, Touching());
   if (!down.ok) return Refusal("approach to the grasp: " + down.reason);
+  // The lift: off the support with the gripper alone, then with the stone.
+  const double unstick = std::clamp(options_.unstick_lift, 0.0, options_.reach.approach_distance);
+  const Eigen::Isometry3d tcp_unstuck = tcp_grasp * Eigen::Translation3d(0, 0, -unstick);
+  const CartesianPathResult off = PlanCartesianLine(Arm(grasp_->width, false), around,
+                                                    down.waypoints.back(), tcp_unstuck, Touching());
+  if (!off.ok) return Refusal("lift after the grasp: " + off.reason);
   const CartesianPathResult up = PlanCartesianLine(Arm(grasp_->width, true), around,
-                                                   down.waypoints.back(), tcp_above, Touching());
+                                                   off.waypoints.back(), tcp_above, Touching());
   if (!up.ok) return Refusal("lift after the grasp: " + up.reason);
   ArmMotion motion;
-  motion.segments = {JointSegment(transit.waypoints), LineSegment(down), GripperSegment(true),
-                     LineSegment(up)};
+  motion.segments = {Annotated(JointSegment(transit.waypoints), Opening(), false, false),
+                     Annotated(LineSegment(down), Opening(), false, false), GripperSegment(true),
+                     Annotated(LineSegment(off), grasp_->width, false, false),
+                     Annotated(LineSegment(up), grasp_->width, true, false)};
   return motion;
 }
 
 ArmMotion PlacementMotion::Carry(const Joints& current) const {
   if (!grasp_) return Refusal("Carry without a grasp");
-  const JointPathResult transfer = PlanJointPath(Arm(grasp_->width, true), SceneWithout(-1, false),
-                                                 current, reach_.tower_approach, options_.motion);
+  const ArmSetup carrying = Arm(grasp_->width, true);
+  const CollisionScene scene = SceneWithout(-1, false);
+  Eigen::Isometry3d lifted = TcpPose(cell_.model, cell_.mount, current);
+  lifted.translation().z() += options_.transfer_lift;
+  const CartesianPathResult lift = PlanCartesianLine(carrying, scene, current, lifted, Touching());
+  if (!lift.ok) return Refusal("lift before the transfer: " + lift.reason);
+  const JointPathResult transfer =
+      PlanJointPath(carrying, scene, lift.waypoints.back(), reach_.tower_approach, options_.motion);
   if (!transfer.ok) return Refusal("no collision-free transfer to the stack: " + transfer.reason);
   ArmMotion motion;
-  motion.segments = {JointSegment(transfer.waypoints)};
+  motion.segments = {Annotated(LineSegment(lift), grasp_->width, true, false),
+                     Annotated(JointSegment(transfer.waypoints), grasp_->width, true, false)};
   return motion;
 }
 
@@ -262,32 +308,101 @@ ArmMotion PlacementMotion::Place(const Joints& current) const {
       Arm(grasp_->width, false), SceneWithout(-1, false), current, ReleaseTcp(), Touching());
   if (!down.ok) return Refusal("descent to the target: " + down.reason);
   ArmMotion motion;
-  motion.segments = {LineSegment(down)};
+  motion.segments = {Annotated(LineSegment(down), grasp_->width, false, false)};
   return motion;
 }
 
 ArmMotion PlacementMotion::Release(const Joints& current) const {
   if (!grasp_) return Refusal("nothing to release");
-  // Back out along the approach (the TCP's -z: out of the fingers).
-  const Eigen::Isometry3d retreat = TcpPose(cell_.model, cell_.mount, current) *
-                                    Eigen::Translation3d(0, 0, -options_.reach.approach_distance);
-  const CartesianPathResult up = PlanCartesianLine(Arm(Opening(), false), SceneWithout(-1, true),
-                                                   current, retreat, Touching());
+  // Open as little as clears the placed stone, as planned.
+  const CollisionScene placed = SceneWithout(-1, true);
+  ClearanceOptions contact = options_.motion.clearance;
+  contact.clearance = 0.0;
+  double opening = cell_.gripper.stroke;
+  const double step = options_.opening_margin > 0.0 ? options_.opening_margin : opening;
+  for (double o = grasp_->width + step; o < cell_.gripper.stroke; o += step) {
+    if (ValidateJointPath(Arm(o, false), placed, {current}, contact,
+                          options_.motion.validation_step)
+            .valid) {
+      opening = o;
+      break;
+    }
+  }
+  // Back out along the approach (the TCP's -z: out of the fingers): the
+  // fingers slide off the stone first (checked without it), then clear it.
+  const double back = options_.reach.approach_distance;
+  const double unstick = std::clamp(options_.unstick_lift, 0.0, back);
+  const Eigen::Isometry3d tcp_release = TcpPose(cell_.model, cell_.mount, current);
+  const CartesianPathResult off =
+      PlanCartesianLine(Arm(opening, false), SceneWithout(-1, false), current,
+                        tcp_release * Eigen::Translation3d(0, 0, -unstick), Touching());
+  if (!off.ok) return Refusal("retreat after the release: " + off.reason);
+  const CartesianPathResult up =
+      PlanCartesianLine(Arm(opening, false), placed, off.waypoints.back(),
+                        tcp_release * Eigen::Translation3d(0, 0, -back), Touching());
   if (!up.ok) return Refusal("retreat after the release: " + up.reason);
   ArmMotion motion;
-  motion.segments = {GripperSegment(false), LineSegment(up)};
+  motion.segments = {GripperSegment(false), Annotated(LineSegment(off), opening, false, false),
+                     Annotated(LineSegment(up), opening, false, true)};
   return motion;
 }
 
 ArmMotion PlacementMotion::Home(const Joints& current, const Joints& home, bool carrying) const {
   const bool with_stone = carrying && grasp_;
-  const JointPathResult path =
-      PlanJointPath(Arm(with_stone ? grasp_->width : cell_.gripper.stroke, with_stone),
-                    SceneWithout(-1, false), current, home, options_.motion);
+  const double opening = with_stone ? grasp_->width : cell_.gripper.stroke;
+  // A stone released at the target stands there now (measured_ still has it
+  // on the tray until the next placement's scene).
+  const bool placed = released_ && stone_ >= 0;
+  const JointPathResult path = PlanJointPath(Arm(opening, with_stone), SceneWithout(-1, placed),
+                                             current, home, options_.motion);
   if (!path.ok) return Refusal("no collision-free path home: " + path.reason);
   ArmMotion motion;
-  motion.segments = {JointSegment(path.waypoints)};
+  motion.segments = {Annotated(JointSegment(path.waypoints), opening, with_stone, placed)};
   return motion;
+}
+
+MotionSegment PlacementMotion::Annotated(MotionSegment segment, double opening, bool carrying,
+                                         bool target_in_scene) const {
+  segment.opening = opening;
+  segment.carrying = carrying;
+  if (!target_in_scene && stone_ >= 0) segment.ignored = {stone_};
+  return segment;
+}
+
+PathValidation PlacementMotion::CheckMotion(const ArmMotion& motion,
+                                            const std::vector<Eigen::Isometry3d>& poses,
+                                            double clearance) const {
+  PathValidation result;
+  result.valid = true;
+  result.nearest.distance = std::numeric_limits<double>::infinity();
+  result.min_self_distance = std::numeric_limits<double>::infinity();
+  ClearanceOptions check;
+  check.clearance = clearance;
+  check.self_clearance = 0.0;
+  const int count = static_cast<int>(motion.segments.size());
+  for (int k = 0; k < count; ++k) {
+    const MotionSegment& segment = motion.segments[static_cast<size_t>(k)];
+    if (segment.joints.empty()) continue;  // the gripper: the arm holds still
+    std::vector<PlacedStone> obstacles;
+    for (size_t i = 0; i < poses.size() && i < stones_.size(); ++i) {
+      const bool ignored = std::find(segment.ignored.begin(), segment.ignored.end(),
+                                     static_cast<int>(i)) != segment.ignored.end();
+      if (!ignored) obstacles.push_back({stones_[i], poses[i]});
+    }
+    const PathValidation part =
+        ValidateJointPath(Arm(segment.opening, segment.carrying), CellScene(cell_, obstacles),
+                          segment.joints, check, options_.motion.validation_step);
+    result.samples_checked += part.samples_checked;
+    if (part.nearest.distance < result.nearest.distance) result.nearest = part.nearest;
+    result.min_self_distance = std::min(result.min_self_distance, part.min_self_distance);
+    if (!part.valid && result.valid) {
+      result.valid = false;
+      const char* kind = segment.kind == MotionSegment::Kind::kLine ? "line" : "joint path";
+      result.reason = "segment " + std::to_string(k + 1) + " of " + std::to_string(count) + " (" +
+                      kind + "): " + part.reason;
+    }
+  }
+  return result;
 }
 
 }  // namespace cairn::robot

@@ -33,6 +33,16 @@ struct PlacementMotionOptions {
   /// The gripper opens this far (m) above the target along +z (the
   /// planner's kRobotReleaseHeight).
   double release_height = 0.002;
+  /// The first this many m of the lift after the grasp are checked for the
+  /// arm and the gripper, not the stone: it leaves its support there by
+  /// design, as it comes down onto the stack at the end of the descent. 2 cm
+  /// is half the gap between two tray slots.
+  double unstick_lift = 0.02;
+  /// The transfer starts with a straight lift of this many m (cell +z): the
+  /// stone leaves the tray upwards, clear of its neighbours, and the joint
+  /// path is searched from free space (a joint-space straight line from
+  /// just above the tray dips the stone towards the table).
+  double transfer_lift = 0.10;
 };
 
 /// One segment of a motion.
@@ -43,7 +53,25 @@ struct MotionSegment {
   std::vector<Joints> joints;
   Eigen::Isometry3d tcp_goal = Eigen::Isometry3d::Identity();  ///< kLine: TCP end, cell frame
   double length = 0.0;                                         ///< kLine: m of TCP travel
+  /// What the segment was planned against, so that it can be checked again
+  /// in another scene (the sim cell's truth: PlacementMotion::CheckMotion):
+  /// the gripper's opening (m), whether the prepared stone rides in it, the
+  /// stones left out of the scene by design (the one the fingers close round
+  /// or that is carried: the cell's indices).
+  double opening = 0.0;
+  bool carrying = false;
+  std::vector<int> ignored;
 };
+
+/// UR's safety presets limit the tool to 1.5 m/s (the least restricted CB3
+/// preset); Cairn scales from 1 m/s so that even full speed stays below it.
+inline constexpr double kToolSpeedLimit = 1.0;  // m/s
+/// Cairn's choice: 1 m/s reached in 0.4 s, gentler than UR's movel default
+/// of 1.2 m/s² at full speed only because it scales with the speed fraction.
+inline constexpr double kToolAccelerationLimit = 2.5;  // m/s²
+/// The time (s) of a straight TCP line of `length` m at `speed` (a fraction
+/// of the tool limits above): a trapezoid that reaches its cruise speed.
+double LineSeconds(double length, double speed);
 
 /// The motion of one driver call.
 struct ArmMotion {
@@ -53,6 +81,9 @@ struct ArmMotion {
   /// Every joint target the motion moves to, in order (joint waypoints after
   /// the start, each line's end): what a driver checks before sending.
   std::vector<Joints> Targets() const;
+  /// The motion's duration (s) at `speed` (a fraction of the arm's joint and
+  /// the tool's limits), each gripper segment taking `gripper_time`.
+  double Seconds(const ArmModel& model, double speed, double gripper_time) const;
 };
 
 class PlacementMotion {
@@ -80,16 +111,34 @@ class PlacementMotion {
 
   /// A joint path to above the stone, the line down, close, the line up.
   ArmMotion Pick(const Joints& current, const Eigen::Isometry3d& measured_pose) const;
-  /// A joint path, carrying the stone, to above the target.
+  /// A straight lift, then a joint path, carrying the stone, to above the target.
   ArmMotion Carry(const Joints& current) const;
   /// The line down to the release pose.
   ArmMotion Place(const Joints& current) const;
-  /// Open, and the line back out along the approach.
+  /// Open, and the line back out along the approach. The gripper opens to
+  /// the least of width + opening_margin, + 2 × margin, …, the stroke at
+  /// which its fingers clear the placed stone where it was planned (an
+  /// irregular stone is wider under the fingers than at its contacts).
   ArmMotion Release(const Joints& current) const;
   /// A joint path to `home` (carrying the stone when one is held).
   ArmMotion Home(const Joints& current, const Joints& home, bool carrying) const;
-  /// After the release: no stone in the gripper any more.
-  void Released() { grasp_.reset(); }
+  /// After the release: no stone in the gripper any more; it stands at the
+  /// target, where the next Home keeps clear of it.
+  void Released() {
+    grasp_.reset();
+    released_ = true;
+  }
+
+  /// Checks a motion this object planned again, densely, in the scene of
+  /// `poses` (every stone's mesh pose in the cell, by the cell's index — the
+  /// sim cell's truth rather than what was measured): each segment with the
+  /// opening and carried stone it was planned with, against the table and
+  /// every stone but those it ignores by design, within `clearance` (m; 0:
+  /// contact). `motion.reason` must be empty. The result's reason names the
+  /// segment ("segment 2 of 4 (line): ..."); `nearest` is the least distance
+  /// over all segments.
+  PathValidation CheckMotion(const ArmMotion& motion, const std::vector<Eigen::Isometry3d>& poses,
+                             double clearance = 0.0) const;
 
   /// The grasp of the prepared placement (stone frame -> TCP).
   const std::optional<GraspCandidate>& grasp() const { return grasp_; }
@@ -100,6 +149,10 @@ class PlacementMotion {
 
  private:
   CollisionScene SceneWithout(int skip, bool include_target) const;
+  // `segment`, planned with this opening and load in a scene with the
+  // prepared stone at its target or without it.
+  MotionSegment Annotated(MotionSegment segment, double opening, bool carrying,
+                          bool target_in_scene) const;
   std::string ChooseBranches(const Eigen::Isometry3d& pose, const Joints& current);
   double Opening() const;
   Eigen::Isometry3d ReleaseTcp() const;
@@ -112,7 +165,8 @@ class PlacementMotion {
   Eigen::Isometry3d target_ = Eigen::Isometry3d::Identity();
   std::vector<Eigen::Isometry3d> measured_;
   std::optional<GraspCandidate> grasp_;
-  GraspReach reach_;  // the joints chosen for the four poses
+  bool released_ = false;  // the prepared stone stands at the target
+  GraspReach reach_;       // the joints chosen for the four poses
 };
 
 }  // namespace cairn::robot

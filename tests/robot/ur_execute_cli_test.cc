@@ -263,7 +263,8 @@ TEST_F(UrExecute, DroppedConnectionIsReportedInOneLine) {
 
 TEST_F(UrExecute, ATargetOutsideTheWorkspaceIsRefusedBeforeAnyByteIsSent) {
   // The same cell with a workspace box that ends 5 cm above the table: the
-  // approach above every stone lies outside it.
+  // approach above every stone lies outside it, which the executor learns
+  // from the driver (CanPlace) before it proposes a placement.
   std::string text = ReadText(kCell);
   const std::string box = "\"max\": [1.05, 0.45, 0.90]";
   ASSERT_NE(text.find(box), std::string::npos);

@@ -17,12 +17,6 @@ namespace {
 
 using execution::DriverResult;
 
-// UR's safety presets limit the tool to 1.5 m/s (the least restricted CB3
-// preset); Cairn scales from 1 m/s so that even --speed 1 stays below it.
-constexpr double kToolSpeedLimit = 1.0;  // m/s
-// Cairn's choice: 1 m/s reached in 0.4 s, gentler than UR's movel default
-// of 1.2 m/s² at full speed only because it scales with --speed.
-constexpr double kToolAccelerationLimit = 2.5;  // m/s²
 // A program the controller accepted shows PLAYING on RTDE within a few
 // cycles; 1 s of controller time without it means it refused the program.
 constexpr double kProgramStartDeadline = 1.0;  // s
@@ -206,6 +200,17 @@ execution::RobotState UrDriver::ReadState() const {
 
 // ---- planning in the measured scene ----
 
+std::string UrDriver::CanPlace(int stone, const Eigen::Isometry3d& target,
+                               const std::vector<Eigen::Isometry3d>& measured,
+                               const std::vector<bool>& on_stack) {
+  if (stone < 0 || stone >= static_cast<int>(stones_.size())) {
+    return "no stone " + std::to_string(stone) + " in the cell";
+  }
+  // A stone already in the gripper keeps its grasp: PrepareScene plans it.
+  if (twin_.ReadState().held_stone == stone) return "";
+  return placement_.Prepare(stone, target, measured, on_stack, CurrentJoints());
+}
+
 DriverResult UrDriver::PrepareScene(int stone, const Eigen::Isometry3d& target,
                                     const std::vector<Eigen::Isometry3d>& measured,
                                     const std::vector<bool>& on_stack) {
@@ -374,15 +379,6 @@ DriverResult UrDriver::WaitForProgram(const std::string& name, double deadline) 
 
 // ---- the placement's motions ----
 
-namespace {
-
-double LinearSeconds(double length, double speed) {
-  const double v = speed * kToolSpeedLimit, a = speed * kToolAccelerationLimit;
-  return length / v + v / a;
-}
-
-}  // namespace
-
 // One program for one planned motion: movej through joint paths, movel for
 // lines, the tool output and a wait for the gripper.
 DriverResult UrDriver::RunMotion(const std::string& name, const ArmMotion& motion) {
@@ -391,33 +387,25 @@ DriverResult UrDriver::RunMotion(const std::string& name, const ArmMotion& motio
   const double v = options_.speed * MinOf(model.velocity_limit);
   const double a = options_.speed * MinOf(model.acceleration_limit);
   std::vector<std::string> lines;
-  double seconds = 0.0;
   for (const MotionSegment& segment : motion.segments) {
     switch (segment.kind) {
-      case MotionSegment::Kind::kJointPath: {
+      case MotionSegment::Kind::kJointPath:
         for (size_t i = 1; i < segment.joints.size(); ++i) {
           lines.push_back(urscript::Movej(segment.joints[i], a, v));
         }
-        if (segment.joints.size() > 1) {
-          Trajectory estimate;
-          estimate.AppendJointPath(model, segment.joints, options_.speed);
-          seconds += estimate.duration();
-        }
         break;
-      }
       case MotionSegment::Kind::kLine:
         lines.push_back(ToBase(segment.tcp_goal));
-        seconds += LinearSeconds(segment.length, options_.speed);
         break;
       case MotionSegment::Kind::kCloseGripper:
       case MotionSegment::Kind::kOpenGripper:
         lines.push_back(
             urscript::SetToolDigitalOut(0, segment.kind == MotionSegment::Kind::kCloseGripper));
         lines.push_back(urscript::Sleep(options_.gripper_time));
-        seconds += options_.gripper_time;
         break;
     }
   }
+  const double seconds = motion.Seconds(model, options_.speed, options_.gripper_time);
   if (lines.empty()) lines.push_back(urscript::Sleep(0.008));  // already there: one cycle
   return Run(name, lines, motion.Targets(), seconds);
 }

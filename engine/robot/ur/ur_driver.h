@@ -87,6 +87,10 @@ class UrDriver : public execution::RobotDriver {
   DriverResult PrepareScene(int stone, const Eigen::Isometry3d& target,
                             const std::vector<Eigen::Isometry3d>& measured,
                             const std::vector<bool>& on_stack) override;
+  /// PlacementMotion::Prepare's answer (a grasp at both ends, the arm clear).
+  std::string CanPlace(int stone, const Eigen::Isometry3d& target,
+                       const std::vector<Eigen::Isometry3d>& measured,
+                       const std::vector<bool>& on_stack) override;
   DriverResult Pick(int stone, const Eigen::Isometry3d& measured_mesh_pose) override;
   DriverResult Carry(const Eigen::Isometry3d& target_mesh_pose) override;
   DriverResult Place(const Eigen::Isometry3d& target_mesh_pose) override;

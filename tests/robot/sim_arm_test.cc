@@ -1,0 +1,147 @@
+// The sim robot with the cell's arm (issue 17): a sensor
+// that swapped two stones makes the arm descend onto the wrong one, which
+// the truth check refuses before anything moves; the arm's state survives
+// the process.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "engine/execution/measurement.h"
+#include "engine/execution/twin_loop.h"
+#include "engine/robot/cell.h"
+#include "engine/robot/sim_arm_driver.h"
+#include "tests/execution/test_cell.h"
+
+namespace cairn::robot {
+namespace {
+
+namespace fs = std::filesystem;
+using execution::DriverStatus;
+using execution::testing::FastSettings;
+using execution::testing::Slabs;
+
+fs::path TempDir() {
+  auto dir = fs::path(CAIRN_BINARY_DIR) / "tmp" / "robot_sim_arm" /
+             ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+Cell ShippedCell() {
+  return ReadCell(fs::path(CAIRN_SOURCE_DIR) / "assets" / "cells" / "ur10_table.json");
+}
+
+// The twin's fast settings with the stones in the cell's tray, planned for a
+// gripper from above.
+execution::TwinSettings ArmSettings(int count) {
+  execution::TwinSettings settings = FastSettings(count);
+  LayStonesInTray(ShippedCell(), settings.reality);
+  settings.planner.max_tray_tilt = 0.35;
+  return settings;
+}
+
+// The sim cell with the slabs in the tray, and the arm on it.
+struct ArmCell {
+  explicit ArmCell(const Slabs& slabs, fs::path folder = {})
+      : settings(ArmSettings(2)),
+        stones{&slabs.large, &slabs.small},
+        cell(stones, settings.planner, settings.reality, settings.placement,
+             folder.empty() ? fs::path() : folder / "cell.json") {
+    SimArmOptions options;
+    options.cell = ShippedCell();
+    if (!folder.empty()) options.state_file = folder / "arm.json";
+    arm = std::make_unique<SimArmDriver>(options, cell, stones);
+  }
+  std::vector<Eigen::Isometry3d> Truth() const {
+    return {cell.reality().TrueMeshPose(0), cell.reality().TrueMeshPose(1)};
+  }
+  // The small slab's target: at the stacking site, lying as it lies in the tray.
+  Eigen::Isometry3d SiteTarget() const {
+    Eigen::Isometry3d target = cell.reality().TrueMeshPose(1);
+    target.translation().x() -= cell.reality().TableSlot(1).x();
+    target.translation().y() -= cell.reality().TableSlot(1).y();
+    return target;
+  }
+  execution::TwinSettings settings;
+  std::vector<const stones::Stone*> stones;
+  execution::SimDriver cell;
+  std::unique_ptr<SimArmDriver> arm;
+};
+
+TEST(SimArm, ASensorThatSwappedTwoStonesSendsTheArmOntoTheWrongOneAndTheTruthCheckRefuses) {
+  const Slabs slabs;
+  ArmCell c(slabs);
+  ASSERT_TRUE(c.arm->Connect().ok());
+  const std::vector<Eigen::Isometry3d> truth = c.Truth();
+  // The sensor confused them: each slab is believed to lie in the other's slot.
+  std::vector<Eigen::Isometry3d> measured = truth;
+  measured[0].translation().head<2>() = truth[1].translation().head<2>();
+  measured[1].translation().head<2>() = truth[0].translation().head<2>();
+  c.arm->BeginPlacement(0, 1);
+  const execution::DriverResult prepared =
+      c.arm->PrepareScene(1, c.SiteTarget(), measured, {false, false});
+  ASSERT_TRUE(prepared.ok()) << prepared.reason;
+  // In the measured cell the pick is clear; in the true one the large slab
+  // lies where the fingers come down for the small one.
+  const execution::DriverResult picked = c.arm->Pick(1, measured[1]);
+  EXPECT_EQ(picked.status, DriverStatus::kFault);
+  EXPECT_NE(picked.reason.find("would hit the real cell"), std::string::npos) << picked.reason;
+  EXPECT_NE(picked.reason.find("large"), std::string::npos) << picked.reason;
+  EXPECT_EQ(c.arm->truth_hits(), 1);
+  EXPECT_LE(c.arm->current_placement().nearest.distance, 0.0);
+  // Nothing moved: no stone in the gripper, both where they were.
+  EXPECT_EQ(c.arm->ReadState().held_stone, -1);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_TRUE(c.cell.reality().TrueMeshPose(i).isApprox(truth[static_cast<size_t>(i)], 1e-12));
+  }
+
+  // Measured right, the same pick is clear of the truth and takes the stone.
+  ArmCell again(slabs);
+  ASSERT_TRUE(again.arm->Connect().ok());
+  again.arm->BeginPlacement(0, 1);
+  ASSERT_TRUE(again.arm->PrepareScene(1, again.SiteTarget(), truth, {false, false}).ok());
+  const execution::DriverResult clear = again.arm->Pick(1, truth[1]);
+  ASSERT_TRUE(clear.ok()) << clear.reason;
+  EXPECT_EQ(again.arm->ReadState().held_stone, 1);
+  EXPECT_TRUE(clear.grasp.has_value());
+  EXPECT_GT(again.arm->current_placement().nearest.distance, 0.0);
+}
+
+TEST(SimArm, TheArmAndItsGraspSurviveTheProcessAndABadStateFileIsRefusedByName) {
+  const Slabs slabs;
+  const fs::path folder = TempDir();
+  Joints after_pick{};
+  {
+    ArmCell c(slabs, folder);
+    ASSERT_TRUE(c.arm->Connect().ok());
+    c.arm->BeginPlacement(0, 1);
+    ASSERT_TRUE(c.arm->PrepareScene(1, c.SiteTarget(), c.Truth(), {false, false}).ok());
+    ASSERT_TRUE(c.arm->Pick(1, c.Truth()[1]).ok());
+    after_pick = c.arm->joints();
+  }
+  {
+    ArmCell resumed(slabs, folder);  // a new process on the same files
+    ASSERT_TRUE(resumed.cell.restored());
+    ASSERT_TRUE(resumed.arm->Connect().ok());
+    EXPECT_EQ(resumed.arm->joints(), after_pick);
+    EXPECT_EQ(resumed.arm->ReadState().held_stone, 1);
+    // The held stone is planned from the grasp it was picked with, and carried.
+    resumed.arm->BeginPlacement(0, 1);
+    const execution::DriverResult prepared =
+        resumed.arm->PrepareScene(1, resumed.SiteTarget(), resumed.Truth(), {false, false});
+    ASSERT_TRUE(prepared.ok()) << prepared.reason;
+    const execution::DriverResult carried = resumed.arm->Carry(resumed.SiteTarget());
+    EXPECT_TRUE(carried.ok()) << carried.reason;
+  }
+  std::ofstream(folder / "arm.json") << "{\"schema\": \"cairn.sim-arm/1\", \"stones\": [\"x\"]}";
+  ArmCell bad(slabs, folder);
+  const execution::DriverResult refused = bad.arm->Connect();
+  EXPECT_EQ(refused.status, DriverStatus::kRefused);
+  EXPECT_EQ(refused.reason, (folder / "arm.json").string() +
+                                ": the sim arm worked with other stones than this execution");
+}
+
+}  // namespace
+}  // namespace cairn::robot
