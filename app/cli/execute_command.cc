@@ -428,7 +428,8 @@ int ExecuteSession::Run() {
     std::cerr << "cairn execute: warning: " << args_.input
               << " was planned for any orientation (max_tray_tilt 0): a gripper from above cannot "
                  "turn a stone over, so such placements will be refused; plan with --set "
-                 "max_tray_tilt=0.35 for the arm\n";
+                 "max_tray_tilt="
+              << robot::kArmTrayTilt << " for the arm\n";
   }
   std::unique_ptr<execution::SceneMeasurement> sensor;
   if (args_.measure == "truth") {

@@ -74,12 +74,6 @@ struct SimulateArgs {
   std::string carry = "arm";  // with --cell: arm, or kinematic (the stone alone)
 };
 
-// With --cell and no tilt limit of its own, the planner keeps each stone
-// within 20° of how it lies in the tray, as the UR execute tests plan: a
-// gripper from above turns a stone about the vertical freely but tilts it
-// little (grasps at most 35° from vertical at either end).
-constexpr double kArmTrayTilt = 0.35;  // rad
-
 std::string Fixed(double value, int decimals) {
   char buffer[64];
   std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
@@ -303,11 +297,11 @@ void RunSimulate(const SimulateArgs& args) {
     const robot::Cell cell = robot::ReadCell(args.cell);
     robot::LayStonesInTray(cell, settings.reality);
     if (!(settings.planner.max_tray_tilt > 0.0)) {
-      settings.planner.max_tray_tilt = kArmTrayTilt;
+      settings.planner.max_tray_tilt = robot::kArmTrayTilt;
       std::cerr << "cairn simulate: --cell: the planner keeps each stone within "
-                << Fixed(kArmTrayTilt * 180.0 / M_PI, 0)
-                << " deg of how it lies in the tray (max_tray_tilt " << Fixed(kArmTrayTilt, 2)
-                << "), as a gripper from above can\n";
+                << Fixed(robot::kArmTrayTilt * 180.0 / M_PI, 0)
+                << " deg of how it lies in the tray (max_tray_tilt "
+                << Fixed(robot::kArmTrayTilt, 2) << "), as a gripper from above can\n";
     }
     if (args.carry == "arm") {
       arm.emplace();

@@ -39,7 +39,6 @@ execution::RobotState SimArmDriver::ReadState() const {
 
 void SimArmDriver::BeginPlacement(int step, std::uint64_t error_seed) {
   placement_record_ = SimArmPlacement{};
-  placement_path_.clear();
   cell_.BeginPlacement(step, error_seed);
 }
 
@@ -85,7 +84,6 @@ DriverResult SimArmDriver::RunMotion(const std::string& name, const ArmMotion& m
     truth.push_back(cell_.reality().TrueMeshPose(i));
   }
   const PathValidation check = motion_.CheckMotion(motion, truth, options_.truth_clearance);
-  placement_record_.samples_checked += check.samples_checked;
   if (check.nearest.distance < placement_record_.nearest.distance) {
     placement_record_.nearest = check.nearest;
   }
@@ -101,12 +99,10 @@ DriverResult SimArmDriver::RunMotion(const std::string& name, const ArmMotion& m
                                "would protective-stop");
   }
   for (const MotionSegment& segment : motion.segments) {
-    placement_path_.insert(placement_path_.end(), segment.joints.begin(), segment.joints.end());
     if (!segment.joints.empty()) joints_ = segment.joints.back();
   }
   const double seconds = motion.Seconds(options_.cell.model, options_.speed, options_.gripper_time);
   placement_record_.robot_time += seconds;
-  ++placement_record_.motions;
   return DriverResult::Ok(seconds);
 }
 

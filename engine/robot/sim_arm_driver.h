@@ -44,6 +44,12 @@ namespace cairn::robot {
 /// stones whose slots do not fit the tray.
 void LayStonesInTray(const Cell& cell, execution::RealityOptions& reality);
 
+/// How far (rad) a plan for the arm keeps each stone from how it lies in
+/// the tray (PlannerParameters::max_tray_tilt) when none is given: 20°, so
+/// that a grasp from above (at most 35° from vertical at either end)
+/// reaches it at both ends.
+inline constexpr double kArmTrayTilt = 0.35;
+
 /// The schema tag of the sim arm's state file.
 inline constexpr const char* kSimArmSchema = "cairn.sim-arm/1";
 
@@ -74,8 +80,6 @@ struct SimArmPlacement {
   /// the first), and the pair that had it; a motion the check refused
   /// counts at truth_clearance, with the refusal as its `obstacle`.
   CollisionHit nearest{"", "", std::numeric_limits<double>::infinity()};
-  int samples_checked = 0;
-  int motions = 0;
 };
 
 class SimArmDriver : public execution::RobotDriver {
@@ -115,9 +119,6 @@ class SimArmDriver : public execution::RobotDriver {
   static Joints HomeJoints() { return ReachOptions{}.home; }
   const Joints& joints() const { return joints_; }
   const SimArmPlacement& current_placement() const { return placement_record_; }
-  /// Every joint state the arm moved through (each motion's waypoints and
-  /// line samples, in order) since BeginPlacement: the studio's polyline.
-  const std::vector<Joints>& placement_path() const { return placement_path_; }
   /// Motions the truth check refused over the driver's life.
   int truth_hits() const { return truth_hits_; }
 
@@ -134,7 +135,6 @@ class SimArmDriver : public execution::RobotDriver {
   PlacementMotion motion_;
   Joints joints_ = HomeJoints();
   SimArmPlacement placement_record_;
-  std::vector<Joints> placement_path_;
   std::optional<GraspCandidate> held_grasp_;  // the stone in the gripper's grasp
   int held_stone_ = -1;
   int truth_hits_ = 0;

@@ -20,6 +20,7 @@
 #include "engine/robot/grasp_trial.h"
 #include "engine/robot/gripper.h"
 #include "engine/stones/stone_library.h"
+#include "tests/robot/test_cell.h"
 
 namespace cairn::robot {
 namespace {
@@ -34,9 +35,7 @@ fs::path TempDir() {
   return dir;
 }
 
-Cell ShippedCell() {
-  return ReadCell(fs::path(CAIRN_SOURCE_DIR) / "assets" / "cells" / "ur10_table.json");
-}
+using cairn::testing::ShippedCell;
 
 // A Robotiq 2F-85-like parallel gripper (85 mm stroke).
 Gripper Parallel(double friction = 0.5) {

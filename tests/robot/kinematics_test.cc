@@ -10,6 +10,7 @@
 #include "engine/core/error.h"
 #include "engine/robot/cell.h"
 #include "engine/robot/ur_kinematics.h"
+#include "tests/robot/test_cell.h"
 
 namespace cairn::robot {
 namespace {
@@ -206,7 +207,7 @@ std::filesystem::path TempDir() {
 }
 
 std::filesystem::path ShippedCell() {
-  return std::filesystem::path(CAIRN_SOURCE_DIR) / "assets" / "cells" / "ur10_table.json";
+  return cairn::testing::ShippedCellPath();
 }
 
 // The TCP pointing down (its z along -z of the cell) at (x, y, height).

@@ -10,6 +10,7 @@
 
 #include "engine/robot/arm_geometry.h"
 #include "engine/robot/cell.h"
+#include "tests/robot/test_cell.h"
 
 namespace cairn::robot {
 namespace {
@@ -17,7 +18,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 Cell Ur10Cell() {
-  return ReadCell(std::filesystem::path(CAIRN_SOURCE_DIR) / "assets/cells/ur10_table.json");
+  return cairn::testing::ShippedCell();
 }
 
 // A gripper body between the flange (TCP z = -0.2 in this cell) and the

@@ -12,6 +12,7 @@
 #include "engine/robot/cell.h"
 #include "engine/robot/sim_arm_driver.h"
 #include "tests/execution/test_cell.h"
+#include "tests/robot/test_cell.h"
 
 namespace cairn::robot {
 namespace {
@@ -29,9 +30,7 @@ fs::path TempDir() {
   return dir;
 }
 
-Cell ShippedCell() {
-  return ReadCell(fs::path(CAIRN_SOURCE_DIR) / "assets" / "cells" / "ur10_table.json");
-}
+using cairn::testing::ShippedCell;
 
 // The twin's fast settings with the stones in the cell's tray, planned for a
 // gripper from above.

@@ -21,6 +21,7 @@
 #include "engine/robot/cell.h"
 #include "engine/robot/ur_kinematics.h"
 #include "tests/cli_run.h"
+#include "tests/robot/test_cell.h"
 
 namespace cairn::robot {
 namespace {
@@ -31,7 +32,7 @@ using testing::ReadText;
 using testing::SpawnCairn;
 using testing::WaitExit;
 
-const fs::path kCell = fs::path(CAIRN_SOURCE_DIR) / "assets" / "cells" / "ur10_table.json";
+const fs::path kCell = cairn::testing::ShippedCellPath();
 const fs::path kScanned = fs::path(CAIRN_SHARED_DIR) / "stones" / "scanned" / "clean";
 const std::vector<std::string> kPool = {"stone_001", "stone_002", "stone_003",
                                         "stone_004", "stone_005", "stone_006"};
