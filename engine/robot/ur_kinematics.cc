@@ -36,6 +36,13 @@ Joints Limits(double value) {
 ArmModel WithLimits(ArmModel model, const Joints& velocity_deg) {
   model.position_min = Limits(-kTwoPi);  // UR: +-360 deg each joint (+-2 pi)
   model.position_max = Limits(kTwoPi);
+  // but the elbow: +-180 deg. Past it the forearm would pass through the
+  // upper arm, so an elbow angle beyond pi is the same pose as one a turn
+  // back that no motion reaches (UR's ur_description limits it alike). With
+  // +-360 deg, IK's branch nearest a folded elbow (2.5 rad) was the one at
+  // 4.8 rad, and no path led there.
+  model.position_min[2] = -kPi;
+  model.position_max[2] = kPi;
   for (int i = 0; i < 6; ++i) {
     model.velocity_limit[i] = velocity_deg[i] * kDegToRad;
     model.acceleration_limit[i] = kAccelerationPerVelocity * model.velocity_limit[i];

@@ -1,9 +1,11 @@
-// The sim robot with the cell's arm (issue 17): a sensor
+// The sim robot with the cell's arm (issue 17): the twin's loop with the arm
+// planning in the measured cell and checked against the true one; a sensor
 // that swapped two stones makes the arm descend onto the wrong one, which
 // the truth check refuses before anything moves; the arm's state survives
 // the process.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -39,6 +41,38 @@ execution::TwinSettings ArmSettings(int count) {
   LayStonesInTray(ShippedCell(), settings.reality);
   settings.planner.max_tray_tilt = 0.35;
   return settings;
+}
+
+TEST(SimArm, TheTwinStacksWithTheArmWithinOneOfTheKinematicCarryAndNeverTouchesTheTrueCell) {
+  const Slabs slabs;
+  const execution::TwinSettings settings = ArmSettings(3);
+  SimArmOptions arm;
+  arm.cell = ShippedCell();
+  execution::TruthMeasurement sensor(execution::PoseNoise{0.001, 0.005});
+  const execution::RunRecord with_arm =
+      execution::RunTwin(slabs.all(), settings, sensor, 0, 7, {}, nullptr, &arm);
+  execution::TruthMeasurement same_sensor(execution::PoseNoise{0.001, 0.005});
+  const execution::RunRecord kinematic =
+      execution::RunTwin(slabs.all(), settings, same_sensor, 0, 7, {}, nullptr, nullptr);
+
+  EXPECT_GE(with_arm.stacked, 2) << with_arm.outcome;
+  EXPECT_LE(std::abs(with_arm.stacked - kinematic.stacked), 1)
+      << with_arm.outcome << " / " << kinematic.outcome;
+  ASSERT_FALSE(with_arm.steps.empty());
+  for (const execution::StepRecord& step : with_arm.steps) {
+    if (!step.success) continue;
+    // Every motion was checked against the truth and kept clear of it.
+    EXPECT_TRUE(std::isfinite(step.arm_clearance)) << step.step;
+    EXPECT_GT(step.arm_clearance, 0.0) << step.step;
+    // The arm's motions are timed: two gripper actions alone take 2.4 s.
+    EXPECT_GT(step.robot_time, 2.4) << step.step;
+  }
+  for (const execution::StepRecord& step : kinematic.steps) {
+    EXPECT_FALSE(std::isfinite(step.arm_clearance));
+  }
+  const execution::TwinSummary summary = execution::Summarize({with_arm}, settings.count);
+  EXPECT_EQ(summary.arm_contacts, 0);
+  EXPECT_GE(summary.arm_placements, with_arm.stacked);
 }
 
 // The sim cell with the slabs in the tray, and the arm on it.
