@@ -30,6 +30,7 @@
 #include "engine/planning/plan.h"
 #include "engine/planning/stackability.h"
 #include "engine/robot/cell.h"
+#include "engine/robot/grasp.h"
 #include "engine/robot/sim_arm_driver.h"
 #include "engine/stones/stone_library.h"
 
@@ -102,10 +103,15 @@ std::vector<double> ParseNumberList(const std::string& text, const std::string& 
 }
 
 // The stones a protocol draws from: --pool-ids, or --pool usable stones,
-// the most stackable ones or drawn by the seed (--pool-select).
+// the most stackable ones or drawn by the seed (--pool-select). With a robot
+// cell (`gripper`), only stones its gripper can hold are drawn: the first
+// --pool of that order that have a grasp candidate (a stone too heavy or too
+// wide for it could be stacked by no arm, so comparing the arm with the
+// kinematic carry on it would measure the gripper, not the arm).
 std::vector<const stones::Stone*> ChoosePool(const stones::StoneLibrary& library,
                                              const SimulateArgs& args, const planning::Plan* plan,
-                                             const execution::RealityOptions& reality) {
+                                             const execution::RealityOptions& reality,
+                                             const robot::Gripper* gripper) {
   if (plan != nullptr) {  // the cell `cairn execute` builds the plan in
     return execution::CellStonesForPlan(*plan, library, args.plan, args.library,
                                         execution::TableSlots(reality));
@@ -135,15 +141,33 @@ std::vector<const stones::Stone*> ChoosePool(const stones::StoneLibrary& library
     throw InputError(args.library + ": " + std::to_string(usable.size()) +
                      " usable stones, fewer than --pool " + std::to_string(args.pool));
   }
+  // Every usable stone in the order of --pool-select; the pool is its prefix
+  // (DrawPool's order does not depend on how many are drawn).
+  const int all = static_cast<int>(usable.size());
+  std::vector<int> order;
   if (args.pool_select == "stackable") {
     const planning::PlanningContext context(usable, planning::PlannerParameters::Default());
-    for (int index : planning::MostStackable(context, args.pool)) {
-      pool.push_back(usable[static_cast<size_t>(index)]);
-    }
-    return pool;
+    order = planning::MostStackable(context, all);
+  } else {
+    order = execution::DrawPool(all, all, args.seed);
   }
-  for (int index : execution::DrawPool(static_cast<int>(usable.size()), args.pool, args.seed)) {
-    pool.push_back(usable[static_cast<size_t>(index)]);
+  for (int index : order) {
+    if (static_cast<int>(pool.size()) == args.pool) break;
+    const stones::Stone* stone = usable[static_cast<size_t>(index)];
+    if (gripper != nullptr) {
+      const robot::GraspSet grasps = robot::ComputeGraspCandidates(*stone, *gripper);
+      if (grasps.candidates.empty()) {
+        std::cerr << "cairn simulate: --cell: leaving out " << stone->id
+                  << ", which the gripper cannot hold: " << grasps.reason << "\n";
+        continue;
+      }
+    }
+    pool.push_back(stone);
+  }
+  if (static_cast<int>(pool.size()) < args.pool) {
+    throw InputError(args.library + ": only " + std::to_string(pool.size()) +
+                     " stones the cell's gripper can hold, fewer than --pool " +
+                     std::to_string(args.pool));
   }
   return pool;
 }
@@ -293,9 +317,10 @@ void RunSimulate(const SimulateArgs& args) {
   // The robot cell: the stones lie in its tray; its arm carries them unless
   // --carry kinematic (the same cell and plans without the arm, to compare).
   std::optional<robot::SimArmOptions> arm;
+  std::optional<robot::Cell> cell;
   if (!args.cell.empty()) {
-    const robot::Cell cell = robot::ReadCell(args.cell);
-    robot::LayStonesInTray(cell, settings.reality);
+    cell = robot::ReadCell(args.cell);
+    robot::LayStonesInTray(*cell, settings.reality);
     if (!(settings.planner.max_tray_tilt > 0.0)) {
       settings.planner.max_tray_tilt = robot::kArmTrayTilt;
       std::cerr << "cairn simulate: --cell: the planner keeps each stone within "
@@ -305,7 +330,7 @@ void RunSimulate(const SimulateArgs& args) {
     }
     if (args.carry == "arm") {
       arm.emplace();
-      arm->cell = cell;
+      arm->cell = *cell;
     }
   } else if (args.carry != "arm") {
     throw InputError("--carry " + args.carry +
@@ -319,8 +344,8 @@ void RunSimulate(const SimulateArgs& args) {
 
   std::cerr << "cairn simulate: loading " << args.library << "\n";
   const stones::StoneLibrary library = perception::OpenStoneLibrary(args.library, args.unit);
-  const std::vector<const stones::Stone*> pool =
-      ChoosePool(library, args, plan ? &*plan : nullptr, settings.reality);
+  const std::vector<const stones::Stone*> pool = ChoosePool(
+      library, args, plan ? &*plan : nullptr, settings.reality, cell ? &cell->gripper : nullptr);
   std::string pool_text;
   for (const auto* stone : pool) pool_text += (pool_text.empty() ? "" : ", ") + stone->id;
   std::cerr << "cairn simulate: pool " << pool_text << "; measuring by " << args.measure << "\n";

@@ -1,12 +1,16 @@
 // `cairn robot fk|ik` as a user runs them: a pose from fk is solved back by
-// ik, and bad input is one line.
+// ik, and bad input is one line; `cairn simulate --cell` draws its pool from
+// the stones the cell's gripper can hold.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "tests/cli_run.h"
+#include "tests/robot/test_cell.h"
 
 namespace {
 
@@ -70,6 +74,40 @@ TEST(CairnRobot, FkWithTheCellGivesTheTcpInTheCell) {
   EXPECT_NEAR(json["tcp_pose_in_cell"][1].get<double>(),
               json["flange_pose"][1].get<double>() - 0.75, 1e-9);
   EXPECT_EQ(json["model"], "ur10");
+}
+
+TEST(CairnSimulateCell, ThePoolLeavesOutAStoneTheGripperCannotHold) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(CAIRN_BINARY_DIR) / "tmp" / "robot_cli" / "simulate_pool";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "library");
+  for (const char* name : {"stone_001.obj", "stone_002.obj"}) {
+    fs::copy_file(fs::path(CAIRN_SHARED_DIR) / "stones" / "scanned" / "clean" / name,
+                  dir / "library" / name);
+  }
+  // A 30 cm cube (cm, as the scanned stones): the most stackable stone of
+  // the library, and wider than the gripper's 15.5 cm stroke every way.
+  std::ofstream cube(dir / "library" / "cube.obj");
+  cube << "v 0 0 0\nv 30 0 0\nv 30 30 0\nv 0 30 0\nv 0 0 30\nv 30 0 30\nv 30 30 30\nv 0 30 30\n"
+          "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\n"
+          "f 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
+  cube.close();
+  const CliRun run = Cairn("simulate --library " + (dir / "library").string() +
+                           " --unit cm --cell " + cairn::testing::ShippedCellPath().string() +
+                           " --pool 2 --stones 1 --runs 1 --measure truth --no-render -o " +
+                           (dir / "out").string());
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("leaving out cube, which the gripper cannot hold: "), std::string::npos)
+      << run.output;
+  const nlohmann::json results = nlohmann::json::parse(std::ifstream(dir / "out" / "results.json"));
+  EXPECT_EQ(results["pool"], nlohmann::json::array({"stone_001", "stone_002"})) << results["pool"];
+  // Without the cell the cube is the first of the pool.
+  const CliRun plain =
+      Cairn("simulate --library " + (dir / "library").string() +
+            " --unit cm --pool 2 --stones 1 --runs 1 --measure truth --no-render -o " +
+            (dir / "plain").string());
+  ASSERT_EQ(plain.code, 0) << plain.output;
+  EXPECT_NE(plain.output.find("pool cube, "), std::string::npos) << plain.output;
 }
 
 }  // namespace
