@@ -263,6 +263,55 @@ PathValidation ValidateJointPath(const ArmSetup& arm, const CollisionScene& scen
   return v;
 }
 
+namespace {
+
+// The straight line, else RRT-Connect, from `start` to `goal` (both valid):
+// true with result.waypoints and result.validation set, else false with
+// result.reason. result.validity_checks accumulates.
+bool SearchPath(const ArmSetup& arm, const CollisionScene& scene, const Joints& start,
+                const Joints& goal, const JointPathOptions& options, JointPathResult& result) {
+  // The straight line first: often free, and then no sampling is needed.
+  const std::vector<Joints> straight = {start, goal};
+  PathValidation direct =
+      ValidateJointPath(arm, scene, straight, options.clearance, options.validation_step);
+  result.validity_checks += direct.samples_checked;
+  if (direct.valid) {
+    result.ok = true;
+    result.waypoints = straight;
+    result.raw_waypoints = 2;
+    result.validation = direct;
+    return true;
+  }
+
+  // Plan at the planning resolution; if the dense check then finds a gap the
+  // coarser check missed, plan once more checking motions as finely as the
+  // dense validation does.
+  for (double resolution : {options.planning_resolution, options.validation_step}) {
+    Attempt attempt = RunPlanner(arm, scene, start, goal, options, resolution);
+    result.validity_checks += attempt.checks;
+    if (!attempt.solved) {
+      // What blocks the straight path is what the search could not get round.
+      result.reason = "no path found in " + Number(options.time_limit) + " s, " +
+                      std::to_string(attempt.checks) +
+                      " states checked (the straight path: " + direct.reason + ")";
+      return false;
+    }
+    result.raw_waypoints = attempt.raw_waypoints;
+    result.validation =
+        ValidateJointPath(arm, scene, attempt.path, options.clearance, options.validation_step);
+    if (result.validation.valid) {
+      result.ok = true;
+      result.waypoints = std::move(attempt.path);
+      return true;
+    }
+    if (resolution <= options.validation_step) break;
+  }
+  result.reason = "planned path fails dense validation: " + result.validation.reason;
+  return false;
+}
+
+}  // namespace
+
 JointPathResult PlanJointPath(const ArmSetup& arm, const CollisionScene& scene, const Joints& start,
                               const Joints& goal, const JointPathOptions& options) {
   CheckFinite(start, "PlanJointPath start");
@@ -302,43 +351,23 @@ JointPathResult PlanJointPath(const ArmSetup& arm, const CollisionScene& scene, 
     }
   }
 
-  // The straight line first: often free, and then no sampling is needed.
-  const std::vector<Joints> straight = {start, goal};
-  PathValidation direct =
-      ValidateJointPath(arm, scene, straight, options.clearance, options.validation_step);
-  result.validity_checks += direct.samples_checked;
-  if (direct.valid) {
-    result.ok = true;
-    result.waypoints = straight;
-    result.raw_waypoints = 2;
-    result.validation = direct;
-    return finish(result);
-  }
-
-  // Plan at the planning resolution; if the dense check then finds a gap the
-  // coarser check missed, plan once more checking motions as finely as the
-  // dense validation does.
-  for (double resolution : {options.planning_resolution, options.validation_step}) {
-    Attempt attempt = RunPlanner(arm, scene, start, goal, options, resolution);
-    result.validity_checks += attempt.checks;
-    if (!attempt.solved) {
-      // What blocks the straight path is what the search could not get round.
-      result.reason = "no path found in " + Number(options.time_limit) + " s, " +
-                      std::to_string(attempt.checks) +
-                      " states checked (the straight path: " + direct.reason + ")";
-      return finish(result);
+  // The goal as given, then the same pose a turn of the base the other way
+  // round: the goal's base angle decides which way the arm swings past its
+  // base, and one way may leave the workspace box or meet the cell.
+  std::vector<Joints> goals = {goal};
+  for (double turn : {2 * M_PI, -2 * M_PI}) {
+    Joints other = goal;
+    other[0] += turn;
+    if (other[0] >= arm.model.position_min[0] && other[0] <= arm.model.position_max[0]) {
+      goals.push_back(other);
     }
-    result.raw_waypoints = attempt.raw_waypoints;
-    result.validation =
-        ValidateJointPath(arm, scene, attempt.path, options.clearance, options.validation_step);
-    if (result.validation.valid) {
-      result.ok = true;
-      result.waypoints = std::move(attempt.path);
-      return finish(result);
-    }
-    if (resolution <= options.validation_step) break;
   }
-  result.reason = "planned path fails dense validation: " + result.validation.reason;
+  std::string first_reason;
+  for (const Joints& end : goals) {
+    if (SearchPath(arm, scene, start, end, options, result)) return finish(result);
+    if (first_reason.empty()) first_reason = result.reason;
+  }
+  result.reason = first_reason + (goals.size() > 1 ? "; nor a turn of the base the other way" : "");
   return finish(result);
 }
 

@@ -114,7 +114,11 @@ struct JointPathResult {
   PathValidation validation;   ///< the dense check of `waypoints`
 };
 
-/// Plans a collision-free joint path from `start` to `goal`.
+/// Plans a collision-free joint path from `start` to `goal`. When the goal
+/// as given cannot be reached, the same pose with the base a turn the other
+/// way round (goal[0] ± 2π, inside the limits) is tried: the path then ends
+/// there — the same pose, other joint values; continue from its last
+/// waypoint, not from `goal`.
 /// Preconditions: finite joints; options with time_limit > 0,
 /// planning_resolution > 0, validation_step > 0, joint_window >= 0,
 /// clearances >= 0.

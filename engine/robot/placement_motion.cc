@@ -263,8 +263,8 @@ ArmMotion PlacementMotion::Pick(const Joints& current,
                    transit.reason);
   }
   const CollisionScene around = SceneWithout(stone_, false);
-  const CartesianPathResult down =
-      PlanCartesianLine(Arm(Opening(), false), around, reach_.tray_approach, tcp_grasp, Touching());
+  const CartesianPathResult down = PlanCartesianLine(
+      Arm(Opening(), false), around, transit.waypoints.back(), tcp_grasp, Touching());
   if (!down.ok) return Refusal("approach to the grasp: " + down.reason);
   // The lift: off the support with the gripper alone, then with the stone.
   const double unstick = std::clamp(options_.unstick_lift, 0.0, options_.reach.approach_distance);
