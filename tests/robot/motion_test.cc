@@ -181,6 +181,33 @@ TEST(JointPath, SameSeedSamePathAndTimings) {
             << checks_per_second << " states checked per second\n";
 }
 
+TEST(JointPath, SwingsTheOtherWayRoundTheBaseWhenTheGoalsWayLeavesTheWorkspace) {
+  // The arm alone at the base frame's origin, the TCP kept to y >= -0.2.
+  ArmSetup arm;
+  arm.model = Ur10();
+  arm.tcp_box = Eigen::AlignedBox3d(Eigen::Vector3d(-2, -0.2, -2), Eigen::Vector3d(2, 2, 2));
+  const Joints start = {0.0, -kPi / 2, kPi / 2, -kPi / 2, -kPi / 2, 0.0};  // TCP y -0.164
+  // Only the base may move, so the TCP keeps its 0.71 m radius round it.
+  for (int i = 1; i < 6; ++i) {
+    arm.model.position_min[i] = start[i] - 1e-6;
+    arm.model.position_max[i] = start[i] + 1e-6;
+  }
+  Joints goal = start;
+  goal[0] = 3.0;  // turning +3 rad swings the TCP through y < -0.2; -3.28 rad does not
+  const CollisionScene nothing;
+  const JointPathResult path = PlanJointPath(arm, nothing, start, goal);
+  ASSERT_TRUE(path.ok) << path.reason;
+  EXPECT_NEAR(path.waypoints.back()[0], 3.0 - 2 * kPi, 1e-12);
+  for (int i = 1; i < 6; ++i) EXPECT_EQ(path.waypoints.back()[i], goal[i]) << i;
+  EXPECT_TRUE(ValidateJointPath(arm, nothing, path.waypoints).valid);
+
+  // With the base limited to one turn, there is no other way round.
+  arm.model.position_min[0] = -0.5;
+  const JointPathResult blocked = PlanJointPath(arm, nothing, start, goal);
+  EXPECT_FALSE(blocked.ok);
+  EXPECT_EQ(blocked.reason.rfind("no path found in 2 s, ", 0), 0u) << blocked.reason;
+}
+
 TEST(JointPath, StartInCollisionNamesLinkAndObstacle) {
   const Cell cell = Ur10Cell();
   const ArmSetup arm = ArmWithGripper(cell);
