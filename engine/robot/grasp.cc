@@ -583,17 +583,6 @@ GraspAnswer BestReachableGrasp(const Cell& cell, const stones::Stone& stone, con
   return answer;
 }
 
-std::vector<std::pair<int, GraspReach>> ReachableGrasps(
-    const Cell& cell, const stones::Stone& stone, const GraspSet& grasps, const GraspSite& tray,
-    const GraspSite& tower, int limit, const ReachOptions& options) {
-  std::vector<std::pair<int, GraspReach>> found;
-  for (size_t i = 0; i < grasps.candidates.size() && static_cast<int>(found.size()) < limit; ++i) {
-    GraspReach reach = CheckGrasp(cell, stone, grasps.candidates[i], tray, tower, options);
-    if (reach.ok()) found.emplace_back(static_cast<int>(i), reach);
-  }
-  return found;
-}
-
 GraspAnswer GraspableAndReachable(const Cell& cell, const stones::Stone& stone,
                                   const GraspSet& grasps, const Eigen::Isometry3d& table_pose,
                                   const std::vector<PlacedStone>& table_stones,

@@ -198,11 +198,6 @@ GraspAnswer BestReachableGrasp(const Cell& cell, const stones::Stone& stone, con
                                const GraspSite& tray, const GraspSite& tower,
                                const ReachOptions& options = {});
 
-/// Every candidate that works at both sites, best first, at most `limit`.
-std::vector<std::pair<int, GraspReach>> ReachableGrasps(
-    const Cell& cell, const stones::Stone& stone, const GraspSet& grasps, const GraspSite& tray,
-    const GraspSite& tower, int limit, const ReachOptions& options = {});
-
 /// The planner's query: can the robot pick `stone` where it lies on the table
 /// (`table_pose`, among `table_stones`) and set it down at `tower_pose` on
 /// `stack_below`? Builds both scenes (CellScene) and answers with the best

@@ -119,24 +119,33 @@ std::string PlacementMotion::Prepare(int stone, const Eigen::Isometry3d& target,
   const CollisionScene tower_scene = CellScene(cell_, stack);
   const GraspSite tray{"tray", measured[static_cast<size_t>(stone)], &tray_scene};
   const GraspSite tower{"tower", target, &tower_scene};
-  const std::vector<std::pair<int, GraspReach>> reachable =
-      ReachableGrasps(cell_, s, found->second, tray, tower, 40, options_.reach);
-  if (reachable.empty()) {
-    const GraspAnswer answer =
-        BestReachableGrasp(cell_, s, found->second, tray, tower, options_.reach);
-    return "no grasp of " + s.id + ": " + answer.reason;
+  // In score order: a candidate that works at both ends (grasp.h) must
+  // also have IK branches whose links clear the cell (the grasp check clears
+  // the gripper only); the first that has is taken. Branches are looked for
+  // on at most kReachableTried working candidates.
+  constexpr int kReachableTried = 40;
+  const GraspSet& set = found->second;
+  if (set.candidates.empty()) {
+    return "no grasp of " + s.id + ": " + (set.reason.empty() ? "no grasp candidates" : set.reason);
   }
-  // The grasp check clears the gripper only: the arm's links must clear the
-  // cell too, in some IK branch at each end. The first grasp (best score)
-  // that has such branches is taken.
+  GraspReach closest;  // the refused candidate that passed the most checks
+  closest.stage = -1;
+  int reachable = 0;
   std::string first_miss;
-  for (const auto& [index, reach] : reachable) {
-    grasp_ = found->second.candidates[static_cast<size_t>(index)];
+  for (size_t i = 0; i < set.candidates.size() && reachable < kReachableTried; ++i) {
+    const GraspReach reach = CheckGrasp(cell_, s, set.candidates[i], tray, tower, options_.reach);
+    if (!reach.ok()) {
+      if (reach.stage > closest.stage) closest = reach;
+      continue;
+    }
+    ++reachable;
+    grasp_ = set.candidates[i];
     const std::string miss = ChooseBranches(measured[static_cast<size_t>(stone)], current);
     if (miss.empty()) return "";
     if (first_miss.empty()) first_miss = miss;
   }
   grasp_.reset();
+  if (reachable == 0) return "no grasp of " + s.id + ": " + closest.reason;
   return "no grasp of " + s.id + " leaves the arm clear: " + first_miss;
 }
 
