@@ -29,6 +29,7 @@
 #include "engine/execution/sim_driver.h"
 #include "engine/perception/library_models.h"
 #include "engine/planning/plan.h"
+#include "engine/robot/camera_view.h"
 #include "engine/robot/cell.h"
 #include "engine/robot/sim_arm_driver.h"
 #include "engine/robot/ur/ur_clients.h"
@@ -436,7 +437,9 @@ int ExecuteSession::Run() {
     sensor = std::make_unique<execution::TruthMeasurement>(
         execution::ParsePoseNoise(args_.measure_noise));
   } else {
-    sensor = std::make_unique<execution::DetectorMeasurement>(stones_);
+    execution::DetectorMeasurementOptions camera;
+    if (cell) camera.place_camera = robot::WristCamera(*cell, stones_);
+    sensor = std::make_unique<execution::DetectorMeasurement>(stones_, camera);
   }
   execution::MeasuredJudge judge(stones_, settings.tolerance);
   execution::ExecutorObservers observers;

@@ -23,12 +23,15 @@
 #include "engine/execution/measurement.h"
 #include "engine/execution/plan_cell.h"
 #include "engine/execution/pose_noise.h"
+#include "engine/execution/reality_world.h"
 #include "engine/execution/twin_loop.h"
 #include "engine/execution/twin_report.h"
 #include "engine/perception/library_models.h"
+#include "engine/physics/world.h"
 #include "engine/planning/parameters.h"
 #include "engine/planning/plan.h"
 #include "engine/planning/stackability.h"
+#include "engine/robot/camera_view.h"
 #include "engine/robot/cell.h"
 #include "engine/robot/grasp.h"
 #include "engine/robot/sim_arm_driver.h"
@@ -105,9 +108,11 @@ std::vector<double> ParseNumberList(const std::string& text, const std::string& 
 // The stones a protocol draws from: --pool-ids, or --pool usable stones,
 // the most stackable ones or drawn by the seed (--pool-select). With a robot
 // cell (`gripper`), only stones its gripper can hold are drawn: the first
-// --pool of that order that have a grasp candidate (a stone too heavy or too
-// wide for it could be stacked by no arm, so comparing the arm with the
-// kinematic carry on it would measure the gripper, not the arm).
+// --pool of that order that have a grasp candidate the gripper can take from
+// above as the tray has them, on the broad face (a stone too heavy or too
+// wide for it, or one it can only pinch across its thickness, could be
+// stacked by no arm, so comparing the arm with the kinematic carry on it
+// would measure the gripper, not the arm).
 std::vector<const stones::Stone*> ChoosePool(const stones::StoneLibrary& library,
                                              const SimulateArgs& args, const planning::Plan* plan,
                                              const execution::RealityOptions& reality,
@@ -159,6 +164,16 @@ std::vector<const stones::Stone*> ChoosePool(const stones::StoneLibrary& library
       if (grasps.candidates.empty()) {
         std::cerr << "cairn simulate: --cell: leaving out " << stone->id
                   << ", which the gripper cannot hold: " << grasps.reason << "\n";
+        continue;
+      }
+      const auto body = physics::StoneBodyModel::FromStone(
+          *stone, planning::PlannerParameters::Default().collision_margin);
+      if (const std::string why =
+              robot::PickableAsItLies(grasps, execution::LyingRotation(*body, 0.0));
+          !why.empty()) {
+        std::cerr << "cairn simulate: --cell: leaving out " << stone->id
+                  << ", which the gripper cannot take from the tray (on its broad face): " << why
+                  << "\n";
         continue;
       }
     }
@@ -348,13 +363,20 @@ void RunSimulate(const SimulateArgs& args) {
       library, args, plan ? &*plan : nullptr, settings.reality, cell ? &cell->gripper : nullptr);
   std::string pool_text;
   for (const auto* stone : pool) pool_text += (pool_text.empty() ? "" : ", ") + stone->id;
-  std::cerr << "cairn simulate: pool " << pool_text << "; measuring by " << args.measure << "\n";
+  std::cerr << "cairn simulate: pool " << pool_text << "; measuring by " << args.measure
+            << (cell && args.measure != "truth" ? " (the wrist camera, from views the arm reaches)"
+                                                : "")
+            << "\n";
 
   std::unique_ptr<execution::SceneMeasurement> sensor;
   if (args.measure == "truth") {
     sensor = std::make_unique<execution::TruthMeasurement>(measure_noise);
   } else {
-    sensor = std::make_unique<execution::DetectorMeasurement>(pool);
+    // With a cell the camera is the wrist camera: it looks only from views
+    // the arm reaches.
+    execution::DetectorMeasurementOptions camera;
+    if (cell) camera.place_camera = robot::WristCamera(*cell, pool);
+    sensor = std::make_unique<execution::DetectorMeasurement>(pool, camera);
   }
   std::unique_ptr<TowerRenderer> towers;
   if (!args.no_render) towers = std::make_unique<TowerRenderer>();

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -39,6 +40,12 @@ struct DetectorMeasurementOptions {
       perception::LookAt({0.0, -0.40, 0.62}, {0.0, 0.0, 0.06}, Eigen::Vector3d::UnitZ());
   double table_view_back = 0.35;
   double table_view_height = 0.70;
+  /// The eye-in-hand camera: given a wanted view and the stones' believed
+  /// poses (index order), the view the arm-mounted camera really gets
+  /// (robot::WristCamera). Empty: the camera is wherever it is asked to be.
+  std::function<SensorView(const Eigen::Isometry3d& wanted,
+                           const std::vector<Eigen::Isometry3d>& priors)>
+      place_camera;
 };
 
 class DetectorMeasurement : public SceneMeasurement {
@@ -102,9 +109,15 @@ class DetectorMeasurement : public SceneMeasurement {
       scene.stones.push_back(stone);
     }
     int view_index = 0;
-    for (const Eigen::Isometry3d& view : views) {
+    for (const Eigen::Isometry3d& wanted : views) {
+      SensorView taken;
+      taken.camera = wanted;
+      if (options_.place_camera) taken = options_.place_camera(wanted, priors);
+      scene.views.push_back(taken);
+      const Eigen::Isometry3d& view = taken.camera;
       perception::SyntheticSceneOptions camera = options_.camera;
       camera.seed = seed * 2 + static_cast<std::uint64_t>(view_index++);
+      if (!taken.refused.empty()) continue;
       const perception::SyntheticScene image =
           perception::RenderScene(stones, true_poses, view, camera);
       const perception::DetectionResult result = detector_.Detect(image.cloud);

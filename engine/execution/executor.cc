@@ -832,8 +832,16 @@ ExecutorStatus Executor::Advance() {
             m.record.table_missed = table.missed;
             m.record.outcome = "complete";
           }
-          m.Journal(
-              json{{"event", "measured"}, {"missed", table.missed}, {"time_s", table.time_s}});
+          json measured{{"event", "measured"}, {"missed", table.missed}, {"time_s", table.time_s}};
+          for (const SensorView& view : table.views) {
+            json entry{{"camera_m",
+                        {view.camera.translation().x(), view.camera.translation().y(),
+                         view.camera.translation().z()}}};
+            if (!view.joints.empty()) entry["joints_rad"] = view.joints;
+            if (!view.refused.empty()) entry["refused"] = view.refused;
+            measured["views"].push_back(entry);
+          }
+          m.Journal(measured);
           m.Reconcile(table);
           if (m.phase == Impl::Phase::kFinished) break;
           m.phase = Impl::Phase::kChoose;

@@ -33,8 +33,20 @@ struct MeasuredStone {
 };
 
 /// Everything a measurement reports, one entry per run stone in index order.
+/// One image a camera was asked to take for a measurement.
+struct SensorView {
+  Eigen::Isometry3d camera = Eigen::Isometry3d::Identity();  ///< optical frame, world
+  /// The arm's joints there (rad) for an arm-mounted camera; else empty.
+  std::vector<double> joints;
+  /// Non-empty: the image was not taken, and why (e.g. the arm cannot reach
+  /// the view); the stones only it would see keep their priors.
+  std::string refused;
+};
+
 struct MeasuredScene {
   std::vector<MeasuredStone> stones;
+  /// The images taken (an empty list for sensors without a camera).
+  std::vector<SensorView> views;
   double time_s = 0.0;  ///< wall time the measurement took
   int missed = 0;       ///< stones not found
 };

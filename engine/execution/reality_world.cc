@@ -89,6 +89,13 @@ int TableSlots(const RealityOptions& options) {
   return std::max(1, options.slot_columns) * 3;
 }
 
+Eigen::Matrix3d LyingRotation(const physics::StoneBodyModel& body, double yaw) {
+  // Bullet's body frame has the principal axes as columns in ascending
+  // moment order after FromStone; the largest is the body z axis.
+  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+         body.mesh_from_body().linear().transpose();
+}
+
 RealityWorld::RealityWorld(const std::vector<const stones::Stone*>& stones,
                            const planning::PlannerParameters& model, const RealityOptions& options)
     : impl_(std::make_unique<Impl>()) {
@@ -157,12 +164,8 @@ RealityWorld::RealityWorld(const std::vector<const stones::Stone*>& stones,
     const Eigen::Vector2d slot =
         first_row + spacing * Eigen::Vector2d(column - 0.5 * (columns - 1), row);
     m.slots.push_back(slot);
-    const double yaw = random.Uniform(-M_PI, M_PI);
-    Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
-    // Bullet's body frame has the principal axes as columns in ascending
-    // moment order after FromStone; the largest is the body z axis.
-    body.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    const Eigen::Isometry3d mesh_pose = body * body_model->mesh_from_body().inverse();
+    Eigen::Isometry3d mesh_pose = Eigen::Isometry3d::Identity();
+    mesh_pose.linear() = LyingRotation(*body_model, random.Uniform(-M_PI, M_PI));
     const BodyId id =
         m.world->AddStone(body_model, mesh_pose, physics::Material{friction, model.restitution});
     // Lift so that the lowest point is drop_height above the table.

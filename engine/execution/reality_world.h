@@ -66,6 +66,12 @@ struct RealityOptions {
 /// How many stones the table of `options` holds (three rows of slot_columns).
 int TableSlots(const RealityOptions& options);
 
+/// How a stone lies where the table (or tray) has it, before it settles: on
+/// its broad face (the principal axis of largest inertia vertical), turned
+/// `yaw` about the vertical. The rotation of its mesh-file frame in the
+/// world; `body` is the stone's physics body model (its principal axes).
+Eigen::Matrix3d LyingRotation(const physics::StoneBodyModel& body, double yaw);
+
 /// How the simulated robot places a stone.
 /// The robot's placement error is not here: it is the planner's model of the
 /// robot (PlannerParameters::robust_position_sigma, robust_rotation_sigma),

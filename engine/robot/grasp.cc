@@ -556,6 +556,21 @@ GraspReach CheckGrasp(const Cell& cell, const stones::Stone& stone, const GraspC
   return reach;
 }
 
+std::string PickableAsItLies(const GraspSet& grasps, const Eigen::Matrix3d& lying,
+                             const ReachOptions& options, double settle_allowance_deg) {
+  if (grasps.candidates.empty()) {
+    return grasps.reason.empty() ? std::string("no grasp candidates") : grasps.reason;
+  }
+  const double limit = options.max_tilt_deg - settle_allowance_deg;
+  double best = 180.0;
+  for (const GraspCandidate& candidate : grasps.candidates) {
+    const Eigen::Vector3d approach = lying * candidate.stone_to_tcp.linear().col(2);
+    best = std::min(best, AngleBetween(approach, -Eigen::Vector3d::UnitZ()) * kRadToDeg);
+    if (best <= limit) return "";
+  }
+  return Format("its best approach is %.0f° from vertical as it lies (at most %.0f°)", best, limit);
+}
+
 GraspAnswer BestReachableGrasp(const Cell& cell, const stones::Stone& stone, const GraspSet& grasps,
                                const GraspSite& tray, const GraspSite& tower,
                                const ReachOptions& options) {

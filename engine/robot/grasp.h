@@ -181,6 +181,15 @@ GraspReach CheckGrasp(const Cell& cell, const stones::Stone& stone, const GraspC
                       const GraspSite& tray, const GraspSite& tower,
                       const ReachOptions& options = {});
 
+/// Can the gripper take a stone from above as it lies, before any IK or
+/// scene: "" when some candidate's approach is within the tilt limit less
+/// `settle_allowance_deg` (a stone settling in the tray rocks a few
+/// degrees), at the stone's mesh-frame rotation `lying` (its yaw does not
+/// matter); else the reason, e.g. "its best approach is 94° from vertical
+/// as it lies (at most 30°)", or the set's own reason.
+std::string PickableAsItLies(const GraspSet& grasps, const Eigen::Matrix3d& lying,
+                             const ReachOptions& options = {}, double settle_allowance_deg = 5);
+
 /// The answer to "is this pose graspable and reachable?".
 struct GraspAnswer {
   std::optional<GraspCandidate> grasp;  ///< the best candidate that works

@@ -1,6 +1,7 @@
 #include "engine/robot/placement_motion.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "engine/robot/gripper.h"
@@ -18,6 +19,33 @@ std::vector<Joints> ArmMotion::Targets() const {
     }
   }
   return targets;
+}
+
+std::vector<Eigen::Vector3d> ArmMotion::TcpPath(const ArmModel& model, const ArmMount& mount,
+                                                double max_joint_step) const {
+  std::vector<Eigen::Vector3d> path;
+  const auto add = [&](const Joints& q) { path.push_back(TcpPose(model, mount, q).translation()); };
+  for (const MotionSegment& segment : segments) {
+    if (segment.joints.empty()) continue;
+    if (segment.kind == MotionSegment::Kind::kLine) {
+      for (const Joints& q : segment.joints) add(q);
+      continue;
+    }
+    add(segment.joints.front());
+    for (size_t i = 1; i < segment.joints.size(); ++i) {
+      const Joints& a = segment.joints[i - 1];
+      const Joints& b = segment.joints[i];
+      double widest = 0.0;
+      for (size_t j = 0; j < a.size(); ++j) widest = std::max(widest, std::abs(b[j] - a[j]));
+      const int samples = std::max(1, static_cast<int>(std::ceil(widest / max_joint_step)));
+      for (int k = 1; k <= samples; ++k) {
+        Joints q;
+        for (size_t j = 0; j < a.size(); ++j) q[j] = a[j] + (b[j] - a[j]) * k / samples;
+        add(q);
+      }
+    }
+  }
+  return path;
 }
 
 double LineSeconds(double length, double speed) {
@@ -185,14 +213,21 @@ std::string PlacementMotion::ChooseBranches(const Eigen::Isometry3d& pose, const
   const Eigen::Isometry3d tcp_grasp = pose * grasp_->stone_to_tcp;
   const Eigen::Isometry3d tcp_release = ReleaseTcp();
   std::string why;
+  // Above a stone the arm keeps the transit's clearance; at the grasp and the
+  // release the fingers are next to the stones and the table by design, and
+  // keep the grasp check's (the lines between them are checked for contact).
+  const ClearanceOptions away = options_.motion.clearance;
+  ClearanceOptions near_stones = away;
+  near_stones.clearance = std::min(away.clearance, options_.reach.clearance);
   // A branch at `tcp`, nearest `near` first, whose arm clears `scene`.
   const auto branch = [&](const Eigen::Isometry3d& tcp, const Joints& near, const ArmSetup& arm,
-                          const CollisionScene& scene, const char* where) {
+                          const CollisionScene& scene, const ClearanceOptions& clearance,
+                          const char* where) {
     const IkResult ik = JointsForTcp(cell_.model, cell_.mount, tcp, near);
     std::string first;
     for (const Joints& q : ik.solutions) {
-      const PathValidation check = ValidateJointPath(arm, scene, {q}, options_.motion.clearance,
-                                                     options_.motion.validation_step);
+      const PathValidation check =
+          ValidateJointPath(arm, scene, {q}, clearance, options_.motion.validation_step);
       if (check.valid) return std::optional<Joints>(q);
       if (first.empty()) first = check.reason;
     }
@@ -200,15 +235,16 @@ std::string PlacementMotion::ChooseBranches(const Eigen::Isometry3d& pose, const
     return std::optional<Joints>();
   };
   const auto above = branch(tcp_grasp * Eigen::Translation3d(0, 0, -back), current,
-                            Arm(Opening(), false), everything, "above the stone");
+                            Arm(Opening(), false), everything, away, "above the stone");
   if (!above) return why;
-  const auto at_grasp = branch(tcp_grasp, *above, Arm(Opening(), false), around, "at the grasp");
+  const auto at_grasp =
+      branch(tcp_grasp, *above, Arm(Opening(), false), around, near_stones, "at the grasp");
   if (!at_grasp) return why;
   const auto above_target = branch(tcp_release * Eigen::Translation3d(0, 0, -back), *above,
-                                   Arm(grasp_->width, true), around, "above the target");
+                                   Arm(grasp_->width, true), around, away, "above the target");
   if (!above_target) return why;
-  const auto at_release =
-      branch(tcp_release, *above_target, Arm(grasp_->width, false), around, "at the release");
+  const auto at_release = branch(tcp_release, *above_target, Arm(grasp_->width, false), around,
+                                 near_stones, "at the release");
   if (!at_release) return why;
   reach_.tray_approach = *above;
   reach_.tray = *at_grasp;

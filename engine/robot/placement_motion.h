@@ -84,6 +84,11 @@ struct ArmMotion {
   /// The motion's duration (s) at `speed` (a fraction of the arm's joint and
   /// the tool's limits), each gripper segment taking `gripper_time`.
   double Seconds(const ArmModel& model, double speed, double gripper_time) const;
+  /// The TCP's path through the cell (for drawing): every line's IK samples,
+  /// and each joint-space segment sampled with at most `max_joint_step` rad
+  /// between samples in every joint (its TCP path is curved).
+  std::vector<Eigen::Vector3d> TcpPath(const ArmModel& model, const ArmMount& mount,
+                                       double max_joint_step = 0.05) const;
 };
 
 class PlacementMotion {

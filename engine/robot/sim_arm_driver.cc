@@ -78,6 +78,7 @@ DriverResult SimArmDriver::PrepareScene(int stone, const Eigen::Isometry3d& targ
 DriverResult SimArmDriver::RunMotion(const std::string& name, const ArmMotion& motion) {
   if (stopped_) return DriverResult::Stopped("stopped by the operator");
   if (!motion.ok()) return DriverResult::Refused(motion.reason);
+  last_motion_ = motion;
   // The truth: where every stone of the sim cell really lies now.
   std::vector<Eigen::Isometry3d> truth;
   for (int i = 0; i < cell_.reality().stone_count(); ++i) {
@@ -104,6 +105,11 @@ DriverResult SimArmDriver::RunMotion(const std::string& name, const ArmMotion& m
   const double seconds = motion.Seconds(options_.cell.model, options_.speed, options_.gripper_time);
   placement_record_.robot_time += seconds;
   return DriverResult::Ok(seconds);
+}
+
+double SimArmDriver::opening() const {
+  return held_grasp_ && cell_.ReadState().held_stone >= 0 ? held_grasp_->width
+                                                          : options_.cell.gripper.stroke;
 }
 
 DriverResult SimArmDriver::Home() {

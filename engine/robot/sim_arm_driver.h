@@ -118,9 +118,17 @@ class SimArmDriver : public execution::RobotDriver {
   /// The joints the arm starts at and homes to: UR's home pose, tool down.
   static Joints HomeJoints() { return ReachOptions{}.home; }
   const Joints& joints() const { return joints_; }
+  /// The robot cell the arm stands in.
+  const Cell& robot_cell() const { return options_.cell; }
   const SimArmPlacement& current_placement() const { return placement_record_; }
   /// Motions the truth check refused over the driver's life.
   int truth_hits() const { return truth_hits_; }
+  /// The last motion planned (run, or refused by the truth check); empty
+  /// before the first. For drawing the arm's path.
+  const ArmMotion& last_motion() const { return last_motion_; }
+  /// The opening (m) of the gripper now: the held stone's grasp width, else
+  /// fully open.
+  double opening() const;
 
  private:
   // Checks `motion` against the truth and, when clear, moves the arm to its
@@ -138,6 +146,7 @@ class SimArmDriver : public execution::RobotDriver {
   std::optional<GraspCandidate> held_grasp_;  // the stone in the gripper's grasp
   int held_stone_ = -1;
   int truth_hits_ = 0;
+  ArmMotion last_motion_;
   std::atomic<bool> stopped_{false};
 };
 

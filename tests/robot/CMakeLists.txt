@@ -4,6 +4,7 @@ add_dependencies(robot_cli_test cairn)
 cairn_add_test(robot_collision_test SOURCES collision_test.cc LIBS cairn_engine LABELS robot)
 cairn_add_test(robot_grasp_test SOURCES grasp_test.cc LIBS cairn_engine LABELS robot)
 cairn_add_test(robot_motion_test SOURCES motion_test.cc LIBS cairn_engine LABELS robot)
+cairn_add_test(robot_camera_view_test SOURCES camera_view_test.cc LIBS cairn_engine LABELS robot)
 cairn_add_test(robot_sim_arm_test SOURCES sim_arm_test.cc LIBS cairn_engine LABELS robot)
 cairn_add_test(robot_ur_emulator_test SOURCES ur_emulator_test.cc LIBS cairn_ur LABELS robot)
 # UR's own RTDE client (Python, tests/robot/ur_rtde_client, unchanged) against

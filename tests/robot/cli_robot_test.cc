@@ -76,7 +76,7 @@ TEST(CairnRobot, FkWithTheCellGivesTheTcpInTheCell) {
   EXPECT_EQ(json["model"], "ur10");
 }
 
-TEST(CairnSimulateCell, ThePoolLeavesOutAStoneTheGripperCannotHold) {
+TEST(CairnSimulateCell, ThePoolLeavesOutStonesTheGripperCannotHoldOrTakeFromTheTray) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::path(CAIRN_BINARY_DIR) / "tmp" / "robot_cli" / "simulate_pool";
   fs::remove_all(dir);
@@ -92,6 +92,14 @@ TEST(CairnSimulateCell, ThePoolLeavesOutAStoneTheGripperCannotHold) {
           "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\n"
           "f 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
   cube.close();
+  // A 17 x 17 x 3 cm slab, wider than the stroke across its broad faces: the
+  // gripper holds it only pinched across its thickness, from the side, which
+  // it cannot do lying in the tray on its broad face.
+  std::ofstream slab(dir / "library" / "slab.obj");
+  slab << "v 0 0 0\nv 17 0 0\nv 17 17 0\nv 0 17 0\nv 0 0 3\nv 17 0 3\nv 17 17 3\nv 0 17 3\n"
+          "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\n"
+          "f 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
+  slab.close();
   const CliRun run = Cairn("simulate --library " + (dir / "library").string() +
                            " --unit cm --cell " + cairn::testing::ShippedCellPath().string() +
                            " --pool 2 --stones 1 --runs 1 --measure truth --no-render -o " +
@@ -99,6 +107,13 @@ TEST(CairnSimulateCell, ThePoolLeavesOutAStoneTheGripperCannotHold) {
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("leaving out cube, which the gripper cannot hold: "), std::string::npos)
       << run.output;
+  const size_t slab_line = run.output.find(
+      "leaving out slab, which the gripper cannot take from the tray (on its broad face): its best "
+      "approach is ");
+  ASSERT_NE(slab_line, std::string::npos) << run.output;
+  const std::string slab_reason = run.output.substr(slab_line, run.output.find('\n', slab_line));
+  EXPECT_NE(slab_reason.find("° from vertical as it lies (at most 30°)"), std::string::npos)
+      << slab_reason;
   const nlohmann::json results = nlohmann::json::parse(std::ifstream(dir / "out" / "results.json"));
   EXPECT_EQ(results["pool"], nlohmann::json::array({"stone_001", "stone_002"})) << results["pool"];
   // Without the cell the cube is the first of the pool.
@@ -107,7 +122,7 @@ TEST(CairnSimulateCell, ThePoolLeavesOutAStoneTheGripperCannotHold) {
             " --unit cm --pool 2 --stones 1 --runs 1 --measure truth --no-render -o " +
             (dir / "plain").string());
   ASSERT_EQ(plain.code, 0) << plain.output;
-  EXPECT_NE(plain.output.find("pool cube, "), std::string::npos) << plain.output;
+  EXPECT_NE(plain.output.find("pool cube, slab"), std::string::npos) << plain.output;
 }
 
 }  // namespace

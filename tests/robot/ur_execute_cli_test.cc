@@ -205,6 +205,24 @@ TEST_F(UrExecute, BuildsTheTowerAndTheTcpPassesEveryApprovedPlacePose) {
 // gripper and one on the stack.
 constexpr const char* kMidCarry = "cairn_carry#2+2";
 
+// The same plan with the sim robot and the cell's arm: every motion planned
+// as for the UR controller and checked against the sim cell's truth.
+TEST_F(UrExecute, TheSimArmBuildsTheSamePlanAndJournalsItsRobot) {
+  const Run run = Execute("sim", "a\na\na\na\n");
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("complete: 4 of 4 placed"), std::string::npos) << run.output;
+  const std::vector<json> journal = JsonLines(Journal());
+  ASSERT_FALSE(journal.empty());
+  EXPECT_EQ(journal.front().value("robot", ""), "sim+arm") << journal.front().dump();
+  int arm_motions = 0;
+  for (const json& line : journal) {
+    if (line.value("event", "") == "transition" && line.value("state", "") == "moving" &&
+        line.contains("grasp"))
+      ++arm_motions;
+  }
+  EXPECT_EQ(arm_motions, 4);
+}
+
 TEST_F(UrExecute, ProtectiveStopMidMotionStopsAndResumesAfterTheOperatorUnlocks) {
   const std::string url = StartEmulator({"--inject", std::string("protective-stop@") + kMidCarry});
   const Run stopped = Execute(url, "a\na\na\na\n");
