@@ -23,6 +23,9 @@ int main(int argc, char** argv) {
   app.add_option("--out", options.out_dir, "Folder for a script's screenshots and final.cairn");
   app.add_option("--library", options.library, "Stone library folder to load at start");
   app.add_option("--project", options.project, "Project file (.cairn) to open at start");
+  app.add_option("--cell", options.cell,
+                 "Robot cell file (e.g. assets/cells/ur10_table.json): execute with its arm, "
+                 "drawn with its path");
   app.add_flag("--bench", options.bench,
                "Headless benchmark: median frame time with 20 stones, max frame interval while "
                "planning");

@@ -110,6 +110,33 @@ TEST(StudioHeadless, OperatorConsoleApprovesRejectsStopsAndResumes) {
                           log);
 }
 
+TEST(StudioHeadless, TheConsoleWithTheCellsArmDrawsTheArmAndItsPath) {
+  const fs::path out = fs::path(CAIRN_BINARY_DIR) / "test-output" / "studio" / "headless-arm";
+  fs::remove_all(out);
+  std::string log;
+  // expect_arm fails unless the console's view has the cell and the path of
+  // the arm's last motion after the first placement.
+  const int status = RunStudioScript("arm.txt", out, &log);
+  ASSERT_EQ(status, 0) << log;
+  ExpectGoldenScreenshots(out, {"arm_awaiting", "arm_one_placed"}, log);
+}
+
+TEST(StudioHeadless, ABadCellFileStopsTheStudioWithOneLine) {
+  const fs::path out = fs::path(CAIRN_BINARY_DIR) / "test-output" / "studio" / "headless-bad-cell";
+  fs::remove_all(out);
+  fs::create_directories(out);
+  WriteFileAtomically(out / "cell.json", "{\"model\": \"ur3\"}");
+  WriteFileAtomically(out / "script.txt", "frames 1\n");
+  std::string log;
+  const int status = testing::RunLogged(
+      std::string("'") + CAIRN_STUDIO_EXE + "' --headless --width 800 --height 600 --cell '" +
+          (out / "cell.json").string() + "' --script '" + (out / "script.txt").string() +
+          "' --out '" + out.string() + "'",
+      out, &log);
+  EXPECT_EQ(status, 1) << log;
+  EXPECT_NE(log.find("cairn-studio: Cell: cell.json: "), std::string::npos) << log;
+}
+
 TEST(StudioHeadless, AFailingScriptCommandExitsNonZeroWithItsLine) {
   const fs::path out = fs::path(CAIRN_BINARY_DIR) / "test-output" / "studio" / "headless-fail";
   fs::remove_all(out);

@@ -18,6 +18,11 @@ inline std::filesystem::path PrepareScript(const std::filesystem::path& script,
   for (size_t at = text.find("@LIBRARY@"); at != std::string::npos; at = text.find("@LIBRARY@")) {
     text.replace(at, 9, library.string());
   }
+  const std::string cell =
+      (std::filesystem::path(CAIRN_SOURCE_DIR) / "assets/cells/ur10_table.json").string();
+  for (size_t at = text.find("@CELL@"); at != std::string::npos; at = text.find("@CELL@")) {
+    text.replace(at, 6, cell);
+  }
   std::filesystem::create_directories(out);
   WriteFileAtomically(out / "script.txt", text);
   return out / "script.txt";

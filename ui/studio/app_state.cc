@@ -890,13 +890,27 @@ bool AppState::StartExecution(const std::string& operator_name) {
     }
   }
   try {
-    execution_.Start(project_.plan, cell, effective_stones_, planner_threads, operator_name);
+    execution_.Start(project_.plan, cell, effective_stones_, planner_threads, operator_name,
+                     robot_cell_);
   } catch (const InputError& error) {
     Error(std::string("Execute: ") + error.what());
     return false;
   }
-  Info("Executing " + std::to_string(placements().size()) +
-       " placements with the sim robot; approve each one in the operator console");
+  Info("Executing " + std::to_string(placements().size()) + " placements with the sim robot" +
+       (robot_cell_ ? std::string(" and the cell's ") + robot_cell_->model.name + " arm" : "") +
+       "; approve each one in the operator console");
+  return true;
+}
+
+bool AppState::LoadCell(const std::string& path) {
+  try {
+    robot_cell_ = robot::ReadCell(path);
+  } catch (const InputError& error) {
+    Error(std::string("Cell: ") + error.what());
+    return false;
+  }
+  Info("Robot cell " + std::filesystem::path(path).filename().string() + ": the sim robot is its " +
+       robot_cell_->model.name + " arm");
   return true;
 }
 

@@ -15,6 +15,7 @@
 #include "engine/physics/world.h"
 #include "engine/planning/plan.h"
 #include "engine/project/project.h"
+#include "engine/robot/cell.h"
 #include "engine/stones/stone_library.h"
 #include "ui/studio/execution_console.h"
 
@@ -220,6 +221,12 @@ class AppState {
   /// each placement. Each of these logs a refusal instead of throwing and
   /// returns whether it was done.
   bool StartExecution(const std::string& operator_name);
+  /// Reads the robot cell the execution's sim robot works in (its arm, its
+  /// tray; cairn-studio --cell, the script's load_cell). Logs the file's error
+  /// and keeps the cell it had when it cannot be read; returns whether read.
+  bool LoadCell(const std::string& path);
+  /// The robot cell, when one was loaded (else the sim robot has no arm).
+  const std::optional<robot::Cell>& robot_cell() const { return robot_cell_; }
   bool ApproveExecution();
   bool RejectExecution(execution::RejectChoice choice);
   void StopExecution() { execution_.Stop(); }
@@ -292,6 +299,7 @@ class AppState {
   SimulationPreview simulation_;
   std::vector<SimulationRequest> simulation_requests_;
   std::optional<double> requested_speed_;
+  std::optional<robot::Cell> robot_cell_;
   ExecutionConsole execution_;  // last: stopped and joined before the stones it uses go
 };
 

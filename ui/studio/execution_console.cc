@@ -5,6 +5,7 @@
 #include "engine/core/error.h"
 #include "engine/execution/measurement.h"
 #include "engine/execution/sim_driver.h"
+#include "engine/robot/sim_arm_driver.h"
 #include "engine/stones/stone.h"
 
 namespace cairn::studio {
@@ -13,19 +14,31 @@ namespace cairn::studio {
 // touches it while busy_.
 struct ExecutionConsole::Session {
   Session(std::vector<const stones::Stone*> stones_in, const execution::ExecutionSettings& s,
-          unsigned long long seed)
+          unsigned long long seed, const std::optional<robot::Cell>& robot_cell)
       : stones(std::move(stones_in)),
         settings(s),
         robot(stones, settings.planner, settings.reality, settings.placement),
+        arm(robot_cell
+                ? std::make_unique<robot::SimArmDriver>(ArmOptions(*robot_cell), robot, stones)
+                : nullptr),
         sensor(execution::ParsePoseNoise("pos=1mm,rot=0.5deg")),
         judge(stones, settings.tolerance),
         executor(
-            stones, settings, robot,
+            stones, settings, driver(),
             [this](const std::vector<Eigen::Isometry3d>& priors, std::uint64_t measure_seed) {
               return sensor.Measure(robot.reality(), priors, measure_seed);
             },
             judge, seed, 0) {
-    robot.Connect();
+    driver().Connect();
+  }
+
+  static robot::SimArmOptions ArmOptions(const robot::Cell& cell) {
+    robot::SimArmOptions options;
+    options.cell = cell;
+    return options;
+  }
+  execution::RobotDriver& driver() {
+    return arm ? static_cast<execution::RobotDriver&>(*arm) : robot;
   }
 
   ExecutionView Snapshot() const {
@@ -47,6 +60,12 @@ struct ExecutionConsole::Session {
       view.cell_poses.push_back(reality.TrueMeshPose(i));
     }
     view.stack = executor.StackIndices();
+    if (arm) {
+      view.cell = arm->robot_cell();
+      view.arm_joints = arm->joints();
+      view.gripper_opening = arm->opening();
+      view.arm_path = arm->last_motion().TcpPath(view.cell->model, view.cell->mount);
+    }
     view.outcome = record.outcome;
     view.placed = record.stacked;
     view.requested = record.requested;
@@ -57,6 +76,7 @@ struct ExecutionConsole::Session {
   std::vector<const stones::Stone*> stones;
   execution::ExecutionSettings settings;
   execution::SimDriver robot;
+  std::unique_ptr<robot::SimArmDriver> arm;  // with a robot cell: the arm that moves `robot`
   execution::TruthMeasurement sensor;
   execution::MeasuredJudge judge;
   execution::Executor executor;
@@ -71,19 +91,25 @@ ExecutionConsole::~ExecutionConsole() {
 
 void ExecutionConsole::Start(const planning::Plan& plan, std::vector<const stones::Stone*> cell,
                              std::shared_ptr<const void> keep_alive, int threads,
-                             std::string operator_name) {
+                             std::string operator_name,
+                             const std::optional<robot::Cell>& robot_cell) {
   RequireIdle();
   if (plan.placements.empty()) throw InputError("execute: the design has no placements");
-  if (static_cast<int>(cell.size()) > execution::TableSlots(execution::RealityOptions{})) {
-    cell.resize(static_cast<size_t>(execution::TableSlots(execution::RealityOptions{})));
-  }
   execution::ExecutionSettings settings;
+  if (robot_cell) robot::LayStonesInTray(*robot_cell, settings.reality);
+  if (static_cast<int>(cell.size()) > execution::TableSlots(settings.reality)) {
+    cell.resize(static_cast<size_t>(execution::TableSlots(settings.reality)));
+  }
   settings.planner = plan.parameters;
+  // A gripper from above cannot turn a stone over (simulate --cell does the same).
+  if (robot_cell && !(settings.planner.max_tray_tilt > 0.0)) {
+    settings.planner.max_tray_tilt = robot::kArmTrayTilt;
+  }
   settings.count = static_cast<int>(plan.placements.size());
   settings.threads = threads;
   settings.reality.seed = execution::StreamSeed(plan.seed, 0, execution::ExecutionStream::kReality);
   if (worker_.joinable()) worker_.join();
-  auto session = std::make_shared<Session>(std::move(cell), settings, plan.seed);
+  auto session = std::make_shared<Session>(std::move(cell), settings, plan.seed, robot_cell);
   session->executor.Follow(plan);
   session->keep_alive = std::move(keep_alive);
   session_ = std::move(session);

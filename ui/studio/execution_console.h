@@ -18,6 +18,7 @@
 
 #include "engine/execution/executor.h"
 #include "engine/planning/plan.h"
+#include "engine/robot/cell.h"
 
 namespace cairn::stones {
 struct Stone;
@@ -45,6 +46,13 @@ struct ExecutionView {
   std::vector<std::string> cell_ids;
   std::vector<Eigen::Isometry3d> cell_poses;
   std::vector<int> stack;
+  /// With a robot cell (the sim arm): the cell, the arm's joints now, the
+  /// gripper's opening (m) and the TCP's path through its last motion (cell
+  /// frame, m). Without one, `cell` is empty: the sim robot has no arm.
+  std::optional<robot::Cell> cell;
+  robot::Joints arm_joints{};
+  double gripper_opening = 0.0;
+  std::vector<Eigen::Vector3d> arm_path;
   std::string outcome;
   int placed = 0;
   int requested = 0;
@@ -60,11 +68,15 @@ class ExecutionConsole {
   /// Starts executing `plan` in a sim cell of `cell` (the plan's placed
   /// stones first; `keep_alive` owns what they point into), the truth
   /// sensor with its default noise, approvals by `operator_name` one by one.
+  /// With `robot_cell` the sim robot is the cell's arm (robot::SimArmDriver):
+  /// the stones lie in its tray, and a plan made for any orientation is
+  /// re-planned within robot::kArmTrayTilt of how they lie.
   /// Replaces a finished or stopped execution.
   /// @throws InputError when the plan has no placements, names a stone not
   ///   in the cell, or an execution is still running.
   void Start(const planning::Plan& plan, std::vector<const stones::Stone*> cell,
-             std::shared_ptr<const void> keep_alive, int threads, std::string operator_name);
+             std::shared_ptr<const void> keep_alive, int threads, std::string operator_name,
+             const std::optional<robot::Cell>& robot_cell = std::nullopt);
   /// Approves the placement the view shows (what the operator saw: a stale
   /// one is refused by the executor). @throws InputError as Executor::Approve,
   /// or "the execution is busy" while the worker runs.

@@ -31,7 +31,8 @@ const std::map<std::string, int>& Arity() {
                                                    {"expect_stands", 1},  {"execute", -1},
                                                    {"approve", 0},        {"reject", 1},
                                                    {"stop", 0},           {"resume", 0},
-                                                   {"wait_execution", 0}, {"expect_execution", 2}};
+                                                   {"wait_execution", 0}, {"expect_execution", 2},
+                                                   {"load_cell", 1},      {"expect_arm", 0}};
   return arity;
 }
 
@@ -252,6 +253,15 @@ bool ScriptPlayer::BeforeFrame(AppState& state, StudioUi& ui) {
     if (view.placed != placed || status != a[1]) {
       Fail("expected " + a[0] + " placed and " + a[1] + ", the execution has " +
            std::to_string(view.placed) + " placed and is " + status + " (" + view.outcome + ")");
+    }
+  } else if (name == "load_cell") {
+    if (!state.LoadCell(a[0])) Fail("load_cell: " + state.log().back().text);
+  } else if (name == "expect_arm") {
+    // The console's view has the arm away from home and the path it took.
+    const ExecutionView& view = state.execution().view();
+    if (!view.cell) Fail("expect_arm: the execution has no robot cell (load_cell first)");
+    if (view.arm_path.size() < 2) {
+      Fail("expect_arm: the arm has no path (" + std::to_string(view.arm_path.size()) + " points)");
     }
   } else if (name == "set_count") {
     state.SetTowerCount(static_cast<int>(ParseNumber(a[0], where)));

@@ -43,6 +43,12 @@ struct ScriptCommand {
 ///   export PATH                the stack as .obj/.ply/.stl/.gltf, or the view as .png
 ///   expect_placements N        fail unless the design has N placements
 ///   expect_stands true|false   fail unless the last drop test says so
+///   load_cell PATH             the robot cell the sim robot works in (its arm)
+///   execute [OPERATOR]         execute the design with the sim robot
+///   approve / reject skip|replan|stop / stop / resume   the operator's decisions
+///   wait_execution             wait until the executor's worker is idle
+///   expect_execution N awaiting|stopped|finished   fail unless N placed and so
+///   expect_arm                 fail unless the console shows the cell's arm and its path
 /// @throws InputError "FILE:LINE: ..." for an unknown command or wrong arguments.
 std::vector<ScriptCommand> ParseScript(const std::string& text, const std::string& source);
 

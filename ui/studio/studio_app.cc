@@ -102,6 +102,11 @@ fs::path StateFolder(const StudioOptions& options) {
 void OpenInitial(AppState& state, StudioUi& ui, const StudioOptions& options) {
   if (!options.project.empty()) state.Open(options.project);
   if (!options.library.empty()) state.LoadLibrary(options.library);
+  // A cell named on the command line must be readable: the studio does not
+  // start with a sim robot other than the one asked for.
+  if (!options.cell.empty() && !state.LoadCell(options.cell)) {
+    throw InputError(state.log().back().text);
+  }
   const project::ProjectCamera& c = state.project().camera;
   ui.camera.target = c.target;
   ui.camera.distance = c.distance;

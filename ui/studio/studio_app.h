@@ -21,6 +21,9 @@ struct StudioOptions {
   std::string library;
   /// Project file to open at start (empty: an untitled project).
   std::string project;
+  /// Robot cell file: the operator console's sim robot is its arm (empty:
+  /// the sim robot without an arm).
+  std::string cell;
   /// Measure frame times (see RunStudioBenchmark) instead of running the UI.
   bool bench = false;
 };

@@ -15,6 +15,8 @@
 #include "engine/core/error.h"
 #include "engine/geometry/convex_hull.h"
 #include "engine/geometry/mesh_io.h"
+#include "engine/robot/arm_geometry.h"
+#include "engine/robot/gripper.h"
 #include "ui/render/framebuffer.h"
 #include "ui/render/image.h"
 
@@ -325,6 +327,91 @@ std::shared_ptr<const geometry::TriangleMesh> StudioUi::MeshOf(const stones::Sto
   auto& mesh = meshes_[stone.id];
   if (!mesh) mesh = std::make_shared<geometry::TriangleMesh>(stone.mesh);
   return mesh;
+}
+
+std::shared_ptr<const geometry::TriangleMesh> StudioUi::SolidMeshOf(const robot::Solid& solid) {
+  char key[96];
+  std::snprintf(key, sizeof key, "%d %.6f %.6f %.6f %.6f %.6f", static_cast<int>(solid.kind),
+                solid.box_size.x(), solid.box_size.y(), solid.box_size.z(), solid.radius,
+                solid.length);
+  auto& mesh = solid_meshes_[key];
+  if (mesh) return mesh;
+  switch (solid.kind) {
+    case robot::Solid::Kind::kBox:
+      mesh = std::make_shared<geometry::TriangleMesh>(geometry::MakeBox(solid.box_size));
+      break;
+    case robot::Solid::Kind::kCapsule: {
+      // The hull of its two end spheres, sampled on rings: the capsule itself.
+      std::vector<Eigen::Vector3d> points;
+      constexpr int kRings = 8, kSegments = 20;
+      for (double end : {-0.5 * solid.length, 0.5 * solid.length}) {
+        for (int r = 0; r <= kRings; ++r) {
+          const double polar = M_PI * r / kRings;
+          for (int k = 0; k < kSegments; ++k) {
+            const double azimuth = 2 * M_PI * k / kSegments;
+            points.emplace_back(solid.radius * std::sin(polar) * std::cos(azimuth),
+                                solid.radius * std::sin(polar) * std::sin(azimuth),
+                                end + solid.radius * std::cos(polar));
+          }
+        }
+      }
+      mesh = std::make_shared<geometry::TriangleMesh>(geometry::ComputeConvexHull(points));
+      break;
+    }
+    case robot::Solid::Kind::kConvex:
+      mesh = std::make_shared<geometry::TriangleMesh>(geometry::ComputeConvexHull(solid.points));
+      break;
+  }
+  return mesh;
+}
+
+void StudioUi::AddRobotCell(const ExecutionView& execution, const Eigen::Isometry3d& beside,
+                            render::Scene& scene) {
+  const robot::Cell& cell = *execution.cell;
+  // The stones still in the tray (and the one in the gripper), where they really are.
+  for (size_t i = 0; i < execution.cell_ids.size(); ++i) {
+    if (std::find(execution.stack.begin(), execution.stack.end(), static_cast<int>(i)) !=
+        execution.stack.end())
+      continue;
+    const stones::Stone* stone = state_.FindStone(execution.cell_ids[i]);
+    if (!stone) continue;
+    render::SceneMesh mesh;
+    mesh.mesh = MeshOf(*stone);
+    mesh.pose = beside * execution.cell_poses[i];
+    mesh.color = stone->color;
+    scene.meshes.push_back(mesh);
+  }
+  // The arm's links (UR grey-blue), the gripper (dark), as their collision solids.
+  robot::ToolGeometry tool;
+  tool.tool = robot::GripperSolids(cell.gripper, execution.gripper_opening);
+  const std::vector<robot::PlacedSolid> solids =
+      robot::ArmSolids(cell.model, cell.mount, execution.arm_joints, tool);
+  const size_t links = solids.size() - tool.tool.size();
+  for (size_t i = 0; i < solids.size(); ++i) {
+    render::SceneMesh mesh;
+    mesh.mesh = SolidMeshOf(solids[i].solid);
+    mesh.pose = beside * solids[i].pose;
+    mesh.color =
+        i < links ? Eigen::Vector3f(0.62f, 0.68f, 0.76f) : Eigen::Vector3f(0.2f, 0.2f, 0.22f);
+    mesh.use_vertex_colors = false;
+    mesh.stone_texture = false;
+    scene.meshes.push_back(mesh);
+  }
+  // The TCP's path through its last motion.
+  for (size_t i = 1; i < execution.arm_path.size(); ++i) {
+    render::OverlaySegment segment;
+    segment.a = beside * execution.arm_path[i - 1];
+    segment.b = beside * execution.arm_path[i];
+    segment.color = Eigen::Vector3f(0.95f, 0.55f, 0.1f);
+    segment.width_px = 2.5f;
+    scene.segments.push_back(segment);
+  }
+  if (!execution.arm_path.empty()) {
+    render::OverlayLabel label;
+    label.world = beside * execution.arm_path.back() + Eigen::Vector3d(0, 0, 0.05);
+    label.text = "arm path";
+    scene.labels.push_back(label);
+  }
 }
 
 std::shared_ptr<const geometry::TriangleMesh> StudioUi::CollisionMeshOf(
@@ -1123,6 +1210,7 @@ render::Scene StudioUi::BuildScene() {
         scene.labels.push_back(label);
       }
     }
+    if (execution.cell) AddRobotCell(execution, beside, scene);
     render::OverlayLabel caption;
     caption.world = beside * Eigen::Vector3d(0.0, -0.16, 0.0);  // in front of the stack
     caption.text = "as built";
@@ -1387,7 +1475,11 @@ void StudioUi::DrawStack() {
     }
     Tooltip("build the design with the sim robot, approving each placement here");
     ImGui::SameLine();
-    ImGui::TextDisabled("sim only: no UR driver yet");
+    if (const std::optional<robot::Cell>& cell = state_.robot_cell()) {
+      ImGui::TextDisabled("sim %s arm; a UR: cairn execute", cell->model.name.c_str());
+    } else {
+      ImGui::TextDisabled("sim only: no UR driver yet");
+    }
   }
   ImGui::End();
 }

@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include "engine/robot/collision.h"
 #include "ui/render/camera.h"
 #include "ui/render/renderer.h"
 #include "ui/render/scene.h"
@@ -137,6 +138,12 @@ class StudioUi {
   Eigen::Isometry3d DragPreview(const Eigen::Isometry3d& pose) const;
   std::shared_ptr<const geometry::TriangleMesh> MeshOf(const stones::Stone& stone);
   std::shared_ptr<const geometry::TriangleMesh> CollisionMeshOf(const stones::Stone& stone);
+  /// A robot solid (an arm link's capsule, a gripper box) as a mesh, cached by its dimensions.
+  std::shared_ptr<const geometry::TriangleMesh> SolidMeshOf(const robot::Solid& solid);
+  /// The execution's robot cell in `scene` at `beside`: the tray's stones,
+  /// the arm at its joints with its gripper, and the TCP's last path.
+  void AddRobotCell(const ExecutionView& execution, const Eigen::Isometry3d& beside,
+                    render::Scene& scene);
   unsigned ThumbnailOf(const stones::Stone& stone, int* budget);
   void ReleaseLibraryCaches();
   void ReleaseViewCache();
@@ -161,7 +168,8 @@ class StudioUi {
   double gizmo_press_angle_ = 0.0;
   bool gizmo_released_ = false;  ///< a gizmo drag ended this frame (no pick on release)
   const stones::StoneLibrary* cached_library_ = nullptr;
-  std::map<std::string, std::shared_ptr<const geometry::TriangleMesh>> meshes_, collision_meshes_;
+  std::map<std::string, std::shared_ptr<const geometry::TriangleMesh>> meshes_, collision_meshes_,
+      solid_meshes_;
   std::map<std::string, unsigned> thumbnails_;
   char library_path_[512] = "assets/stones/default";
   char project_path_[512] = "tower.cairn";
