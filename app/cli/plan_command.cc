@@ -14,6 +14,8 @@
 #include "engine/core/error.h"
 #include "engine/planning/plan.h"
 #include "engine/planning/tower_planner.h"
+#include "engine/robot/cell.h"
+#include "engine/robot/planner_reach.h"
 #include "engine/stones/stone_library.h"
 
 namespace cairn::cli {
@@ -32,6 +34,7 @@ struct PlanArgs {
   std::string unit = "cm";
   bool no_timing = false;
   bool quiet = false;
+  std::string cell;  // --cell: only placements the cell's arm can make
 };
 
 std::string Fixed(double value, int decimals) {
@@ -94,6 +97,19 @@ void RunPlan(const PlanArgs& args) {
   request.threads = args.threads;
   request.parameters = parameters;
   request.record_timing = !args.no_timing;
+  if (!args.cell.empty()) {
+    const robot::Cell cell = robot::ReadCell(args.cell);
+    if (!(request.parameters.max_tray_tilt > 0.0)) {
+      request.parameters.max_tray_tilt = robot::kArmTrayTilt;
+    }
+    request.placeable = robot::PlannerReachQuery(cell, loaded.pool);
+    if (!args.quiet) {
+      std::cout << "--cell " << args.cell << ": only poses the " << cell.model.name
+                << " arm can grasp and set down (within "
+                << Fixed(request.parameters.max_tray_tilt * 180.0 / M_PI, 0)
+                << " deg of how each stone lies in the tray)\n";
+    }
+  }
 
   if (!args.quiet) {
     std::cout << "Planning a tower of " << args.count << " from " << loaded.pool.size()
@@ -193,6 +209,9 @@ const CommandRegistration kPlanCommand(30, [](CLI::App& root) {
       ->check(CLI::NonNegativeNumber);
   plan->add_option("-o,--output", args->output, "Plan file to write");
   plan->add_option("--unit", args->unit, "Unit of mesh files when importing a bare folder");
+  plan->add_option("--cell", args->cell,
+                   "Robot cell file: propose only poses its arm can grasp from the tray and set "
+                   "down (sets max_tray_tilt to 0.35 unless given)");
   plan->add_flag("--no-timing", args->no_timing,
                  "Leave wall times out of the plan (byte-identical for a seed)");
   plan->add_flag("-q,--quiet", args->quiet, "Print nothing but errors");

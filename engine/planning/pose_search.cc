@@ -714,6 +714,10 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
         continue;
       }
     }
+    if (context.placeable() && !context.placeable()(c, stack).empty()) {
+      ++result.summary.rejections["unplaceable"];
+      continue;
+    }
     long long steps = 0;
     StackState settled;
     if (!VerifyPlacement(context, stack, c, &settled, &steps)) {

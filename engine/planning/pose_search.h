@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -18,6 +19,15 @@ struct Stone;
 namespace cairn::planning {
 
 class CandidateRandom;
+struct CandidateOutcome;
+struct StackState;
+
+/// The robot's answer for a candidate that passed the planner's own checks
+/// (the reach query of issue 17, e.g. robot::PlannerReachQuery): "" when the
+/// robot can place the stone there on `stack`, else why. Called from one
+/// thread at a time, in the search's deterministic order.
+using PlaceableQuery =
+    std::function<std::string(const CandidateOutcome& candidate, const StackState& stack)>;
 
 /// The stones the planner may use, prepared once (collision models built,
 /// parameters validated) and shared read-only by every search task.
@@ -47,12 +57,17 @@ class PlanningContext {
   }
   physics::WorldOptions world_options() const;
   physics::Material material() const;
+  /// When set, SearchNextPlacement takes only candidates the robot can
+  /// place (rejection "unplaceable"), before simulating them.
+  void set_placeable(PlaceableQuery query) { placeable_ = std::move(query); }
+  const PlaceableQuery& placeable() const { return placeable_; }
 
  private:
   std::vector<const stones::Stone*> pool_;
   std::vector<std::shared_ptr<const physics::StoneBodyModel>> models_;
   std::vector<std::vector<Eigen::Matrix3d>> resting_;
   PlannerParameters parameters_;
+  PlaceableQuery placeable_;
 };
 
 /// One stone of the current stack at its (settled, measured) pose.

@@ -139,7 +139,8 @@ Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest
     throw InputError("count " + std::to_string(request.count) + ": larger than the pool of " +
                      std::to_string(pool.size()) + " stones");
   }
-  const PlanningContext context(pool, request.parameters);
+  PlanningContext context(pool, request.parameters);
+  context.set_placeable(request.placeable);
   std::vector<int> all;
   for (int i = 0; i < static_cast<int>(pool.size()); ++i) all.push_back(i);
   Plan plan = PlanTowerOn(context, pool, request, StackState{}, all, observer);

@@ -31,6 +31,9 @@ struct TowerRequest {
   /// within one candidate evaluation per thread and returns the deepest
   /// tower found so far with outcome "cancelled". Must outlive the call.
   const std::atomic<bool>* cancel = nullptr;
+  /// When set, every placement is one the robot can place
+  /// (PlanningContext::set_placeable; cairn plan --cell).
+  PlaceableQuery placeable;
 };
 
 /// Called after each placement step (for progress tables); may be empty.

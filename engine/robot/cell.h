@@ -71,6 +71,12 @@ struct Cell {
   Gripper gripper;                                          ///< "gripper"
 };
 
+/// How far (rad) a plan for the arm keeps each stone from how it lies in
+/// the tray (PlannerParameters::max_tray_tilt) when none is given: 20°, so
+/// that a grasp from above (at most 35° from vertical at either end)
+/// reaches it at both ends.
+inline constexpr double kArmTrayTilt = 0.35;
+
 /// Rotation about fixed X, then Y, then Z by roll, pitch, yaw (degrees).
 Eigen::Matrix3d RotationFromRpyDeg(const Eigen::Vector3d& rpy_deg);
 

@@ -192,8 +192,11 @@ Attempt RunPlanner(const ArmSetup& arm, const CollisionScene& scene, const Joint
   auto planner = std::make_shared<og::RRTConnect>(si);
   planner->setProblemDefinition(pdef);
   planner->setup();
-  const ob::PlannerStatus status =
-      planner->solve(ob::timedPlannerTerminationCondition(options.time_limit));
+  const ob::PlannerStatus status = planner->solve(
+      ob::plannerOrTerminationCondition(ob::PlannerTerminationCondition([&attempt, &options] {
+                                          return attempt.checks >= options.max_state_checks;
+                                        }),
+                                        ob::timedPlannerTerminationCondition(options.time_limit)));
   if (status != ob::PlannerStatus::EXACT_SOLUTION) return attempt;
 
   auto path = std::static_pointer_cast<og::PathGeometric>(pdef->getSolutionPath());
@@ -291,9 +294,12 @@ bool SearchPath(const ArmSetup& arm, const CollisionScene& scene, const Joints& 
     result.validity_checks += attempt.checks;
     if (!attempt.solved) {
       // What blocks the straight path is what the search could not get round.
-      result.reason = "no path found in " + Number(options.time_limit) + " s, " +
-                      std::to_string(attempt.checks) +
-                      " states checked (the straight path: " + direct.reason + ")";
+      result.reason =
+          (attempt.checks >= options.max_state_checks
+               ? "no path found in " + std::to_string(attempt.checks) + " states checked"
+               : "no path found in " + Number(options.time_limit) + " s, " +
+                     std::to_string(attempt.checks) + " states checked") +
+          " (the straight path: " + direct.reason + ")";
       return false;
     }
     result.raw_waypoints = attempt.raw_waypoints;
@@ -318,11 +324,11 @@ JointPathResult PlanJointPath(const ArmSetup& arm, const CollisionScene& scene, 
   CheckFinite(goal, "PlanJointPath goal");
   CheckClearance(options.clearance);
   if (!(options.time_limit > 0) || !std::isfinite(options.time_limit) ||
-      !(options.planning_resolution > 0) || !(options.validation_step > 0) ||
-      !(options.joint_window >= 0)) {
+      !(options.max_state_checks > 0) || !(options.planning_resolution > 0) ||
+      !(options.validation_step > 0) || !(options.joint_window >= 0)) {
     throw std::invalid_argument(
-        "PlanJointPath: time_limit, planning_resolution and validation_step must be > 0, "
-        "joint_window >= 0");
+        "PlanJointPath: time_limit, max_state_checks, planning_resolution and validation_step "
+        "must be > 0, joint_window >= 0");
   }
   // OMPL logs to the console by default (process-wide); Cairn reports
   // through results, so only OMPL's errors remain.

@@ -74,13 +74,17 @@ PathValidation ValidateJointPath(const ArmSetup& arm, const CollisionScene& scen
 
 struct JointPathOptions {
   ClearanceOptions clearance;
-  /// Wall-clock limit (s) for RRT-Connect. Simplification is bounded by
-  /// rounds (at most 5 of reduce-vertices, shortcut, collapse), not by time,
-  /// so that it stays deterministic.
-  double time_limit = 2.0;
+  /// RRT-Connect gives up after this many state checks: a bound on work,
+  /// not on time, so that whether a path is found does not depend on how
+  /// busy the machine is (about 2-3 s on one core of the CI machine).
+  /// Simplification is bounded by rounds (at most 5 of reduce-vertices,
+  /// shortcut, collapse), not by time, for the same reason.
+  long long max_state_checks = 200000;
+  /// Wall-clock backstop (s) for RRT-Connect, far above what max_state_checks
+  /// takes; a plan cut by it is the only non-deterministic outcome.
+  double time_limit = 20.0;
   /// The seed of every random choice of the plan (sampling, simplification):
-  /// the same inputs and seed give the same path, as long as the plan ends
-  /// inside the time limit (the limit is the only non-deterministic input).
+  /// the same inputs and seed give the same path or the same refusal.
   std::uint32_t seed = 1;
   /// Joint-space distance (rad, Euclidean over the six joints) between states
   /// the planner checks along a motion. Coarser than the final check, which
@@ -105,7 +109,8 @@ struct JointPathResult {
   std::vector<Joints> waypoints;
   /// Empty when ok; else why: "start in collision: forearm hits box (-0.03 m)",
   /// "goal outside joint limits: q2 = 7 rad beyond [-6.283, 6.283]",
-  /// "no path found in 2 s", "planned path fails dense validation: ...".
+  /// "no path found in 200000 states checked (the straight path: ...)",
+  /// "planned path fails dense validation: ...".
   std::string reason;
   double planning_time = 0.0;  ///< s, planning + simplification + validation
   double path_length = 0.0;    ///< rad, sum over segments of the Euclidean joint distance
@@ -119,7 +124,7 @@ struct JointPathResult {
 /// way round (goal[0] ± 2π, inside the limits) is tried: the path then ends
 /// there — the same pose, other joint values; continue from its last
 /// waypoint, not from `goal`.
-/// Preconditions: finite joints; options with time_limit > 0,
+/// Preconditions: finite joints; options with time_limit > 0, max_state_checks > 0,
 /// planning_resolution > 0, validation_step > 0, joint_window >= 0,
 /// clearances >= 0.
 /// @throws std::invalid_argument when a precondition does not hold; every

@@ -301,15 +301,17 @@ ArmMotion PlacementMotion::Pick(const Joints& current,
   const Eigen::Isometry3d tcp_above = TcpPose(cell_.model, cell_.mount, reach_.tray_approach);
   // Transit to the approach pose among every stone; the descent and the lift
   // only near the stone itself (the grasp check cleared the open gripper).
-  const JointPathResult transit = PlanJointPath(Arm(Opening(), false), SceneWithout(-1, false),
-                                                current, reach_.tray_approach, options_.motion);
-  if (!transit.ok) {
+  std::string why;
+  const std::vector<MotionSegment> transit =
+      PlanTransit(Arm(Opening(), false), SceneWithout(-1, false), current, reach_.tray_approach,
+                  Opening(), false, false, &why);
+  if (transit.empty()) {
     return Refusal("no collision-free path to " + stones_[static_cast<size_t>(stone_)]->id + ": " +
-                   transit.reason);
+                   why);
   }
   const CollisionScene around = SceneWithout(stone_, false);
   const CartesianPathResult down = PlanCartesianLine(
-      Arm(Opening(), false), around, transit.waypoints.back(), tcp_grasp, Touching());
+      Arm(Opening(), false), around, transit.back().joints.back(), tcp_grasp, Touching());
   if (!down.ok) return Refusal("approach to the grasp: " + down.reason);
   // The lift: off the support with the gripper alone, then with the stone.
   const double unstick = std::clamp(options_.unstick_lift, 0.0, options_.reach.approach_distance);
@@ -321,10 +323,12 @@ ArmMotion PlacementMotion::Pick(const Joints& current,
                                                    off.waypoints.back(), tcp_above, Touching());
   if (!up.ok) return Refusal("lift after the grasp: " + up.reason);
   ArmMotion motion;
-  motion.segments = {Annotated(JointSegment(transit.waypoints), Opening(), false, false),
-                     Annotated(LineSegment(down), Opening(), false, false), GripperSegment(true),
-                     Annotated(LineSegment(off), grasp_->width, false, false),
-                     Annotated(LineSegment(up), grasp_->width, true, false)};
+  motion.segments = transit;
+  motion.segments.insert(
+      motion.segments.end(),
+      {Annotated(LineSegment(down), Opening(), false, false), GripperSegment(true),
+       Annotated(LineSegment(off), grasp_->width, false, false),
+       Annotated(LineSegment(up), grasp_->width, true, false)});
   return motion;
 }
 
@@ -398,12 +402,81 @@ ArmMotion PlacementMotion::Home(const Joints& current, const Joints& home, bool 
   // A stone released at the target stands there now (measured_ still has it
   // on the tray until the next placement's scene).
   const bool placed = released_ && stone_ >= 0;
-  const JointPathResult path = PlanJointPath(Arm(opening, with_stone), SceneWithout(-1, placed),
-                                             current, home, options_.motion);
-  if (!path.ok) return Refusal("no collision-free path home: " + path.reason);
+  std::string why;
   ArmMotion motion;
-  motion.segments = {Annotated(JointSegment(path.waypoints), opening, with_stone, placed)};
+  motion.segments = PlanTransit(Arm(opening, with_stone), SceneWithout(-1, placed), current, home,
+                                opening, with_stone, placed, &why);
+  if (motion.segments.empty()) return Refusal("no collision-free path home: " + why);
   return motion;
+}
+
+std::vector<MotionSegment> PlacementMotion::PlanTransit(
+    const ArmSetup& arm, const CollisionScene& scene, const Joints& current, const Joints& goal,
+    double opening, bool carrying, bool target_in_scene, std::string* why) const {
+  // Where the joint path may start and end: at `current` and `goal`, or
+  // transfer_lift straight above them, reached by a vertical line (up from
+  // `current`, down onto `goal`). Next to a stone the gripper just let go of,
+  // or above a stone among close neighbours in the tray, the way in or out
+  // can be a pocket too narrow for the sampler; the line is not.
+  struct End {
+    Joints joints;
+    std::optional<CartesianPathResult> line;
+  };
+  const auto lifted = [&](const Joints& q) {
+    Eigen::Isometry3d pose = TcpPose(cell_.model, cell_.mount, q);
+    pose.translation().z() += options_.transfer_lift;
+    return pose;
+  };
+  std::vector<End> starts{{current, std::nullopt}};
+  std::vector<End> ends{{goal, std::nullopt}};
+  const std::string above =
+      std::to_string(static_cast<int>(std::lround(options_.transfer_lift * 100))) + " cm above";
+  std::string notes;
+  const CartesianPathResult rise =
+      PlanCartesianLine(arm, scene, current, lifted(current), Touching());
+  if (rise.ok) {
+    starts.push_back({rise.waypoints.back(), rise});
+  } else {
+    notes += "; no line up from the start: " + rise.reason;
+  }
+  const IkResult over = JointsForTcp(cell_.model, cell_.mount, lifted(goal), goal);
+  if (!over.solutions.empty()) {
+    const CartesianPathResult descent = PlanCartesianLine(
+        arm, scene, over.solutions.front(), TcpPose(cell_.model, cell_.mount, goal), Touching());
+    if (descent.ok) {
+      ends.push_back({over.solutions.front(), descent});
+    } else {
+      notes += "; no line down onto the goal: " + descent.reason;
+    }
+  } else {
+    notes += "; " + above + " the goal is " + over.reason;
+  }
+  for (const End& to : ends) {
+    for (const End& from : starts) {
+      const JointPathResult path =
+          PlanJointPath(arm, scene, from.joints, to.joints, options_.motion);
+      if (!path.ok) {
+        if (why->empty()) {
+          *why = path.reason;
+        } else {
+          *why += std::string("; nor ") + (from.line ? "from " + above + " the start" : "") +
+                  (from.line && to.line ? " " : "") + (to.line ? "to " + above + " the goal" : "") +
+                  ": " + path.reason;
+        }
+        continue;
+      }
+      std::vector<MotionSegment> segments;
+      if (from.line) segments.push_back(LineSegment(*from.line));
+      segments.push_back(JointSegment(path.waypoints));
+      if (to.line) segments.push_back(LineSegment(*to.line));
+      for (MotionSegment& segment : segments) {
+        segment = Annotated(std::move(segment), opening, carrying, target_in_scene);
+      }
+      return segments;
+    }
+  }
+  *why += notes;
+  return {};
 }
 
 MotionSegment PlacementMotion::Annotated(MotionSegment segment, double opening, bool carrying,

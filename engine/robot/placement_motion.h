@@ -159,6 +159,15 @@ class PlacementMotion {
   MotionSegment Annotated(MotionSegment segment, double opening, bool carrying,
                           bool target_in_scene) const;
   std::string ChooseBranches(const Eigen::Isometry3d& pose, const Joints& current);
+  // A joint path from `current` to `goal`, as motion segments planned with
+  // `opening`; when the sampler finds none, the TCP first rises straight up
+  // by transfer_lift and the path starts there (next to a stone the gripper
+  // just let go of, the way out can be too narrow for the sampler). Empty
+  // with `why` set when neither works.
+  std::vector<MotionSegment> PlanTransit(const ArmSetup& arm, const CollisionScene& scene,
+                                         const Joints& current, const Joints& goal, double opening,
+                                         bool carrying, bool target_in_scene,
+                                         std::string* why) const;
   double Opening() const;
   Eigen::Isometry3d ReleaseTcp() const;
 

@@ -44,12 +44,6 @@ namespace cairn::robot {
 /// stones whose slots do not fit the tray.
 void LayStonesInTray(const Cell& cell, execution::RealityOptions& reality);
 
-/// How far (rad) a plan for the arm keeps each stone from how it lies in
-/// the tray (PlannerParameters::max_tray_tilt) when none is given: 20°, so
-/// that a grasp from above (at most 35° from vertical at either end)
-/// reaches it at both ends.
-inline constexpr double kArmTrayTilt = 0.35;
-
 /// The schema tag of the sim arm's state file.
 inline constexpr const char* kSimArmSchema = "cairn.sim-arm/1";
 

@@ -1,6 +1,7 @@
 // `cairn robot fk|ik` as a user runs them: a pose from fk is solved back by
 // ik, and bad input is one line; `cairn simulate --cell` draws its pool from
-// the stones the cell's gripper can hold.
+// the stones the cell's gripper can hold; `cairn plan --cell` proposes only
+// poses the arm can place.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -123,6 +124,52 @@ TEST(CairnSimulateCell, ThePoolLeavesOutStonesTheGripperCannotHoldOrTakeFromTheT
             (dir / "plain").string());
   ASSERT_EQ(plain.code, 0) << plain.output;
   EXPECT_NE(plain.output.find("pool cube, slab"), std::string::npos) << plain.output;
+}
+
+TEST(CairnPlanCell, ProposesOnlyPosesTheArmCanPlace) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(CAIRN_BINARY_DIR) / "tmp" / "robot_cli" / "plan_cell";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "library");
+  for (const char* name : {"stone_001.obj", "stone_002.obj", "stone_003.obj"}) {
+    fs::copy_file(fs::path(CAIRN_SHARED_DIR) / "stones" / "scanned" / "clean" / name,
+                  dir / "library" / name);
+  }
+  // The flat slab a planner likes best as a base, which the gripper can pinch
+  // only across its thickness, from the side: no arm can take it from the
+  // tray, so no pose of it is placeable.
+  std::ofstream slab(dir / "library" / "slab.obj");
+  slab << "v 0 0 0\nv 17 0 0\nv 17 17 0\nv 0 17 0\nv 0 0 3\nv 17 0 3\nv 17 17 3\nv 0 17 3\n"
+          "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\n"
+          "f 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
+  slab.close();
+  const auto stones_of = [](const fs::path& plan) {
+    std::vector<std::string> ids;
+    const nlohmann::json document = nlohmann::json::parse(std::ifstream(plan));
+    for (const auto& p : document["placements"]) {
+      ids.push_back(p["stone_id"].get<std::string>());
+    }
+    return ids;
+  };
+  const std::string common = "plan --library " + (dir / "library").string() +
+                             " --count 2 --seed 1 --threads 2 --no-timing --set max_tray_tilt=0.35";
+  const CliRun plain = Cairn(common + " -o " + (dir / "plain.json").string());
+  ASSERT_EQ(plain.code, 0) << plain.output;
+  const std::vector<std::string> planned = stones_of(dir / "plain.json");
+  ASSERT_FALSE(planned.empty());
+  EXPECT_EQ(planned.front(), "slab") << plain.output;
+
+  const CliRun with_cell = Cairn(common + " --cell " + cairn::testing::ShippedCellPath().string() +
+                                 " -o " + (dir / "cell.json").string());
+  ASSERT_EQ(with_cell.code, 0) << with_cell.output;
+  EXPECT_NE(with_cell.output.find(
+                "only poses the ur10 arm can grasp and set down (within 20 deg of how each stone "
+                "lies in the tray)"),
+            std::string::npos)
+      << with_cell.output;
+  const std::vector<std::string> reachable = stones_of(dir / "cell.json");
+  EXPECT_EQ(reachable.size(), 2u) << with_cell.output;
+  for (const std::string& id : reachable) EXPECT_NE(id, "slab") << with_cell.output;
 }
 
 }  // namespace

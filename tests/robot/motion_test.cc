@@ -205,7 +205,9 @@ TEST(JointPath, SwingsTheOtherWayRoundTheBaseWhenTheGoalsWayLeavesTheWorkspace) 
   arm.model.position_min[0] = -0.5;
   const JointPathResult blocked = PlanJointPath(arm, nothing, start, goal);
   EXPECT_FALSE(blocked.ok);
-  EXPECT_EQ(blocked.reason.rfind("no path found in 2 s, ", 0), 0u) << blocked.reason;
+  EXPECT_EQ(blocked.reason.rfind("no path found in 200000 states checked (the straight path: ", 0),
+            0u)
+      << blocked.reason;
 }
 
 TEST(JointPath, StartInCollisionNamesLinkAndObstacle) {
@@ -238,6 +240,9 @@ TEST(JointPath, BadInputs) {
   EXPECT_THROW(PlanJointPath(p.arm, p.scene, bad, p.goal), std::invalid_argument);
   JointPathOptions options;
   options.time_limit = 0;
+  EXPECT_THROW(PlanJointPath(p.arm, p.scene, p.start, p.goal, options), std::invalid_argument);
+  options = JointPathOptions{};
+  options.max_state_checks = 0;
   EXPECT_THROW(PlanJointPath(p.arm, p.scene, p.start, p.goal, options), std::invalid_argument);
   EXPECT_THROW(ValidateJointPath(p.arm, p.scene, {}), std::invalid_argument);
 }
