@@ -303,8 +303,8 @@ ArmMotion PlacementMotion::Pick(const Joints& current,
   // only near the stone itself (the grasp check cleared the open gripper).
   std::string why;
   const std::vector<MotionSegment> transit =
-      PlanTransit(Arm(Opening(), false), SceneWithout(-1, false), current, reach_.tray_approach,
-                  Opening(), false, false, &why);
+      TransitToPose(Arm(Opening(), false), SceneWithout(-1, false), current, reach_.tray_approach,
+                    tcp_above, Opening(), false, &why);
   if (transit.empty()) {
     return Refusal("no collision-free path to " + stones_[static_cast<size_t>(stone_)]->id + ": " +
                    why);
@@ -340,12 +340,14 @@ ArmMotion PlacementMotion::Carry(const Joints& current) const {
   lifted.translation().z() += options_.transfer_lift;
   const CartesianPathResult lift = PlanCartesianLine(carrying, scene, current, lifted, Touching());
   if (!lift.ok) return Refusal("lift before the transfer: " + lift.reason);
-  const JointPathResult transfer =
-      PlanJointPath(carrying, scene, lift.waypoints.back(), reach_.tower_approach, options_.motion);
-  if (!transfer.ok) return Refusal("no collision-free transfer to the stack: " + transfer.reason);
+  std::string why;
+  const std::vector<MotionSegment> transfer = TransitToPose(
+      carrying, scene, lift.waypoints.back(), reach_.tower_approach,
+      TcpPose(cell_.model, cell_.mount, reach_.tower_approach), grasp_->width, true, &why);
+  if (transfer.empty()) return Refusal("no collision-free transfer to the stack: " + why);
   ArmMotion motion;
-  motion.segments = {Annotated(LineSegment(lift), grasp_->width, true, false),
-                     Annotated(JointSegment(transfer.waypoints), grasp_->width, true, false)};
+  motion.segments = {Annotated(LineSegment(lift), grasp_->width, true, false)};
+  motion.segments.insert(motion.segments.end(), transfer.begin(), transfer.end());
   return motion;
 }
 
@@ -410,6 +412,29 @@ ArmMotion PlacementMotion::Home(const Joints& current, const Joints& home, bool 
   return motion;
 }
 
+std::vector<MotionSegment> PlacementMotion::TransitToPose(
+    const ArmSetup& arm, const CollisionScene& scene, const Joints& current,
+    const Joints& preferred, const Eigen::Isometry3d& pose, double opening, bool carrying,
+    std::string* why) const {
+  std::vector<MotionSegment> transit =
+      PlanTransit(arm, scene, current, preferred, opening, carrying, false, why);
+  if (!transit.empty()) return transit;
+  // The branch chosen for `pose` when the placement was prepared may sit in
+  // a pocket no path reaches; the same pose in another branch may not.
+  for (const Joints& q : JointsForTcp(cell_.model, cell_.mount, pose, current).solutions) {
+    if (q == preferred || !ValidateJointPath(arm, scene, {q}, options_.motion.clearance,
+                                             options_.motion.validation_step)
+                               .valid) {
+      continue;
+    }
+    const JointPathResult other = PlanJointPath(arm, scene, current, q, options_.motion);
+    if (other.ok) return {Annotated(JointSegment(other.waypoints), opening, carrying, false)};
+    *why += "; nor to another IK branch of the same pose: " + other.reason;
+    break;
+  }
+  return {};
+}
+
 std::vector<MotionSegment> PlacementMotion::PlanTransit(
     const ArmSetup& arm, const CollisionScene& scene, const Joints& current, const Joints& goal,
     double opening, bool carrying, bool target_in_scene, std::string* why) const {
@@ -469,6 +494,29 @@ std::vector<MotionSegment> PlacementMotion::PlanTransit(
       if (from.line) segments.push_back(LineSegment(*from.line));
       segments.push_back(JointSegment(path.waypoints));
       if (to.line) segments.push_back(LineSegment(*to.line));
+      for (MotionSegment& segment : segments) {
+        segment = Annotated(std::move(segment), opening, carrying, target_in_scene);
+      }
+      return segments;
+    }
+  }
+  // Last, by way of home (UR's home, tool down: the hub the cell's paths are
+  // easiest from), when the goal is not home itself.
+  const Joints& hub = options_.reach.home;
+  if (goal != hub) {
+    for (const End& from : starts) {
+      const JointPathResult out = PlanJointPath(arm, scene, from.joints, hub, options_.motion);
+      if (!out.ok) continue;
+      const JointPathResult in =
+          PlanJointPath(arm, scene, out.waypoints.back(), goal, options_.motion);
+      if (!in.ok) {
+        *why += "; nor by way of home: " + in.reason;
+        break;
+      }
+      std::vector<MotionSegment> segments;
+      if (from.line) segments.push_back(LineSegment(*from.line));
+      segments.push_back(JointSegment(out.waypoints));
+      segments.push_back(JointSegment(in.waypoints));
       for (MotionSegment& segment : segments) {
         segment = Annotated(std::move(segment), opening, carrying, target_in_scene);
       }

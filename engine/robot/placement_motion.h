@@ -164,6 +164,14 @@ class PlacementMotion {
   // by transfer_lift and the path starts there (next to a stone the gripper
   // just let go of, the way out can be too narrow for the sampler). Empty
   // with `why` set when neither works.
+  // PlanTransit to `preferred` (the branch Prepare chose for `pose`), else a
+  // joint path to another IK branch of `pose` (nearest `current` first)
+  // whose arm clears `scene`: what follows (a straight line from `pose`)
+  // keeps whichever branch the transit ends in.
+  std::vector<MotionSegment> TransitToPose(const ArmSetup& arm, const CollisionScene& scene,
+                                           const Joints& current, const Joints& preferred,
+                                           const Eigen::Isometry3d& pose, double opening,
+                                           bool carrying, std::string* why) const;
   std::vector<MotionSegment> PlanTransit(const ArmSetup& arm, const CollisionScene& scene,
                                          const Joints& current, const Joints& goal, double opening,
                                          bool carrying, bool target_in_scene,
