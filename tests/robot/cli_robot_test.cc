@@ -4,11 +4,14 @@
 // poses the arm can place.
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "tests/cli_run.h"
 #include "tests/robot/test_cell.h"
@@ -17,6 +20,33 @@ namespace {
 
 using cairn::testing::Cairn;
 using cairn::testing::CliRun;
+
+namespace fs = std::filesystem;
+
+// A library folder `dir`/library of the scanned `stones` (copied from
+// ../shared) and boxes named by their size in cm (x, y, z; the scanned
+// stones' unit), each an OBJ with one corner at the origin.
+fs::path TestLibrary(const fs::path& dir, const std::vector<std::string>& stones,
+                     const std::vector<std::pair<std::string, Eigen::Vector3d>>& boxes) {
+  fs::remove_all(dir);
+  fs::create_directories(dir / "library");
+  for (const std::string& id : stones) {
+    fs::copy_file(fs::path(CAIRN_SHARED_DIR) / "stones" / "scanned" / "clean" / (id + ".obj"),
+                  dir / "library" / (id + ".obj"));
+  }
+  for (const auto& [name, size] : boxes) {
+    std::ofstream obj(dir / "library" / (name + ".obj"));
+    for (int corner = 0; corner < 8; ++corner) {
+      // The corners in the order the faces below use: bottom ring, top ring.
+      const int ring = corner % 4;
+      obj << "v " << ((ring == 1 || ring == 2) ? size.x() : 0.0) << " "
+          << (ring >= 2 ? size.y() : 0.0) << " " << (corner >= 4 ? size.z() : 0.0) << "\n";
+    }
+    obj << "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\n"
+           "f 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
+  }
+  return dir / "library";
+}
 
 TEST(CairnRobot, IkSolvesWhatFkPrintsAndNamesTheNearestSolution) {
   const CliRun fk = Cairn("robot fk --model ur10 --joints 10,-80,70,-60,-95,20 --json", false);
@@ -78,29 +108,14 @@ TEST(CairnRobot, FkWithTheCellGivesTheTcpInTheCell) {
 }
 
 TEST(CairnSimulateCell, ThePoolLeavesOutStonesTheGripperCannotHoldOrTakeFromTheTray) {
-  namespace fs = std::filesystem;
   const fs::path dir = fs::path(CAIRN_BINARY_DIR) / "tmp" / "robot_cli" / "simulate_pool";
-  fs::remove_all(dir);
-  fs::create_directories(dir / "library");
-  for (const char* name : {"stone_001.obj", "stone_002.obj"}) {
-    fs::copy_file(fs::path(CAIRN_SHARED_DIR) / "stones" / "scanned" / "clean" / name,
-                  dir / "library" / name);
-  }
-  // A 30 cm cube (cm, as the scanned stones): the most stackable stone of
-  // the library, and wider than the gripper's 15.5 cm stroke every way.
-  std::ofstream cube(dir / "library" / "cube.obj");
-  cube << "v 0 0 0\nv 30 0 0\nv 30 30 0\nv 0 30 0\nv 0 0 30\nv 30 0 30\nv 30 30 30\nv 0 30 30\n"
-          "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\n"
-          "f 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
-  cube.close();
-  // A 17 x 17 x 3 cm slab, wider than the stroke across its broad faces: the
-  // gripper holds it only pinched across its thickness, from the side, which
-  // it cannot do lying in the tray on its broad face.
-  std::ofstream slab(dir / "library" / "slab.obj");
-  slab << "v 0 0 0\nv 17 0 0\nv 17 17 0\nv 0 17 0\nv 0 0 3\nv 17 0 3\nv 17 17 3\nv 0 17 3\n"
-          "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\n"
-          "f 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
-  slab.close();
+  // A 30 cm cube: the most stackable stone of the library, and wider than
+  // the gripper's 15.5 cm stroke every way. A 17 x 17 x 3 cm slab, wider
+  // than the stroke across its broad faces: the gripper holds it only
+  // pinched across its thickness, from the side, which it cannot do lying in
+  // the tray on its broad face.
+  TestLibrary(dir, {"stone_001", "stone_002"},
+              {{"cube", Eigen::Vector3d(30, 30, 30)}, {"slab", Eigen::Vector3d(17, 17, 3)}});
   const CliRun run = Cairn("simulate --library " + (dir / "library").string() +
                            " --unit cm --cell " + cairn::testing::ShippedCellPath().string() +
                            " --pool 2 --stones 1 --runs 1 --measure truth --no-render -o " +
@@ -127,22 +142,11 @@ TEST(CairnSimulateCell, ThePoolLeavesOutStonesTheGripperCannotHoldOrTakeFromTheT
 }
 
 TEST(CairnPlanCell, ProposesOnlyPosesTheArmCanPlace) {
-  namespace fs = std::filesystem;
   const fs::path dir = fs::path(CAIRN_BINARY_DIR) / "tmp" / "robot_cli" / "plan_cell";
-  fs::remove_all(dir);
-  fs::create_directories(dir / "library");
-  for (const char* name : {"stone_001.obj", "stone_002.obj", "stone_003.obj"}) {
-    fs::copy_file(fs::path(CAIRN_SHARED_DIR) / "stones" / "scanned" / "clean" / name,
-                  dir / "library" / name);
-  }
   // The flat slab a planner likes best as a base, which the gripper can pinch
   // only across its thickness, from the side: no arm can take it from the
   // tray, so no pose of it is placeable.
-  std::ofstream slab(dir / "library" / "slab.obj");
-  slab << "v 0 0 0\nv 17 0 0\nv 17 17 0\nv 0 17 0\nv 0 0 3\nv 17 0 3\nv 17 17 3\nv 0 17 3\n"
-          "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\n"
-          "f 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
-  slab.close();
+  TestLibrary(dir, {"stone_001", "stone_002", "stone_003"}, {{"slab", Eigen::Vector3d(17, 17, 3)}});
   const auto stones_of = [](const fs::path& plan) {
     std::vector<std::string> ids;
     const nlohmann::json document = nlohmann::json::parse(std::ifstream(plan));
