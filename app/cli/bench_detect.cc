@@ -54,7 +54,7 @@ void Run(const BenchDetectArgs& args) {
   if (args.min_stones < 1 || args.max_stones < args.min_stones)
     throw InputError("--min-stones/--max-stones: need 1 <= min <= max");
   const auto load_start = std::chrono::steady_clock::now();
-  const stones::StoneLibrary library = perception::OpenStoneLibrary(args.library, args.unit);
+  const stones::StoneLibrary library = stones::StoneLibrary::Open(args.library, args.unit);
   std::printf("library %s: %zu stones (loaded in %.1f s)\n", args.library.c_str(),
               library.stones().size(), Seconds(load_start));
 

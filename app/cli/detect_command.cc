@@ -43,7 +43,7 @@ void Run(const DetectArgs& args) {
     calibration =
         std::make_unique<perception::Calibration>(perception::LoadCalibration(args.calib));
 
-  const stones::StoneLibrary library = perception::OpenStoneLibrary(args.library, args.unit);
+  const stones::StoneLibrary library = stones::StoneLibrary::Open(args.library, args.unit);
   perception::Detector detector(options);
   if (perception::AddLibraryModels(detector, library) == 0)
     throw InputError(args.library + ": no usable stones");

@@ -27,7 +27,6 @@
 #include "engine/execution/plan_cell.h"
 #include "engine/execution/pose_noise.h"
 #include "engine/execution/sim_driver.h"
-#include "engine/perception/library_models.h"
 #include "engine/planning/plan.h"
 #include "engine/robot/camera_view.h"
 #include "engine/robot/cell.h"
@@ -351,7 +350,7 @@ int ExecuteSession::Run() {
   plan_ = execution::ReadPlanOrProject(args_.input);
   if (plan_.placements.empty()) throw InputError(args_.input + ": the plan has no placements");
   const std::string plan_hash = execution::FileFingerprint(args_.input);
-  const stones::StoneLibrary library = perception::OpenStoneLibrary(args_.library, args_.unit);
+  const stones::StoneLibrary library = stones::StoneLibrary::Open(args_.library, args_.unit);
   execution::ExecutionSettings settings;
   if (cell) robot::LayStonesInTray(*cell, settings.reality);
   stones_ = execution::CellStonesForPlan(plan_, library, args_.input, args_.library,

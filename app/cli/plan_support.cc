@@ -9,13 +9,6 @@
 
 namespace cairn::cli {
 
-bool MeshExtension(const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return ext == ".obj" || ext == ".ply" || ext == ".stl" || ext == ".off" || ext == ".gltf" ||
-         ext == ".glb";
-}
-
 std::vector<std::string> FirstStoneIds(const std::string& dir, int count) {
   namespace fs = std::filesystem;
   std::error_code error;
@@ -29,7 +22,8 @@ std::vector<std::string> FirstStoneIds(const std::string& dir, int count) {
   } else {
     std::vector<fs::path> files;
     for (const auto& entry : fs::directory_iterator(dir, error)) {
-      if (entry.is_regular_file() && MeshExtension(entry.path())) files.push_back(entry.path());
+      if (entry.is_regular_file() && stones::IsMeshFile(entry.path()))
+        files.push_back(entry.path());
     }
     std::sort(files.begin(), files.end());
     for (const auto& f : files) ids.push_back(f.stem().string());
@@ -43,9 +37,7 @@ LoadedPool LoadPool(const std::string& dir, const std::string& pool_csv, const s
   std::error_code error;
   if (!fs::is_directory(dir, error)) throw InputError("library '" + dir + "': no such folder");
   LoadedPool loaded;
-  if (fs::is_regular_file(fs::path(dir) / "manifest.json", error)) {
-    loaded.library = std::make_unique<stones::StoneLibrary>(stones::StoneLibrary::Load(dir));
-  } else if (!pool_csv.empty()) {
+  if (!fs::is_regular_file(fs::path(dir) / "manifest.json", error) && !pool_csv.empty()) {
     // A bare folder and a pool: import only the pool's files (id = file stem).
     stones::ImportOptions options;
     options.unit = unit;
@@ -56,7 +48,7 @@ LoadedPool LoadPool(const std::string& dir, const std::string& pool_csv, const s
       if (id.empty()) continue;
       fs::path found;
       for (const auto& entry : fs::directory_iterator(dir, error)) {
-        if (entry.path().stem() == id && MeshExtension(entry.path())) found = entry.path();
+        if (entry.path().stem() == id && stones::IsMeshFile(entry.path())) found = entry.path();
       }
       if (found.empty()) throw InputError("unknown stone id '" + id + "' in library " + dir);
       bool twice = false;
@@ -67,10 +59,7 @@ LoadedPool LoadPool(const std::string& dir, const std::string& pool_csv, const s
     loaded.library =
         std::make_unique<stones::StoneLibrary>(stones::StoneLibrary::FromStones(std::move(picked)));
   } else {
-    stones::ImportOptions options;
-    options.unit = unit;
-    loaded.library =
-        std::make_unique<stones::StoneLibrary>(stones::StoneLibrary::ImportDirectory(dir, options));
+    loaded.library = std::make_unique<stones::StoneLibrary>(stones::StoneLibrary::Open(dir, unit));
   }
   if (pool_csv.empty()) {
     for (const stones::Stone& stone : loaded.library->stones()) {

@@ -29,7 +29,7 @@ struct SceneArgs {
 void Synth(const SceneArgs& args) {
   if (args.stones < 1)
     throw InputError("--stones " + std::to_string(args.stones) + " must be at least 1");
-  const stones::StoneLibrary library = perception::OpenStoneLibrary(args.library, args.unit);
+  const stones::StoneLibrary library = stones::StoneLibrary::Open(args.library, args.unit);
   perception::SyntheticSceneOptions options;
   options.stones = args.stones;
   options.seed = args.seed;

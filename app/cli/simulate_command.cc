@@ -26,7 +26,6 @@
 #include "engine/execution/reality_world.h"
 #include "engine/execution/twin_loop.h"
 #include "engine/execution/twin_report.h"
-#include "engine/perception/library_models.h"
 #include "engine/physics/world.h"
 #include "engine/planning/parameters.h"
 #include "engine/planning/plan.h"
@@ -358,7 +357,7 @@ void RunSimulate(const SimulateArgs& args) {
   if (!fs::is_directory(output)) throw InputError(args.output + ": not a folder");
 
   std::cerr << "cairn simulate: loading " << args.library << "\n";
-  const stones::StoneLibrary library = perception::OpenStoneLibrary(args.library, args.unit);
+  const stones::StoneLibrary library = stones::StoneLibrary::Open(args.library, args.unit);
   const std::vector<const stones::Stone*> pool = ChoosePool(
       library, args, plan ? &*plan : nullptr, settings.reality, cell ? &cell->gripper : nullptr);
   std::string pool_text;

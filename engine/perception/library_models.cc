@@ -1,18 +1,8 @@
 #include "engine/perception/library_models.h"
 
-#include <system_error>
-
 #include "engine/perception/model_cloud.h"
 
 namespace cairn::perception {
-
-stones::StoneLibrary OpenStoneLibrary(const std::filesystem::path& dir, const std::string& unit) {
-  std::error_code ec;
-  if (std::filesystem::exists(dir / "manifest.json", ec)) return stones::StoneLibrary::Load(dir);
-  stones::ImportOptions options;
-  options.unit = unit;
-  return stones::StoneLibrary::ImportDirectory(dir, options);
-}
 
 int AddLibraryModels(Detector& detector, const stones::StoneLibrary& library) {
   int added = 0;

@@ -8,13 +8,6 @@
 
 namespace cairn::perception {
 
-/// A stone library for detection: DIR/manifest.json when there is one
-/// (StoneLibrary::Load), otherwise every mesh file in DIR imported with
-/// `unit` (StoneLibrary::ImportDirectory).
-/// @throws cairn::InputError as those do.
-stones::StoneLibrary OpenStoneLibrary(const std::filesystem::path& dir,
-                                      const std::string& unit = "cm");
-
 /// Adds every usable (not refused) stone of `library` to `detector`: its own
 /// model point cloud when the manifest names one, else its mesh sampled.
 /// Returns how many were added.

@@ -506,6 +506,8 @@ Stone LoadStone(const fs::path& dir, const Json& entry, const std::string& where
   return stone;
 }
 
+}  // namespace
+
 bool IsMeshFile(const fs::path& path) {
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
@@ -515,7 +517,17 @@ bool IsMeshFile(const fs::path& path) {
   return kExtensions.count(ext) > 0;
 }
 
-}  // namespace
+StoneLibrary StoneLibrary::Open(const fs::path& dir, const ImportOptions& options) {
+  std::error_code ec;
+  if (fs::exists(dir / "manifest.json", ec)) return Load(dir);
+  return ImportDirectory(dir, options);
+}
+
+StoneLibrary StoneLibrary::Open(const fs::path& dir, const std::string& unit) {
+  ImportOptions options;
+  options.unit = unit;
+  return Open(dir, options);
+}
 
 // ---- names --------------------------------------------------------------
 

@@ -81,6 +81,14 @@ class StoneLibrary {
   static StoneLibrary ImportDirectory(const std::filesystem::path& dir,
                                       const ImportOptions& options);
 
+  /// The one way to open a folder of stones: a library folder (with
+  /// manifest.json) is loaded (Load); any other folder has its mesh files
+  /// imported with `options` (ImportDirectory).
+  /// @throws cairn::InputError as Load or ImportDirectory.
+  static StoneLibrary Open(const std::filesystem::path& dir, const ImportOptions& options = {});
+  /// Open with the default import options but `unit` for bare mesh files.
+  static StoneLibrary Open(const std::filesystem::path& dir, const std::string& unit);
+
   /// Makes a library of stones built in memory (the generator's output);
   /// Save then writes each stone's mesh to its `mesh_file`.
   /// @throws cairn::InputError when ids repeat.
@@ -110,5 +118,9 @@ class StoneLibrary {
   std::vector<Stone> stones_;
   ImportOptions options_;
 };
+
+/// Whether `path` has an extension a library imports (.obj .ply .stl .gltf
+/// .glb .off, any case).
+bool IsMeshFile(const std::filesystem::path& path);
 
 }  // namespace cairn::stones

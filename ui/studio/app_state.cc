@@ -196,17 +196,7 @@ void AppState::RebuildEffectiveStones() {
 
 bool AppState::LoadLibrary(const fs::path& folder, const std::string& unit) {
   try {
-    std::shared_ptr<stones::StoneLibrary> library;
-    std::error_code ignored;
-    if (fs::exists(folder / "manifest.json", ignored)) {
-      library = std::make_shared<stones::StoneLibrary>(stones::StoneLibrary::Load(folder));
-    } else {
-      stones::ImportOptions options;
-      options.unit = unit;
-      library = std::make_shared<stones::StoneLibrary>(
-          stones::StoneLibrary::ImportDirectory(folder, options));
-    }
-    library_ = std::move(library);
+    library_ = std::make_shared<stones::StoneLibrary>(stones::StoneLibrary::Open(folder, unit));
     project_.library = folder.string();
     project_.plan.library = folder.string();
     RebuildEffectiveStones();
@@ -310,7 +300,7 @@ bool AppState::Open(const fs::path& path) {
         folder = path.parent_path() / folder;
       }
       try {
-        library = std::make_shared<stones::StoneLibrary>(stones::StoneLibrary::Load(folder));
+        library = std::make_shared<stones::StoneLibrary>(stones::StoneLibrary::Open(folder));
       } catch (const std::exception& error) {
         throw InputError(path.string() + ": its library cannot be loaded: " + error.what());
       }
