@@ -177,6 +177,14 @@ std::string PlacementMotion::Prepare(int stone, const Eigen::Isometry3d& target,
   return "no grasp of " + s.id + " leaves the arm clear: " + first_miss;
 }
 
+std::string PlacementMotion::CanPlace(int stone, const Eigen::Isometry3d& target,
+                                      const std::vector<Eigen::Isometry3d>& measured,
+                                      const std::vector<bool>& on_stack, const Joints& current,
+                                      int held) {
+  if (held >= 0 && held == stone) return "";
+  return Prepare(stone, target, measured, on_stack, current);
+}
+
 std::string PlacementMotion::PrepareHeld(int stone, const GraspCandidate& grasp,
                                          const Eigen::Isometry3d& target,
                                          const std::vector<Eigen::Isometry3d>& measured,

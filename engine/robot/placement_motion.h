@@ -109,6 +109,12 @@ class PlacementMotion {
   std::string Prepare(int stone, const Eigen::Isometry3d& target,
                       const std::vector<Eigen::Isometry3d>& measured,
                       const std::vector<bool>& on_stack, const Joints& current);
+  /// A driver's answer to RobotDriver::CanPlace: "" when `stone` is the one
+  /// already in the gripper (`held`, the cell's; it keeps the grasp it was
+  /// picked with, which PrepareHeld plans), else Prepare's answer.
+  std::string CanPlace(int stone, const Eigen::Isometry3d& target,
+                       const std::vector<Eigen::Isometry3d>& measured,
+                       const std::vector<bool>& on_stack, const Joints& current, int held);
   /// The same for a stone already in the gripper with `grasp` (a placement
   /// interrupted after its pick): only the tower end is planned.
   std::string PrepareHeld(int stone, const GraspCandidate& grasp, const Eigen::Isometry3d& target,

@@ -45,12 +45,7 @@ void SimArmDriver::BeginPlacement(int step, std::uint64_t error_seed) {
 std::string SimArmDriver::CanPlace(int stone, const Eigen::Isometry3d& target,
                                    const std::vector<Eigen::Isometry3d>& measured,
                                    const std::vector<bool>& on_stack) {
-  if (stone < 0 || stone >= static_cast<int>(stones_.size())) {
-    return "no stone " + std::to_string(stone) + " in the cell";
-  }
-  // A stone already in the gripper keeps its grasp: PrepareScene plans it.
-  if (cell_.ReadState().held_stone == stone) return "";
-  return motion_.Prepare(stone, target, measured, on_stack, joints_);
+  return motion_.CanPlace(stone, target, measured, on_stack, joints_, cell_.ReadState().held_stone);
 }
 
 DriverResult SimArmDriver::PrepareScene(int stone, const Eigen::Isometry3d& target,

@@ -203,12 +203,8 @@ execution::RobotState UrDriver::ReadState() const {
 std::string UrDriver::CanPlace(int stone, const Eigen::Isometry3d& target,
                                const std::vector<Eigen::Isometry3d>& measured,
                                const std::vector<bool>& on_stack) {
-  if (stone < 0 || stone >= static_cast<int>(stones_.size())) {
-    return "no stone " + std::to_string(stone) + " in the cell";
-  }
-  // A stone already in the gripper keeps its grasp: PrepareScene plans it.
-  if (twin_.ReadState().held_stone == stone) return "";
-  return placement_.Prepare(stone, target, measured, on_stack, CurrentJoints());
+  return placement_.CanPlace(stone, target, measured, on_stack, CurrentJoints(),
+                             twin_.ReadState().held_stone);
 }
 
 DriverResult UrDriver::PrepareScene(int stone, const Eigen::Isometry3d& target,
