@@ -1,6 +1,5 @@
-# Cairn Studio (issue 8): the project document and the studio's AppState.
+# Cairn Studio (issue 8): the project document and the studio executable.
 cairn_add_test(studio_project_test SOURCES project_test.cc LIBS cairn_engine LABELS studio)
-cairn_add_test(studio_app_state_test SOURCES app_state_test.cc LIBS cairn_studio LABELS studio)
 
 # Scripted runs of the real executable: headless (EGL) against reference
 # screenshots, and in a real window under Xvfb.

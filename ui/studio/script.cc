@@ -8,7 +8,7 @@
 #include <thread>
 
 #include "engine/core/error.h"
-#include "ui/studio/app_state.h"
+#include "engine/session/session.h"
 #include "ui/studio/studio_ui.h"
 
 namespace cairn::studio {
@@ -72,7 +72,7 @@ double ParseNumber(const std::string& text, const std::string& where) {
 }
 
 // A stone id, or "@N" for the N-th placement from the bottom (0-based).
-int PlacementOf(const AppState& state, const std::string& stone_id) {
+int PlacementOf(const session::Session& state, const std::string& stone_id) {
   const int count = static_cast<int>(state.placements().size());
   if (stone_id.size() > 1 && stone_id[0] == '@') {
     char* end = nullptr;
@@ -148,7 +148,7 @@ void ScriptPlayer::Posterize(render::Image& image) const {
   }
 }
 
-bool ScriptPlayer::BeforeFrame(AppState& state, StudioUi& ui) {
+bool ScriptPlayer::BeforeFrame(session::Session& state, StudioUi& ui) {
   if (in_progress_) {
     const ScriptCommand& command = commands_[next_ - 1];
     if (command.name == "wait_planner") {
@@ -166,7 +166,7 @@ bool ScriptPlayer::BeforeFrame(AppState& state, StudioUi& ui) {
       in_progress_ = false;
     } else if (command.name == "run_sim") {
       if (state.simulation().time + 1e-9 < sim_until_) return true;
-      state.RequestSimulation(SimulationRequest::kPause);
+      state.RequestSimulation(session::SimulationRequest::kPause);
       in_progress_ = false;
     } else if (command.name == "frames") {
       if (--frames_left_ > 0) return true;
@@ -242,7 +242,7 @@ bool ScriptPlayer::BeforeFrame(AppState& state, StudioUi& ui) {
     in_progress_ = true;
   } else if (name == "expect_execution") {
     // expect_execution PLACED STATUS: STATUS is awaiting, stopped, finished.
-    const ExecutionView& view = state.execution().view();
+    const session::ExecutionView& view = state.execution().view();
     const int placed = static_cast<int>(ParseNumber(a[0], where));
     static const std::map<execution::ExecutorStatus, std::string> kStatus = {
         {execution::ExecutorStatus::kRunning, "running"},
@@ -258,7 +258,7 @@ bool ScriptPlayer::BeforeFrame(AppState& state, StudioUi& ui) {
     if (!state.LoadCell(a[0])) Fail("load_cell: " + state.log().back().text);
   } else if (name == "expect_arm") {
     // The console's view has the arm away from home and the path it took.
-    const ExecutionView& view = state.execution().view();
+    const session::ExecutionView& view = state.execution().view();
     if (!view.cell) Fail("expect_arm: the execution has no robot cell (load_cell first)");
     if (view.arm_path.size() < 2) {
       Fail("expect_arm: the arm has no path (" + std::to_string(view.arm_path.size()) + " points)");
@@ -315,7 +315,7 @@ bool ScriptPlayer::BeforeFrame(AppState& state, StudioUi& ui) {
     state.SetToggles(toggles);
   } else if (name == "run_sim") {
     sim_until_ = state.simulation().time + ParseNumber(a[0], where);
-    state.RequestSimulation(SimulationRequest::kPlay);
+    state.RequestSimulation(session::SimulationRequest::kPlay);
     in_progress_ = true;
   } else if (name == "frames") {
     frames_left_ = std::max(1, static_cast<int>(ParseNumber(a[0], where)));

@@ -9,7 +9,6 @@
 
 namespace cairn::studio {
 
-class AppState;
 class StudioUi;
 
 /// One line of a studio script.
@@ -62,7 +61,7 @@ class ScriptPlayer {
   /// current command. Returns false when the script has finished.
   /// @throws InputError "SOURCE:LINE: ..." when a command fails (a button that
   ///   is never shown enabled, an unknown stone, a failed expectation).
-  bool BeforeFrame(AppState& state, StudioUi& ui);
+  bool BeforeFrame(session::Session& state, StudioUi& ui);
   /// Called after the frame was drawn; `screenshot()` is asked for the
   /// frame's picture when a screenshot command is due.
   template <typename Screenshot>

@@ -19,12 +19,12 @@
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
 #include "engine/core/version.h"
+#include "engine/session/session.h"
 #include "engine/stones/stone_generator.h"
 #include "ui/render/backend.h"
 #include "ui/render/framebuffer.h"
 #include "ui/render/headless_context.h"
 #include "ui/render/image.h"
-#include "ui/studio/app_state.h"
 #include "ui/studio/script.h"
 #include "ui/studio/studio_ui.h"
 
@@ -99,7 +99,7 @@ fs::path StateFolder(const StudioOptions& options) {
   return fs::path(options.out_dir) / ".cairn-state";
 }
 
-void OpenInitial(AppState& state, StudioUi& ui, const StudioOptions& options) {
+void OpenInitial(session::Session& state, StudioUi& ui, const StudioOptions& options) {
   if (!options.project.empty()) state.Open(options.project);
   if (!options.library.empty()) state.LoadLibrary(options.library);
   // A cell named on the command line must be readable: the studio does not
@@ -114,7 +114,7 @@ void OpenInitial(AppState& state, StudioUi& ui, const StudioOptions& options) {
   ui.camera.pitch = c.pitch;
 }
 
-void WriteFinalProject(const AppState& state, const StudioOptions& options) {
+void WriteFinalProject(const session::Session& state, const StudioOptions& options) {
   project::WriteProject(state.project(), fs::path(options.out_dir) / "final.cairn");
 }
 
@@ -124,7 +124,7 @@ int RunHeadless(const StudioOptions& options) {
   ImGui_ImplOpenGL3_Init("#version 330 core");
   int exit_code = 0;
   {
-    AppState state(StateFolder(options));
+    session::Session state(StateFolder(options));
     StudioUi ui(state);
     ui.deterministic = true;
     OpenInitial(state, ui, options);
@@ -177,7 +177,7 @@ int RunWindow(const StudioOptions& options) {
   ImGui_ImplOpenGL3_Init("#version 330 core");
   int exit_code = 0;
   {
-    AppState state(StateFolder(options));
+    session::Session state(StateFolder(options));
     StudioUi ui(state);
     OpenInitial(state, ui, options);
     std::optional<ScriptPlayer> player = LoadScript(options);
@@ -245,7 +245,7 @@ int RunStudioBenchmark(const StudioOptions& options) {
   ImGui_ImplOpenGL3_Init("#version 330 core");
   int exit_code = 0;
   {
-    AppState state(StateFolder(options));
+    session::Session state(StateFolder(options));
     StudioUi ui(state);
     fs::path library = options.library;
     if (library.empty()) {

@@ -266,7 +266,7 @@ void Tooltip(const char* text) {
 
 }  // namespace
 
-StudioUi::StudioUi(AppState& state)
+StudioUi::StudioUi(session::Session& state)
     : state_(state), renderer_(std::make_unique<render::Renderer>()) {
   const project::ProjectCamera& c = state_.project().camera;
   camera.target = c.target;
@@ -365,8 +365,8 @@ std::shared_ptr<const geometry::TriangleMesh> StudioUi::SolidMeshOf(const robot:
   return mesh;
 }
 
-void StudioUi::AddRobotCell(const ExecutionView& execution, const Eigen::Isometry3d& beside,
-                            render::Scene& scene) {
+void StudioUi::AddRobotCell(const session::ExecutionView& execution,
+                            const Eigen::Isometry3d& beside, render::Scene& scene) {
   const robot::Cell& cell = *execution.cell;
   // The stones still in the tray (and the one in the gripper), where they really are.
   for (size_t i = 0; i < execution.cell_ids.size(); ++i) {
@@ -493,7 +493,7 @@ void StudioUi::DrawPanels() {
   if (state_.placements().size() > last_placement_count_ && !camera_moved_by_user_) FrameDesign();
   last_placement_count_ = state_.placements().size();
   // An execution's as-built stack beside the design: keep both in view.
-  const ExecutionView& execution = state_.execution().view();
+  const session::ExecutionView& execution = state_.execution().view();
   const int as_built = execution.active ? static_cast<int>(execution.stack.size()) + 1 : 0;
   if (as_built != last_as_built_count_ && !camera_moved_by_user_) FrameDesign();
   last_as_built_count_ = as_built;
@@ -1181,7 +1181,7 @@ render::Scene StudioUi::BuildScene() {
   }
   // An execution: the sim cell's stack as it really stands, beside the
   // design, and the next placement as a green ghost with its margin.
-  const ExecutionView& execution = state_.execution().view();
+  const session::ExecutionView& execution = state_.execution().view();
   if (execution.active) {
     Eigen::Isometry3d beside = Eigen::Isometry3d::Identity();
     beside.translation().x() = kAsBuiltOffset;
@@ -1491,7 +1491,7 @@ std::string StudioUi::OperatorName() {
 }
 
 void StudioUi::DrawOperatorConsole() {
-  const ExecutionView& view = state_.execution().view();
+  const session::ExecutionView& view = state_.execution().view();
   const bool busy = state_.execution().busy();
   const int placed = view.placed;
   switch (view.status) {
@@ -1545,7 +1545,7 @@ void StudioUi::DrawOperatorConsole() {
     ImGui::TableSetupColumn("state");
     ImGui::TableSetupColumn("by", ImGuiTableColumnFlags_WidthFixed, 60);
     ImGui::TableHeadersRow();
-    for (const ExecutionRow& row : view.rows) {
+    for (const session::ExecutionRow& row : view.rows) {
       ImGui::TableNextRow();
       ImGui::TableNextColumn();
       ImGui::Text("%d", row.step);
@@ -1693,18 +1693,19 @@ void StudioUi::DrawSimulation() {
   const float height = d.y * 0.30f;
   PlacePanel(0, d.y - height, d.x * 0.34f, height);
   ImGui::Begin("Simulation");
-  const SimulationPreview& sim = state_.simulation();
+  const session::SimulationPreview& sim = state_.simulation();
   const bool has_design = !state_.placements().empty();
   if (Button(sim.playing ? "Pause###play" : "Play###play", has_design,
              "the design has no stones")) {
-    state_.RequestSimulation(sim.playing ? SimulationRequest::kPause : SimulationRequest::kPlay);
+    state_.RequestSimulation(sim.playing ? session::SimulationRequest::kPause
+                                         : session::SimulationRequest::kPlay);
   }
   ImGui::SameLine();
   if (Button("Step", has_design, "the design has no stones"))
-    state_.RequestSimulation(SimulationRequest::kStep);
+    state_.RequestSimulation(session::SimulationRequest::kStep);
   ImGui::SameLine();
   if (Button("Reset", has_design, "the design has no stones"))
-    state_.RequestSimulation(SimulationRequest::kReset);
+    state_.RequestSimulation(session::SimulationRequest::kReset);
   ImGui::SameLine();
   float speed = static_cast<float>(sim.speed);
   ImGui::SetNextItemWidth(100);
@@ -1911,9 +1912,9 @@ void StudioUi::DrawLog() {
   const float height = d.y * 0.30f;
   PlacePanel(d.x * 0.67f, d.y - height, d.x * 0.33f, height);
   ImGui::Begin("Messages");
-  for (const LogEntry& entry : state_.log()) {
-    const ImVec4 color = entry.level == LogEntry::Level::kError ? ImVec4(1, 0.45f, 0.4f, 1)
-                         : entry.level == LogEntry::Level::kWarning
+  for (const session::LogEntry& entry : state_.log()) {
+    const ImVec4 color = entry.level == session::LogEntry::Level::kError ? ImVec4(1, 0.45f, 0.4f, 1)
+                         : entry.level == session::LogEntry::Level::kWarning
                              ? ImVec4(1, 0.8f, 0.4f, 1)
                              : ImVec4(0.85f, 0.85f, 0.85f, 1);
     ImGui::PushStyleColor(ImGuiCol_Text, color);
@@ -1971,8 +1972,8 @@ void StudioUi::HandleShortcuts() {
   if (ctrl && ImGui::IsKeyPressed(GLFW_KEY_S, false)) state_.Save(project_path_);
   if (!ctrl && ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Space), false) &&
       !state_.placements().empty()) {
-    state_.RequestSimulation(state_.simulation().playing ? SimulationRequest::kPause
-                                                         : SimulationRequest::kPlay);
+    state_.RequestSimulation(state_.simulation().playing ? session::SimulationRequest::kPause
+                                                         : session::SimulationRequest::kPlay);
   }
   if (!ctrl && ImGui::IsKeyPressed(GLFW_KEY_F, false)) {
     FrameSelection();
@@ -1986,7 +1987,7 @@ void StudioUi::HandleShortcuts() {
       show_help_ = false;
     } else {
       state_.CancelJob();
-      state_.RequestSimulation(SimulationRequest::kPause);
+      state_.RequestSimulation(session::SimulationRequest::kPause);
     }
   }
 }

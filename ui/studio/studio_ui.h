@@ -7,10 +7,10 @@
 #include <string>
 
 #include "engine/robot/collision.h"
+#include "engine/session/session.h"
 #include "ui/render/camera.h"
 #include "ui/render/renderer.h"
 #include "ui/render/scene.h"
-#include "ui/studio/app_state.h"
 
 namespace cairn::studio {
 
@@ -29,7 +29,7 @@ struct UiAutomation {
   std::string operator_name;
 };
 
-/// The studio's panels over an AppState, drawn with Dear ImGui, and its 3-D
+/// The studio's panels over an session::Session, drawn with Dear ImGui, and its 3-D
 /// viewport drawn with the shared render::Renderer. Layout: a toolbar on top,
 /// the library on the left, the viewport in the middle, the stack and the
 /// inspector on the right, the simulation, cost plot and log along the
@@ -45,12 +45,12 @@ class StudioUi {
  public:
   /// Preconditions: an OpenGL 3.3 core context is current on this thread and
   /// an ImGui context exists. @throws cairn::EnvironmentError from the renderer.
-  explicit StudioUi(AppState& state);
+  explicit StudioUi(session::Session& state);
   ~StudioUi();
   StudioUi(const StudioUi&) = delete;
   StudioUi& operator=(const StudioUi&) = delete;
 
-  /// Draws every panel and handles shortcuts; records requests in the AppState.
+  /// Draws every panel and handles shortcuts; records requests in the session::Session.
   void DrawPanels();
   /// Draws the 3-D scene into the viewport panel's rectangle of the bound
   /// draw framebuffer of `framebuffer_height` pixels (restores the binding).
@@ -142,13 +142,13 @@ class StudioUi {
   std::shared_ptr<const geometry::TriangleMesh> SolidMeshOf(const robot::Solid& solid);
   /// The execution's robot cell in `scene` at `beside`: the tray's stones,
   /// the arm at its joints with its gripper, and the TCP's last path.
-  void AddRobotCell(const ExecutionView& execution, const Eigen::Isometry3d& beside,
+  void AddRobotCell(const session::ExecutionView& execution, const Eigen::Isometry3d& beside,
                     render::Scene& scene);
   unsigned ThumbnailOf(const stones::Stone& stone, int* budget);
   void ReleaseLibraryCaches();
   void ReleaseViewCache();
 
-  AppState& state_;
+  session::Session& state_;
   std::unique_ptr<render::Renderer> renderer_;
   bool quit_requested_ = false;
   bool show_help_ = false;

@@ -1,7 +1,7 @@
-// AppState without any window: every edit undoes and redoes, the planner runs
+// Session without any window: every edit undoes and redoes, the planner runs
 // in the background and can be cancelled, the simulation only moves at the
 // sync point, and a bad project file leaves the current work untouched.
-#include "ui/studio/app_state.h"
+#include "engine/session/session.h"
 
 #include <gtest/gtest.h>
 
@@ -10,28 +10,28 @@
 #include "engine/core/atomic_file.h"
 #include "tests/studio/test_library.h"
 
-namespace cairn::studio {
+namespace cairn::session {
 namespace {
 
 namespace fs = std::filesystem;
 using planning::PlacementStatus;
 
 // Small searches keep the tests quick; the planner's own tests cover quality.
-void UseQuickPlanner(AppState& state) {
+void UseQuickPlanner(Session& state) {
   planning::PlannerParameters parameters = planning::PlannerParameters::Default();
   parameters.restarts = 2;
   state.SetPlannerParameters(parameters, 3);
 }
 
 fs::path StateFolder() {
-  return fs::path(CAIRN_BINARY_DIR) / "test-output" / "studio" / "state";
+  return fs::path(CAIRN_BINARY_DIR) / "test-output" / "session" / "state";
 }
 
 // A design placed by hand (no planner): `count` stones side by side on the ground.
 struct HandState {
-  AppState state{StateFolder()};
+  Session state{StateFolder()};
   explicit HandState(int count) {
-    EXPECT_TRUE(state.LoadLibrary(testing::TestLibraryFolder()));
+    EXPECT_TRUE(state.LoadLibrary(studio::testing::TestLibraryFolder()));
     UseQuickPlanner(state);
     for (int i = 0; i < count; ++i) {
       const stones::Stone& stone = state.stones()[static_cast<size_t>(i)];
@@ -45,9 +45,9 @@ struct HandState {
 };
 
 struct PlannedState {
-  AppState state{StateFolder()};
+  Session state{StateFolder()};
   explicit PlannedState(int count) {
-    EXPECT_TRUE(state.LoadLibrary(testing::TestLibraryFolder()));
+    EXPECT_TRUE(state.LoadLibrary(studio::testing::TestLibraryFolder()));
     UseQuickPlanner(state);
     state.SetTowerCount(count);
     state.PlanTower();
@@ -55,9 +55,9 @@ struct PlannedState {
   }
 };
 
-TEST(AppState, PlanTowerProposesGhostsToAcceptOrReject) {
+TEST(Session, PlanTowerProposesGhostsToAcceptOrReject) {
   PlannedState planned(2);
-  AppState& state = planned.state;
+  Session& state = planned.state;
   // The planner may stop early (its outcome is logged); it proposes at least the base.
   ASSERT_GE(state.placements().size(), 1u) << state.log().back().text;
   for (const auto& placement : state.placements()) {
@@ -91,9 +91,9 @@ TEST(AppState, PlanTowerProposesGhostsToAcceptOrReject) {
   }
 }
 
-TEST(AppState, EveryEditUndoesAndRedoes) {
+TEST(Session, EveryEditUndoesAndRedoes) {
   HandState hand(3);
-  AppState& state = hand.state;
+  Session& state = hand.state;
   ASSERT_EQ(state.placements().size(), 3u);
   const auto original = state.placements();
 
@@ -129,9 +129,9 @@ TEST(AppState, EveryEditUndoesAndRedoes) {
   EXPECT_FALSE(state.CanRedo());
 }
 
-TEST(AppState, CancelReturnsAtOnceAndDiscardsTheResult) {
-  AppState state(StateFolder());
-  ASSERT_TRUE(state.LoadLibrary(testing::TestLibraryFolder()));
+TEST(Session, CancelReturnsAtOnceAndDiscardsTheResult) {
+  Session state(StateFolder());
+  ASSERT_TRUE(state.LoadLibrary(studio::testing::TestLibraryFolder()));
   state.SetTowerCount(5);
   state.PlanTower();
   ASSERT_TRUE(state.job().running());
@@ -143,9 +143,9 @@ TEST(AppState, CancelReturnsAtOnceAndDiscardsTheResult) {
   EXPECT_TRUE(state.placements().empty());
 }
 
-TEST(AppState, AResultForAnOlderDesignIsDiscarded) {
+TEST(Session, AResultForAnOlderDesignIsDiscarded) {
   HandState hand(1);
-  AppState& state = hand.state;
+  Session& state = hand.state;
   state.ProposeNext();
   state.Translate(0, {0.0, 0.0, 0.001});  // the design changes while planning
   state.WaitForJob();
@@ -153,9 +153,9 @@ TEST(AppState, AResultForAnOlderDesignIsDiscarded) {
   EXPECT_EQ(state.log().back().level, LogEntry::Level::kWarning);
 }
 
-TEST(AppState, SimulationMovesOnlyAtTheSyncPoint) {
+TEST(Session, SimulationMovesOnlyAtTheSyncPoint) {
   HandState hand(2);
-  AppState& state = hand.state;
+  Session& state = hand.state;
   state.RequestSimulation(SimulationRequest::kPlay);
   EXPECT_FALSE(state.simulation().playing);  // recorded, not applied
   state.Sync(0.25);
@@ -175,9 +175,9 @@ TEST(AppState, SimulationMovesOnlyAtTheSyncPoint) {
   EXPECT_TRUE(state.DisplayPose(1).isApprox(state.placements()[1].settled_pose));
 }
 
-TEST(AppState, DropTestGivesAVerdictPerStone) {
+TEST(Session, DropTestGivesAVerdictPerStone) {
   HandState hand(2);
-  AppState& state = hand.state;
+  Session& state = hand.state;
   state.DropTest();
   state.WaitForJob();
   ASSERT_TRUE(state.drop_test().has_value());
@@ -189,10 +189,10 @@ TEST(AppState, DropTestGivesAVerdictPerStone) {
   EXPECT_TRUE(state.simulation().playing);
 }
 
-TEST(AppState, ABadProjectFileLeavesTheCurrentWorkUntouched) {
+TEST(Session, ABadProjectFileLeavesTheCurrentWorkUntouched) {
   HandState hand(1);
-  AppState& state = hand.state;
-  const fs::path folder = fs::path(CAIRN_BINARY_DIR) / "test-output" / "studio" / "open";
+  Session& state = hand.state;
+  const fs::path folder = fs::path(CAIRN_BINARY_DIR) / "test-output" / "session" / "open";
   fs::create_directories(folder);
   ASSERT_TRUE(state.Save(folder / "good.cairn"));
   state.Translate(0, {0.02, 0, 0});
@@ -220,15 +220,15 @@ TEST(AppState, ABadProjectFileLeavesTheCurrentWorkUntouched) {
               before[0].settled_pose.translation().x() - 0.02, 1e-12);
 }
 
-TEST(AppState, ImportedFilesJoinTheLibraryAndBadOnesAreRefusedWithAReason) {
-  AppState state(StateFolder());
-  ASSERT_TRUE(state.LoadLibrary(testing::TestLibraryFolder()));
+TEST(Session, ImportedFilesJoinTheLibraryAndBadOnesAreRefusedWithAReason) {
+  Session state(StateFolder());
+  ASSERT_TRUE(state.LoadLibrary(studio::testing::TestLibraryFolder()));
   const size_t before = state.stones().size();
-  const fs::path folder = fs::path(CAIRN_BINARY_DIR) / "test-output" / "studio" / "import";
+  const fs::path folder = fs::path(CAIRN_BINARY_DIR) / "test-output" / "session" / "import";
   fs::create_directories(folder);
   // A copy of a library stone under a new name imports; a non-mesh is refused.
-  fs::copy_file(testing::TestLibraryFolder() / "limestone_000.obj", folder / "extra_stone.obj",
-                fs::copy_options::overwrite_existing);
+  fs::copy_file(studio::testing::TestLibraryFolder() / "limestone_000.obj",
+                folder / "extra_stone.obj", fs::copy_options::overwrite_existing);
   WriteFileAtomically(folder / "broken.obj", "this is not a mesh\n");
   EXPECT_EQ(state.ImportFiles({folder / "extra_stone.obj", folder / "broken.obj"}, "m"), 1);
   EXPECT_EQ(state.stones().size(), before + 2);
@@ -242,4 +242,4 @@ TEST(AppState, ImportedFilesJoinTheLibraryAndBadOnesAreRefusedWithAReason) {
 }
 
 }  // namespace
-}  // namespace cairn::studio
+}  // namespace cairn::session

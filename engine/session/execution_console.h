@@ -2,10 +2,11 @@
 
 // The operator console's engine side: the executor (engine/execution) with
 // the sim robot, run one Advance at a time on a worker thread so that the
-// studio's UI thread never blocks. The UI records decisions through the
-// methods below (the same executor API `cairn execute` calls); what the
-// worker found is applied at the frame's sync point (Sync), as the studio's
-// other background results are. No GL, no ImGui.
+// face's thread (the studio's frame, the web server's session loop) never
+// blocks. A face records decisions through the methods below (the same
+// executor API `cairn execute` calls); what the worker found is applied at
+// the session's sync point (Sync), as its other background results are.
+// No GL, no UI toolkit, no sockets.
 
 #include <Eigen/Geometry>
 #include <atomic>
@@ -24,7 +25,7 @@ namespace cairn::stones {
 struct Stone;
 }
 
-namespace cairn::studio {
+namespace cairn::session {
 
 /// One placement as the console lists it.
 struct ExecutionRow {
@@ -96,11 +97,11 @@ class ExecutionConsole {
   void Wait();
 
  private:
-  struct Session;
+  struct Run;
   void Advance();
   void RequireIdle() const;
 
-  std::shared_ptr<Session> session_;
+  std::shared_ptr<Run> run_;
   std::thread worker_;
   std::atomic<bool> busy_{false};
   std::mutex mutex_;
@@ -110,4 +111,4 @@ class ExecutionConsole {
   std::string operator_;
 };
 
-}  // namespace cairn::studio
+}  // namespace cairn::session

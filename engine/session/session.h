@@ -16,10 +16,10 @@
 #include "engine/planning/plan.h"
 #include "engine/project/project.h"
 #include "engine/robot/cell.h"
+#include "engine/session/execution_console.h"
 #include "engine/stones/stone_library.h"
-#include "ui/studio/execution_console.h"
 
-namespace cairn::studio {
+namespace cairn::session {
 
 /// One line of the message log.
 struct LogEntry {
@@ -28,11 +28,11 @@ struct LogEntry {
   std::string text;
 };
 
-class AppState;
+class Session;
 
 /// A long task (planner, settling, drop test) on its own thread. The work gets
 /// a cancel flag and a progress value to write; it returns a function that
-/// applies its result to the AppState, which the owner calls at the frame's
+/// applies its result to the Session, which the owner calls at the frame's
 /// sync point (never from the worker). Cancel returns at once: the worker is
 /// told to stop at its next check (the planner checks before every
 /// candidate evaluation) and whatever it still returns is discarded.
@@ -48,7 +48,7 @@ class BackgroundJob {
       stage = text;
     }
   };
-  using Apply = std::function<void(AppState&)>;
+  using Apply = std::function<void(Session&)>;
   using Work = std::function<Apply(Control&)>;
 
   BackgroundJob() = default;
@@ -84,7 +84,7 @@ class BackgroundJob {
 };
 
 /// What the live simulation preview is asked to do. The UI only records these
-/// (AppState::RequestSimulation); AppState::Sync applies them once per frame.
+/// (Session::RequestSimulation); Session::Sync applies them once per frame.
 enum class SimulationRequest { kPlay, kPause, kStep, kReset };
 
 /// The live preview: one Bullet world of the stones in the design, stepped by
@@ -111,16 +111,20 @@ struct DropTestResult {
   bool stands() const { return verdict.stands && mujoco.stands && equilibrium.feasible; }
 };
 
-/// Everything the studio shows and edits, with no window or GL: the project,
-/// the loaded library, the selection, the log, undo/redo, the background
-/// planner and the simulation preview. Panels read it and record requests;
-/// edits go through the methods below, each one undoable.
-class AppState {
+/// One design session: everything a face (the studio, the web console) shows
+/// and edits, with no window, GL or socket: the project, the loaded library,
+/// the selection, the log, undo/redo, the background planner, the simulation
+/// preview and the operator console. A face reads it and records requests;
+/// edits go through the methods below, each one undoable. Not thread safe:
+/// one thread owns it and calls Sync once per frame (the studio's frame, the
+/// web server's session loop); background work hands its result to that
+/// sync point, never to the face's other threads.
+class Session {
  public:
   /// `state_folder` keeps the recent-files list and untitled autosaves
   /// (scripts and tests pass their own, so they never touch the user's).
-  explicit AppState(std::filesystem::path state_folder = project::UserStateFolder());
-  ~AppState();
+  explicit Session(std::filesystem::path state_folder = project::UserStateFolder());
+  ~Session();
 
   // ---- documents ----
   const project::Project& project() const { return project_; }
@@ -303,4 +307,4 @@ class AppState {
   ExecutionConsole execution_;  // last: stopped and joined before the stones it uses go
 };
 
-}  // namespace cairn::studio
+}  // namespace cairn::session

@@ -1,4 +1,4 @@
-#include "ui/studio/execution_console.h"
+#include "engine/session/execution_console.h"
 
 #include <algorithm>
 
@@ -8,13 +8,13 @@
 #include "engine/robot/sim_arm_driver.h"
 #include "engine/stones/stone.h"
 
-namespace cairn::studio {
+namespace cairn::session {
 
 // Everything one execution owns; shared with the worker thread, which alone
 // touches it while busy_.
-struct ExecutionConsole::Session {
-  Session(std::vector<const stones::Stone*> stones_in, const execution::ExecutionSettings& s,
-          unsigned long long seed, const std::optional<robot::Cell>& robot_cell)
+struct ExecutionConsole::Run {
+  Run(std::vector<const stones::Stone*> stones_in, const execution::ExecutionSettings& s,
+      unsigned long long seed, const std::optional<robot::Cell>& robot_cell)
       : stones(std::move(stones_in)),
         settings(s),
         robot(stones, settings.planner, settings.reality, settings.placement),
@@ -85,7 +85,7 @@ struct ExecutionConsole::Session {
 ExecutionConsole::ExecutionConsole() = default;
 
 ExecutionConsole::~ExecutionConsole() {
-  if (session_) session_->executor.Stop();
+  if (run_) run_->executor.Stop();
   if (worker_.joinable()) worker_.join();
 }
 
@@ -109,10 +109,10 @@ void ExecutionConsole::Start(const planning::Plan& plan, std::vector<const stone
   settings.threads = threads;
   settings.reality.seed = execution::StreamSeed(plan.seed, 0, execution::ExecutionStream::kReality);
   if (worker_.joinable()) worker_.join();
-  auto session = std::make_shared<Session>(std::move(cell), settings, plan.seed, robot_cell);
-  session->executor.Follow(plan);
-  session->keep_alive = std::move(keep_alive);
-  session_ = std::move(session);
+  auto run = std::make_shared<Run>(std::move(cell), settings, plan.seed, robot_cell);
+  run->executor.Follow(plan);
+  run->keep_alive = std::move(keep_alive);
+  run_ = std::move(run);
   operator_ = std::move(operator_name);
   view_ = ExecutionView{};
   rejected_.clear();
@@ -127,15 +127,15 @@ void ExecutionConsole::RequireIdle() const {
 
 void ExecutionConsole::Approve() {
   RequireIdle();
-  if (!session_ || !view_.pending) throw InputError("no placement is awaiting approval");
-  session_->executor.Approve(execution::ApprovalOf(*view_.pending, operator_));
+  if (!run_ || !view_.pending) throw InputError("no placement is awaiting approval");
+  run_->executor.Approve(execution::ApprovalOf(*view_.pending, operator_));
   Advance();
 }
 
 void ExecutionConsole::Reject(execution::RejectChoice choice) {
   RequireIdle();
-  if (!session_ || !view_.pending) throw InputError("no placement is awaiting approval");
-  session_->executor.Reject(view_.pending->step, choice, operator_);
+  if (!run_ || !view_.pending) throw InputError("no placement is awaiting approval");
+  run_->executor.Reject(view_.pending->step, choice, operator_);
   // The executor records placements that ran; the console also lists the
   // operator's rejections.
   rejected_.push_back({view_.pending->step, view_.pending->stone_id,
@@ -144,15 +144,15 @@ void ExecutionConsole::Reject(execution::RejectChoice choice) {
 }
 
 void ExecutionConsole::Stop() {
-  if (!session_) return;
-  session_->executor.Stop();
+  if (!run_) return;
+  run_->executor.Stop();
   if (!busy_.load()) Advance();  // records the stop
 }
 
 void ExecutionConsole::Resume() {
   RequireIdle();
-  if (!session_) throw InputError("no execution to resume");
-  session_->executor.Resume();
+  if (!run_) throw InputError("no execution to resume");
+  run_->executor.Resume();
   Advance();
 }
 
@@ -161,11 +161,11 @@ void ExecutionConsole::Advance() {
   busy_.store(true);
   view_.pending.reset();  // nothing to approve while the worker runs
   view_.status = execution::ExecutorStatus::kRunning;
-  worker_ = std::thread([this, session = session_, before = view_] {
+  worker_ = std::thread([this, run = run_, before = view_] {
     ExecutionView view;
     try {
-      session->executor.Advance();
-      view = session->Snapshot();
+      run->executor.Advance();
+      view = run->Snapshot();
     } catch (const std::exception& error) {  // Advance keeps its errors; a snapshot may not
       view = before;
       view.outcome = std::string("error: ") + error.what();
@@ -198,4 +198,4 @@ void ExecutionConsole::Wait() {
   Sync();
 }
 
-}  // namespace cairn::studio
+}  // namespace cairn::session

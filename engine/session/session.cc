@@ -1,4 +1,4 @@
-#include "ui/studio/app_state.h"
+#include "engine/session/session.h"
 
 #include <sys/resource.h>
 #include <sys/syscall.h>
@@ -14,7 +14,7 @@
 #include "engine/planning/pose_search.h"
 #include "engine/planning/tower_planner.h"
 
-namespace cairn::studio {
+namespace cairn::session {
 
 namespace fs = std::filesystem;
 using planning::Placement;
@@ -148,9 +148,9 @@ stones::Stone ApplyOverride(stones::Stone stone, const project::StoneOverride& v
 
 }  // namespace
 
-// ---------------------------------------------------------------- AppState
+// ---------------------------------------------------------------- Session
 
-AppState::AppState(fs::path state_folder)
+Session::Session(fs::path state_folder)
     : effective_stones_(std::make_shared<std::vector<stones::Stone>>()),
       state_folder_(std::move(state_folder)),
       recent_(state_folder_ / "recent.json") {
@@ -162,21 +162,21 @@ AppState::AppState(fs::path state_folder)
   if (std::string problem = recent_.Load(); !problem.empty()) Warn(problem);
 }
 
-AppState::~AppState() = default;
+Session::~Session() = default;
 
-void AppState::Log(LogEntry::Level level, const std::string& text) {
+void Session::Log(LogEntry::Level level, const std::string& text) {
   log_.push_back({level, text});
   if (log_.size() > 500) log_.erase(log_.begin(), log_.begin() + 100);
 }
 
-const stones::Stone* AppState::FindStone(const std::string& id) const {
+const stones::Stone* Session::FindStone(const std::string& id) const {
   for (const stones::Stone& stone : *effective_stones_) {
     if (stone.id == id) return &stone;
   }
   return nullptr;
 }
 
-void AppState::RebuildEffectiveStones() {
+void Session::RebuildEffectiveStones() {
   auto stones = std::make_shared<std::vector<stones::Stone>>();
   if (library_) {
     for (const stones::Stone& stone : library_->stones()) {
@@ -194,7 +194,7 @@ void AppState::RebuildEffectiveStones() {
   }
 }
 
-bool AppState::LoadLibrary(const fs::path& folder, const std::string& unit) {
+bool Session::LoadLibrary(const fs::path& folder, const std::string& unit) {
   try {
     library_ = std::make_shared<stones::StoneLibrary>(stones::StoneLibrary::Open(folder, unit));
     project_.library = folder.string();
@@ -225,7 +225,7 @@ bool AppState::LoadLibrary(const fs::path& folder, const std::string& unit) {
   }
 }
 
-int AppState::ImportFiles(const std::vector<fs::path>& files, const std::string& unit) {
+int Session::ImportFiles(const std::vector<fs::path>& files, const std::string& unit) {
   if (files.empty()) return 0;
   try {
     stones::ImportOptions options;
@@ -264,7 +264,7 @@ int AppState::ImportFiles(const std::vector<fs::path>& files, const std::string&
   }
 }
 
-bool AppState::Save(const fs::path& path) {
+bool Session::Save(const fs::path& path) {
   const fs::path target = path.empty() ? project_path_ : path;
   if (target.empty()) {
     Error("Save: no file name given");
@@ -289,7 +289,7 @@ bool AppState::Save(const fs::path& path) {
   }
 }
 
-bool AppState::Open(const fs::path& path) {
+bool Session::Open(const fs::path& path) {
   try {
     project::Project loaded = project::ReadProject(path);
     std::shared_ptr<const stones::StoneLibrary> library;
@@ -331,11 +331,11 @@ bool AppState::Open(const fs::path& path) {
   }
 }
 
-fs::path AppState::autosave_path() const {
+fs::path Session::autosave_path() const {
   return project::AutosavePath(project_path_, state_folder_ / "autosave");
 }
 
-void AppState::Autosave() {
+void Session::Autosave() {
   if (!dirty_ || autosaved_) return;
   const fs::path target = autosave_path();
   try {
@@ -348,17 +348,17 @@ void AppState::Autosave() {
   }
 }
 
-void AppState::Select(int placement_index) {
+void Session::Select(int placement_index) {
   selected_ = ValidIndex(placement_index) ? placement_index : -1;
 }
 
 // ---------------------------------------------------------------- edits
 
-AppState::Snapshot AppState::Capture(const std::string& label) const {
+Session::Snapshot Session::Capture(const std::string& label) const {
   return Snapshot{label, project_.plan.placements, project_.overrides, project_.tower_count};
 }
 
-void AppState::Restore(const Snapshot& snapshot) {
+void Session::Restore(const Snapshot& snapshot) {
   const bool overrides_changed = snapshot.overrides.size() != project_.overrides.size() ||
                                  !std::equal(snapshot.overrides.begin(), snapshot.overrides.end(),
                                              project_.overrides.begin(), [](auto& a, auto& b) {
@@ -373,7 +373,7 @@ void AppState::Restore(const Snapshot& snapshot) {
   if (!ValidIndex(selected_)) selected_ = -1;
 }
 
-void AppState::Edit(const std::string& label, const std::function<void()>& edit) {
+void Session::Edit(const std::string& label, const std::function<void()>& edit) {
   undo_.push_back(Capture(label));
   if (undo_.size() > 200) undo_.erase(undo_.begin());
   redo_.clear();
@@ -381,7 +381,7 @@ void AppState::Edit(const std::string& label, const std::function<void()>& edit)
   DesignChanged();
 }
 
-void AppState::DesignChanged() {
+void Session::DesignChanged() {
   ++revision_;
   dirty_ = true;
   autosaved_ = false;
@@ -390,7 +390,7 @@ void AppState::DesignChanged() {
   }
 }
 
-void AppState::Undo() {
+void Session::Undo() {
   if (undo_.empty()) return;
   Snapshot current = Capture(undo_.back().label);
   Restore(undo_.back());
@@ -400,7 +400,7 @@ void AppState::Undo() {
   DesignChanged();
 }
 
-void AppState::Redo() {
+void Session::Redo() {
   if (redo_.empty()) return;
   Snapshot current = Capture(redo_.back().label);
   Restore(redo_.back());
@@ -410,7 +410,7 @@ void AppState::Redo() {
   DesignChanged();
 }
 
-void AppState::SetPose(int index, const Eigen::Isometry3d& pose, const std::string& label) {
+void Session::SetPose(int index, const Eigen::Isometry3d& pose, const std::string& label) {
   if (!ValidIndex(index)) return;
   Edit(label + " " + placements()[static_cast<size_t>(index)].stone_id, [&] {
     Placement& placement = project_.plan.placements[static_cast<size_t>(index)];
@@ -419,14 +419,14 @@ void AppState::SetPose(int index, const Eigen::Isometry3d& pose, const std::stri
   });
 }
 
-void AppState::Translate(int index, const Eigen::Vector3d& delta) {
+void Session::Translate(int index, const Eigen::Vector3d& delta) {
   if (!ValidIndex(index)) return;
   Eigen::Isometry3d pose = placements()[static_cast<size_t>(index)].settled_pose;
   pose.pretranslate(delta);
   SetPose(index, pose, "Move");
 }
 
-void AppState::Rotate(int index, const Eigen::Vector3d& axis, double angle_rad) {
+void Session::Rotate(int index, const Eigen::Vector3d& axis, double angle_rad) {
   if (!ValidIndex(index) || axis.norm() == 0) return;
   const Placement& placement = placements()[static_cast<size_t>(index)];
   Eigen::Isometry3d pose = placement.settled_pose;
@@ -440,7 +440,7 @@ void AppState::Rotate(int index, const Eigen::Vector3d& axis, double angle_rad) 
   SetPose(index, turn * pose, "Rotate");
 }
 
-void AppState::Remove(int index) {
+void Session::Remove(int index) {
   if (!ValidIndex(index)) return;
   Edit("Remove " + placements()[static_cast<size_t>(index)].stone_id,
        [&] { project_.plan.placements.erase(project_.plan.placements.begin() + index); });
@@ -448,7 +448,7 @@ void AppState::Remove(int index) {
   if (selected_ > index) --selected_;
 }
 
-void AppState::Place(const std::string& stone_id, const Eigen::Isometry3d& pose) {
+void Session::Place(const std::string& stone_id, const Eigen::Isometry3d& pose) {
   const stones::Stone* stone = FindStone(stone_id);
   if (!stone || stone->status == stones::StoneStatus::kRefused) {
     Error("Place: '" + stone_id + "' is not a usable stone of the library");
@@ -467,7 +467,7 @@ void AppState::Place(const std::string& stone_id, const Eigen::Isometry3d& pose)
   selected_ = static_cast<int>(placements().size()) - 1;
 }
 
-void AppState::Reorder(int index, int direction) {
+void Session::Reorder(int index, int direction) {
   const int other = index + (direction < 0 ? -1 : 1);
   if (!ValidIndex(index) || !ValidIndex(other)) return;
   Edit("Reorder " + placements()[static_cast<size_t>(index)].stone_id, [&] {
@@ -477,7 +477,7 @@ void AppState::Reorder(int index, int direction) {
   if (selected_ == index) selected_ = other;
 }
 
-void AppState::SetLocked(int index, bool locked) {
+void Session::SetLocked(int index, bool locked) {
   if (!ValidIndex(index)) return;
   Placement& placement = project_.plan.placements[static_cast<size_t>(index)];
   if ((placement.status == PlacementStatus::kLocked) == locked) return;
@@ -485,14 +485,14 @@ void AppState::SetLocked(int index, bool locked) {
        [&] { placement.status = locked ? PlacementStatus::kLocked : PlacementStatus::kAccepted; });
 }
 
-void AppState::Accept(int index) {
+void Session::Accept(int index) {
   if (!ValidIndex(index)) return;
   Placement& placement = project_.plan.placements[static_cast<size_t>(index)];
   if (placement.status != PlacementStatus::kProposed) return;
   Edit("Accept " + placement.stone_id, [&] { placement.status = PlacementStatus::kAccepted; });
 }
 
-void AppState::Reject(int index) {
+void Session::Reject(int index) {
   if (!ValidIndex(index)) return;
   if (placements()[static_cast<size_t>(index)].status != PlacementStatus::kProposed) return;
   Edit("Reject " + placements()[static_cast<size_t>(index)].stone_id,
@@ -500,7 +500,7 @@ void AppState::Reject(int index) {
   if (!ValidIndex(selected_)) selected_ = -1;
 }
 
-void AppState::AcceptAllProposals() {
+void Session::AcceptAllProposals() {
   const bool any = std::any_of(placements().begin(), placements().end(), [](const Placement& p) {
     return p.status == PlacementStatus::kProposed;
   });
@@ -514,7 +514,7 @@ void AppState::AcceptAllProposals() {
   });
 }
 
-void AppState::RejectAllProposals() {
+void Session::RejectAllProposals() {
   const bool any = std::any_of(placements().begin(), placements().end(), [](const Placement& p) {
     return p.status == PlacementStatus::kProposed;
   });
@@ -529,7 +529,7 @@ void AppState::RejectAllProposals() {
   if (!ValidIndex(selected_)) selected_ = -1;
 }
 
-void AppState::SetOverride(const std::string& stone_id, const project::StoneOverride& value) {
+void Session::SetOverride(const std::string& stone_id, const project::StoneOverride& value) {
   if ((value.density && *value.density <= 0) || (value.friction && *value.friction < 0)) {
     Error("Override of " + stone_id + ": density must be positive and friction not negative");
     return;
@@ -544,22 +544,22 @@ void AppState::SetOverride(const std::string& stone_id, const project::StoneOver
   });
 }
 
-void AppState::SetToggles(const project::DisplayToggles& toggles) {
+void Session::SetToggles(const project::DisplayToggles& toggles) {
   project_.toggles = toggles;
 }
 
-void AppState::SetTowerCount(int count) {
+void Session::SetTowerCount(int count) {
   count = std::clamp(count, 1, 100);
   if (count == project_.tower_count) return;
   Edit("Tower size " + std::to_string(count), [&] { project_.tower_count = count; });
 }
 
-void AppState::SetCamera(const project::ProjectCamera& camera) {
+void Session::SetCamera(const project::ProjectCamera& camera) {
   project_.camera = camera;
 }
 
-void AppState::SetPlannerParameters(const planning::PlannerParameters& parameters,
-                                    unsigned long long seed) {
+void Session::SetPlannerParameters(const planning::PlannerParameters& parameters,
+                                   unsigned long long seed) {
   parameters.Validate();
   project_.plan.parameters = parameters;
   project_.plan.seed = seed;
@@ -567,25 +567,25 @@ void AppState::SetPlannerParameters(const planning::PlannerParameters& parameter
 
 // ---------------------------------------------------------------- background work
 
-void AppState::CancelJob() {
+void Session::CancelJob() {
   if (!job_.running()) return;
   Warn(job_.label() + " cancelled");
   job_.Cancel();
 }
 
-void AppState::WaitForJob() {
+void Session::WaitForJob() {
   job_.Wait();
   Sync(0.0);
 }
 
-void AppState::ProposeNext() {
+void Session::ProposeNext() {
   StartPlanning("Propose next", 1);
 }
-void AppState::PlanTower() {
+void Session::PlanTower() {
   StartPlanning("Plan tower", project_.tower_count);
 }
 
-void AppState::ReplanAbove(int index) {
+void Session::ReplanAbove(int index) {
   if (!ValidIndex(index)) return;
   if (placements()[static_cast<size_t>(index)].status != PlacementStatus::kLocked) {
     Error("Re-plan above: lock the placement first");
@@ -600,7 +600,7 @@ void AppState::ReplanAbove(int index) {
                 std::max(1, removed));
 }
 
-void AppState::StartPlanning(const std::string& label, int count) {
+void Session::StartPlanning(const std::string& label, int count) {
   if (job_.running()) {
     Error(label + ": wait for '" + job_.label() + "' to finish or cancel it");
     return;
@@ -675,7 +675,7 @@ void AppState::StartPlanning(const std::string& label, int count) {
           outcome = "no stones left in the library";
       }
       if (control.cancel) return {};
-      return [=](AppState& state) {
+      return [=](Session& state) {
         if (state.revision_ != revision) {
           state.Warn(label + ": the design changed while planning; its result was discarded");
           return;
@@ -702,7 +702,7 @@ void AppState::StartPlanning(const std::string& label, int count) {
   });
 }
 
-void AppState::Settle(int index) {
+void Session::Settle(int index) {
   if (!ValidIndex(index)) return;
   if (job_.running()) {
     Error("Settle: wait for '" + job_.label() + "' to finish or cancel it");
@@ -725,7 +725,7 @@ void AppState::Settle(int index) {
     if (next < 0) throw InputError("stone '" + target.stone_id + "' is not in the library");
     const planning::StackState settled =
         planning::SettleStack(context, input.stack, next, target.settled_pose, target.support);
-    return [=](AppState& state) {
+    return [=](Session& state) {
       if (state.revision_ != revision) {
         state.Warn("Settle: the design changed meanwhile; result discarded");
         return;
@@ -742,7 +742,7 @@ void AppState::Settle(int index) {
   });
 }
 
-void AppState::DropTest() {
+void Session::DropTest() {
   if (job_.running()) {
     Error("Drop test: wait for '" + job_.label() + "' to finish or cancel it");
     return;
@@ -775,7 +775,7 @@ void AppState::DropTest() {
     control.SetStage("equilibrium and load factor");
     const analysis::JudgeSelection equilibrium{false, false, true};
     result.equilibrium = analysis::JudgeTower(context, input.stack, equilibrium).equilibrium;
-    return [=](AppState& state) {
+    return [=](Session& state) {
       state.drop_test_ = result;
       state.project_.plan.stability = result.verdict;
       state.project_.plan.mujoco_stability = result.mujoco;
@@ -803,7 +803,7 @@ void AppState::DropTest() {
 
 // ---------------------------------------------------------------- simulation
 
-Eigen::Isometry3d AppState::DisplayPose(int index) const {
+Eigen::Isometry3d Session::DisplayPose(int index) const {
   if (!ValidIndex(index)) return Eigen::Isometry3d::Identity();
   if (SimulationActive() && simulation_.revision == revision_) {
     for (size_t body = 0; body < simulation_.placement_of_body.size(); ++body) {
@@ -815,7 +815,7 @@ Eigen::Isometry3d AppState::DisplayPose(int index) const {
   return placements()[static_cast<size_t>(index)].settled_pose;
 }
 
-void AppState::ResetSimulation() {
+void Session::ResetSimulation() {
   const planning::PlannerParameters& parameters = project_.plan.parameters;
   physics::WorldOptions options;
   options.time_step = parameters.time_step;
@@ -835,7 +835,7 @@ void AppState::ResetSimulation() {
   simulation_.revision = revision_;
 }
 
-void AppState::ApplySimulationRequests() {
+void Session::ApplySimulationRequests() {
   if (requested_speed_) {
     simulation_.speed = std::clamp(*requested_speed_, 0.05, 4.0);
     requested_speed_.reset();
@@ -863,7 +863,7 @@ void AppState::ApplySimulationRequests() {
   simulation_requests_.clear();
 }
 
-bool AppState::StartExecution(const std::string& operator_name) {
+bool Session::StartExecution(const std::string& operator_name) {
   std::vector<const stones::Stone*> cell;
   for (const planning::Placement& p : placements()) {
     const stones::Stone* stone = FindStone(p.stone_id);
@@ -892,7 +892,7 @@ bool AppState::StartExecution(const std::string& operator_name) {
   return true;
 }
 
-bool AppState::LoadCell(const std::string& path) {
+bool Session::LoadCell(const std::string& path) {
   try {
     robot_cell_ = robot::ReadCell(path);
   } catch (const InputError& error) {
@@ -904,7 +904,7 @@ bool AppState::LoadCell(const std::string& path) {
   return true;
 }
 
-bool AppState::ApproveExecution() {
+bool Session::ApproveExecution() {
   try {
     const std::optional<execution::ApprovalRequest> pending = execution_.view().pending;
     execution_.Approve();
@@ -916,7 +916,7 @@ bool AppState::ApproveExecution() {
   }
 }
 
-bool AppState::RejectExecution(execution::RejectChoice choice) {
+bool Session::RejectExecution(execution::RejectChoice choice) {
   try {
     const std::optional<execution::ApprovalRequest> pending = execution_.view().pending;
     execution_.Reject(choice);
@@ -933,7 +933,7 @@ bool AppState::RejectExecution(execution::RejectChoice choice) {
   }
 }
 
-bool AppState::ResumeExecution() {
+bool Session::ResumeExecution() {
   try {
     execution_.Resume();
     return true;
@@ -943,11 +943,11 @@ bool AppState::ResumeExecution() {
   }
 }
 
-void AppState::WaitForExecution() {
+void Session::WaitForExecution() {
   execution_.Wait();
 }
 
-void AppState::Sync(double frame_seconds) {
+void Session::Sync(double frame_seconds) {
   execution_.Sync();
   // A finished background result first, so this frame's requests see it.
   if (job_.Finished()) {
@@ -978,4 +978,4 @@ void AppState::Sync(double frame_seconds) {
   }
 }
 
-}  // namespace cairn::studio
+}  // namespace cairn::session
