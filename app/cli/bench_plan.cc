@@ -15,6 +15,7 @@
 #include "app/cli/commands.h"
 #include "app/cli/plan_support.h"
 #include "engine/core/error.h"
+#include "engine/core/text.h"
 #include "engine/planning/pose_search.h"
 
 namespace cairn::cli {
@@ -29,12 +30,6 @@ struct BenchArgs {
   int threads = 0;
   std::vector<int> sizes{2, 4, 8, 16};
 };
-
-std::string Fixed(double value, int decimals) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
-  return buffer;
-}
 
 void RunBench(const BenchArgs& args) {
   const std::string dir = args.library.empty() ? BenchLibrary() : args.library;

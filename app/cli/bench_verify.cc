@@ -13,6 +13,7 @@
 #include "app/cli/plan_support.h"
 #include "app/cli/verify.h"
 #include "engine/core/error.h"
+#include "engine/core/text.h"
 #include "engine/planning/plan.h"
 #include "engine/planning/tower_planner.h"
 
@@ -29,12 +30,6 @@ struct BenchVerifyArgs {
   int repeats = 5;
   unsigned long long seed = 1;
 };
-
-std::string Fixed(double value, int decimals) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
-  return buffer;
-}
 
 // A tower of `count` stones from `library`, planned once (not timed) and
 // written beside the build so a later run can reuse it with PLAN.

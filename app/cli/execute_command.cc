@@ -20,6 +20,7 @@
 #include "app/cli/simulate_figures.h"
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
+#include "engine/core/text.h"
 #include "engine/execution/detector_measurement.h"
 #include "engine/execution/executor.h"
 #include "engine/execution/journal.h"
@@ -37,6 +38,17 @@
 
 namespace cairn::cli {
 namespace {
+
+// "0.012 area + 0.004 energy + …": the terms as they count in the total.
+std::string WeightedTermsText(const planning::CostBreakdown& cost,
+                              const planning::PlannerParameters& parameters) {
+  std::string text;
+  for (const planning::WeightedTerm& term : planning::WeightedTerms(cost, parameters)) {
+    if (term.weight == 0.0) continue;
+    text += (text.empty() ? "" : " + ") + Fixed(term.weighted, 3) + " " + term.name;
+  }
+  return text;
+}
 
 namespace fs = std::filesystem;
 using execution::ExecutorStatus;
@@ -92,12 +104,6 @@ class OperatorConsole {
   bool approve_all_;
   bool tty_;
 };
-
-std::string Fixed(double value, int decimals) {
-  char text[64];
-  std::snprintf(text, sizeof text, "%.*f", decimals, value);
-  return text;
-}
 
 class ExecuteSession {
  public:
@@ -194,12 +200,9 @@ void ExecuteSession::OpenJournal(const execution::JournalHeader& header) {
 void ExecuteSession::Preview(const execution::ApprovalRequest& request) {
   const std::string row =
       "step " + std::to_string(request.step) + "  " + request.stone_id + "  cost " +
-      Fixed(request.cost.total, 3) + " (area " + Fixed(request.cost.area_term, 2) + ", energy " +
-      Fixed(request.cost.energy_term, 2) + ", distance " + Fixed(request.cost.distance_term, 2) +
-      ", normal " + Fixed(request.cost.normal_term, 2) + ", mass " +
-      Fixed(request.cost.mass_term, 2) + ", top " + Fixed(request.cost.top_term, 2) + ")  margin " +
-      std::to_string(request.robust_passed) + "/" + std::to_string(request.robust_trials) +
-      (request.verified ? "  verified" : "  UNVERIFIED") +
+      Fixed(request.cost.total, 3) + " (" + WeightedTermsText(request.cost, plan_.parameters) +
+      ")  margin " + std::to_string(request.robust_passed) + "/" +
+      std::to_string(request.robust_trials) + (request.verified ? "  verified" : "  UNVERIFIED") +
       (request.followed_plan ? "  from the plan" : "  planned again") + "  target (" +
       Fixed(request.target.translation().x() * 1e3, 1) + ", " +
       Fixed(request.target.translation().y() * 1e3, 1) + ", " +

@@ -12,6 +12,7 @@
 #include "app/cli/commands.h"
 #include "app/cli/plan_support.h"
 #include "engine/core/error.h"
+#include "engine/core/text.h"
 #include "engine/planning/plan.h"
 #include "engine/planning/tower_planner.h"
 #include "engine/robot/cell.h"
@@ -36,12 +37,6 @@ struct PlanArgs {
   bool quiet = false;
   std::string cell;  // --cell: only placements the cell's arm can make
 };
-
-std::string Fixed(double value, int decimals) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
-  return buffer;
-}
 
 std::string Pad(const std::string& text, size_t width) {
   return text.size() >= width ? text : text + std::string(width - text.size(), ' ');

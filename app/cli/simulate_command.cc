@@ -19,6 +19,7 @@
 #include "app/cli/simulate_figures.h"
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
+#include "engine/core/text.h"
 #include "engine/execution/detector_measurement.h"
 #include "engine/execution/measurement.h"
 #include "engine/execution/plan_cell.h"
@@ -76,12 +77,6 @@ struct SimulateArgs {
   std::string cell;           // the robot cell: stones in its tray, its arm in the loop
   std::string carry = "arm";  // with --cell: arm, or kinematic (the stone alone)
 };
-
-std::string Fixed(double value, int decimals) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
-  return buffer;
-}
 
 std::vector<double> ParseNumberList(const std::string& text, const std::string& option) {
   std::vector<double> values;

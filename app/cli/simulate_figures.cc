@@ -8,6 +8,7 @@
 #include <map>
 
 #include "engine/core/error.h"
+#include "engine/core/text.h"
 #include "engine/stones/stone.h"
 #include "ui/render/backend.h"
 #include "ui/render/camera.h"
@@ -135,12 +136,6 @@ class Canvas {
  private:
   render::Image image_;
 };
-
-std::string Fixed(double value, int decimals) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
-  return buffer;
-}
 
 }  // namespace
 

@@ -18,6 +18,7 @@
 #include "app/cli/verify.h"
 #include "engine/analysis/verdict.h"
 #include "engine/core/error.h"
+#include "engine/core/text.h"
 #include "engine/planning/plan.h"
 #include "engine/planning/pose_search.h"
 #include "engine/planning/tower_planner.h"
@@ -32,13 +33,6 @@ struct VerifyArgs {
   std::string unit = "cm";
   bool json = false;
 };
-
-std::string Fixed(double value, int decimals) {
-  if (std::isnan(value)) return "-";
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
-  return buffer;
-}
 
 std::string Pad(const std::string& text, size_t width) {
   return text.size() >= width ? text + " " : text + std::string(width - text.size(), ' ');

@@ -151,6 +151,25 @@ geometry::SupportPolygon SupportFromJson(const json& j, const std::string& where
   return s;
 }
 
+std::array<WeightedTerm, kCostTerms> WeightedTerms(const CostBreakdown& cost,
+                                                   const PlannerParameters& parameters) {
+  const auto term = [](const char* name, double value, double weight) {
+    return WeightedTerm{name, value, weight, weight * value};
+  };
+  return {term("area", cost.area_term, parameters.w_area),
+          term("energy", cost.energy_term, parameters.w_energy),
+          term("distance", cost.distance_term, parameters.w_distance),
+          term("normal", cost.normal_term, parameters.w_normal),
+          term("mass", cost.mass_term, parameters.w_mass),
+          term("top", cost.top_term, parameters.w_top)};
+}
+
+double WeightedTotal(const CostBreakdown& cost, const PlannerParameters& parameters) {
+  double total = 0.0;
+  for (const WeightedTerm& term : WeightedTerms(cost, parameters)) total += term.weighted;
+  return total;
+}
+
 const char* ToString(PlacementStatus status) {
   switch (status) {
     case PlacementStatus::kProposed:

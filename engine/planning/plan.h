@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <array>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -51,6 +52,25 @@ struct CostBreakdown {
   double top_tilt = 0.0;        ///< rad, the top plateau's normal from the vertical
   double top_offset = 0.0;  ///< m, horizontal distance of the top plateau's centroid from the CoM
 };
+
+/// One term of the cost as it counts in the total: its name ("area",
+/// "energy", "distance", "normal", "mass", "top"), the normalised term, the
+/// weight and their product.
+struct WeightedTerm {
+  const char* name = "";
+  double term = 0.0;
+  double weight = 0.0;
+  double weighted = 0.0;  ///< weight · term
+};
+constexpr int kCostTerms = 6;
+/// The six terms of `cost` weighted by `parameters`, in Eq. 3's order and
+/// then Cairn's two (mass, top). The one home of the weighting: the planner
+/// sums these into `total`, and every face that shows the terms reads them
+/// here, so what a face shows adds up to the total.
+std::array<WeightedTerm, kCostTerms> WeightedTerms(const CostBreakdown& cost,
+                                                   const PlannerParameters& parameters);
+/// Σ weighted, summed in the order above (the planner's `total`).
+double WeightedTotal(const CostBreakdown& cost, const PlannerParameters& parameters);
 
 /// How many candidate poses a placement step tried and why the rejected ones
 /// failed (reason → count; reasons listed in docs/plan-format.md).

@@ -410,8 +410,7 @@ struct PoseEvaluator::Impl {
     cost.energy_term = cost.kinetic_energy / p.energy_scale;
     cost.distance_term = cost.com_distance / p.distance_scale;
     cost.normal_term = cost.normal_tilt / p.angle_scale;
-    cost.total = p.w_area * cost.area_term + p.w_energy * cost.energy_term +
-                 p.w_distance * cost.distance_term + p.w_normal * cost.normal_term;
+    cost.total = WeightedTotal(cost, p);  // mass and top terms still 0: added below
     out.valid = true;
     return out;
   }
@@ -649,7 +648,7 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
   for (CandidateOutcome& c : result.candidates) {
     if (!c.valid || heaviest <= 0.0) continue;
     c.cost.mass_term = 1.0 - context.stone(c.stone_index).mass.mass / heaviest;
-    c.cost.total += context.parameters().w_mass * c.cost.mass_term;
+    c.cost.total = WeightedTotal(c.cost, context.parameters());
   }
   // Cairn's top term (0 in the paper preset): what the stone leaves for the
   // next one. Like the mass term it only ranks candidates.
@@ -667,7 +666,7 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
     if (final_stone || p.w_top <= 0.0) continue;
     const double tilt = c.cost.top_tilt / p.top_tilt_scale;
     c.cost.top_term = p.area_scale / std::max(c.cost.top_area, p.area_scale / 5.0) + tilt * tilt;
-    c.cost.total += p.w_top * c.cost.top_term;
+    c.cost.total = WeightedTotal(c.cost, p);
   }
   // Combine in index order: candidates sorted by cost, ties to the lower
   // index; the first that passes verification wins.

@@ -1,6 +1,7 @@
 #include "engine/planning/tower_planner.h"
 
 #include <algorithm>
+#include <map>
 
 #include "engine/analysis/verdict.h"
 #include "engine/core/error.h"
@@ -371,17 +372,27 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
   return plan;
 }
 
-StackState StackFromPlan(const Plan& plan, const std::vector<const stones::Stone*>& pool) {
+StackState StackOfPlacements(const std::vector<Placement>& placements,
+                             const std::vector<const stones::Stone*>& pool,
+                             std::vector<std::string>* missing) {
+  std::map<std::string, int> index_of;
+  for (size_t i = 0; i < pool.size(); ++i) index_of.emplace(pool[i]->id, static_cast<int>(i));
   StackState stack;
-  for (const Placement& p : plan.placements) {
-    int index = -1;
-    for (size_t i = 0; i < pool.size(); ++i) {
-      if (pool[i]->id == p.stone_id) index = static_cast<int>(i);
+  for (const Placement& p : placements) {
+    const auto it = index_of.find(p.stone_id);
+    if (it == index_of.end()) {
+      if (missing == nullptr)
+        throw InputError("plan: stone '" + p.stone_id + "' is not in the pool");
+      missing->push_back(p.stone_id);
+      continue;
     }
-    if (index < 0) throw InputError("plan: stone '" + p.stone_id + "' is not in the pool");
-    stack.stones.push_back(StackStone{index, p.settled_pose, p.support});
+    stack.stones.push_back(StackStone{it->second, p.settled_pose, p.support});
   }
   return stack;
+}
+
+StackState StackFromPlan(const Plan& plan, const std::vector<const stones::Stone*>& pool) {
+  return StackOfPlacements(plan.placements, pool);
 }
 
 }  // namespace cairn::planning

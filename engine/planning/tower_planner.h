@@ -120,8 +120,14 @@ int LastStoneFits(const PlanningContext& context, const StackState& before,
 Placement PlacementFromSearch(const PlacementSearchResult& result, const StackState& stack,
                               const std::vector<const stones::Stone*>& pool, int step);
 
-/// The stack a plan describes (pool indices looked up by stone id in `pool`),
-/// with each placement at its settled pose.
+/// The stack `placements` describe, bottom first (pool indices looked up by
+/// stone id in `pool`), each at its settled pose. A placement whose stone is
+/// not in `pool` is left out and its stone id appended to `missing`.
+/// @throws InputError naming the stone when `missing` is null instead.
+StackState StackOfPlacements(const std::vector<Placement>& placements,
+                             const std::vector<const stones::Stone*>& pool,
+                             std::vector<std::string>* missing = nullptr);
+/// StackOfPlacements of the plan's placements.
 /// @throws InputError for a placement whose stone is not in `pool`.
 StackState StackFromPlan(const Plan& plan, const std::vector<const stones::Stone*>& pool);
 

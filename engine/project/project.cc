@@ -56,6 +56,20 @@ int SchemaVersion(const std::string& schema) {
 
 }  // namespace
 
+stones::Stone ApplyOverride(stones::Stone stone, const StoneOverride& values) {
+  if (values.friction) stone.friction = *values.friction;
+  if (values.density && stone.status != stones::StoneStatus::kRefused && stone.mass.volume > 0) {
+    const double factor = *values.density / (stone.mass.mass / stone.mass.volume);
+    stone.mass.mass *= factor;
+    stone.mass.inertia *= factor;
+    stone.mass.principal_moments *= factor;
+    stone.mass.density = *values.density;
+    stone.density = *values.density;
+    stone.measured_mass.reset();
+  }
+  return stone;
+}
+
 json ProjectToJson(const Project& project) {
   json overrides = json::object();
   for (const auto& [id, override_values] : project.overrides) {

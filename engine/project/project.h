@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "engine/planning/plan.h"
+#include "engine/stones/stone.h"
 
 namespace cairn::project {
 
@@ -24,6 +25,11 @@ struct StoneOverride {
   std::optional<double> friction;  ///< Coulomb coefficient, >= 0
   bool empty() const { return !density && !friction; }
 };
+
+/// `stone` with `values` applied: friction as given; a density scales the
+/// mass and inertia (the shape is the library's) and drops a weighed mass.
+/// A refused stone or one without volume keeps its mass.
+stones::Stone ApplyOverride(stones::Stone stone, const StoneOverride& values);
 
 /// Where the studio's orbit camera was (the same fields as render::Camera,
 /// kept here because the engine knows nothing of rendering).

@@ -11,6 +11,7 @@
 
 #include "engine/analysis/verdict.h"
 #include "engine/core/error.h"
+#include "engine/geometry/mesh_io.h"
 #include "engine/planning/pose_search.h"
 #include "engine/planning/tower_planner.h"
 
@@ -106,44 +107,19 @@ struct PlanningInput {
 PlanningInput MakePlanningInput(const std::vector<stones::Stone>& stones,
                                 const std::vector<Placement>& placements) {
   PlanningInput input;
-  std::map<std::string, int> index_of;
   for (const stones::Stone& stone : stones) {
     if (stone.status == stones::StoneStatus::kRefused || stone.collision_parts.empty()) continue;
-    index_of[stone.id] = static_cast<int>(input.pool.size());
     input.pool.push_back(&stone);
   }
+  input.stack = planning::StackOfPlacements(placements, input.pool, &input.skipped);
   std::vector<bool> used(input.pool.size(), false);
-  for (const Placement& placement : placements) {
-    auto it = index_of.find(placement.stone_id);
-    if (it == index_of.end()) {
-      input.skipped.push_back(placement.stone_id);
-      continue;
-    }
-    planning::StackStone stack_stone;
-    stack_stone.pool_index = it->second;
-    stack_stone.mesh_pose = placement.settled_pose;
-    stack_stone.support = placement.support;
-    input.stack.stones.push_back(stack_stone);
-    used[static_cast<size_t>(it->second)] = true;
+  for (const planning::StackStone& stone : input.stack.stones) {
+    used[static_cast<size_t>(stone.pool_index)] = true;
   }
   for (size_t i = 0; i < used.size(); ++i) {
     if (!used[i]) input.available.push_back(static_cast<int>(i));
   }
   return input;
-}
-
-stones::Stone ApplyOverride(stones::Stone stone, const project::StoneOverride& values) {
-  if (values.friction) stone.friction = *values.friction;
-  if (values.density && stone.status != stones::StoneStatus::kRefused && stone.mass.volume > 0) {
-    const double factor = *values.density / (stone.mass.mass / stone.mass.volume);
-    stone.mass.mass *= factor;
-    stone.mass.inertia *= factor;
-    stone.mass.principal_moments *= factor;
-    stone.mass.density = *values.density;
-    stone.density = *values.density;
-    stone.measured_mass.reset();
-  }
-  return stone;
 }
 
 }  // namespace
@@ -181,7 +157,8 @@ void Session::RebuildEffectiveStones() {
   if (library_) {
     for (const stones::Stone& stone : library_->stones()) {
       auto it = project_.overrides.find(stone.id);
-      stones->push_back(it == project_.overrides.end() ? stone : ApplyOverride(stone, it->second));
+      stones->push_back(it == project_.overrides.end() ? stone
+                                                       : project::ApplyOverride(stone, it->second));
     }
   }
   effective_stones_ = std::move(stones);
@@ -191,6 +168,45 @@ void Session::RebuildEffectiveStones() {
     if (stone.status == stones::StoneStatus::kRefused) continue;
     project_.plan.stones.push_back(planning::PlanStone{stone.id, stone.mesh_file, stone.unit_scale,
                                                        stone.mass.mass, stone.friction});
+  }
+}
+
+std::vector<geometry::ScenePart> Session::StackScene() const {
+  std::vector<geometry::ScenePart> parts;
+  std::map<std::string, int> uses;
+  for (const Placement& placement : placements()) {
+    const stones::Stone* stone = FindStone(placement.stone_id);
+    if (stone == nullptr || stone->mesh.empty()) continue;
+    const int use = ++uses[stone->id];
+    parts.push_back({use == 1 ? stone->id : stone->id + "_" + std::to_string(use), &stone->mesh,
+                     placement.settled_pose});
+  }
+  return parts;
+}
+
+bool Session::ExportStack(const fs::path& path) {
+  try {
+    const std::vector<geometry::ScenePart> parts = StackScene();
+    if (parts.empty()) throw InputError("the design has no stones with a mesh to export");
+    if (geometry::IsSceneFormat(path.extension().string())) {
+      geometry::ExportScene(parts, path);
+    } else {
+      geometry::TriangleMesh merged;
+      for (const geometry::ScenePart& part : parts) {
+        const int offset = static_cast<int>(merged.vertices.size());
+        for (const Eigen::Vector3d& v : part.mesh->vertices)
+          merged.vertices.push_back(part.pose * v);
+        for (const Eigen::Vector3i& f : part.mesh->faces) {
+          merged.faces.push_back(f + Eigen::Vector3i::Constant(offset));
+        }
+      }
+      geometry::ExportMesh(merged, path);
+    }
+    Info("Exported " + std::to_string(parts.size()) + " stones to " + path.string());
+    return true;
+  } catch (const std::exception& error) {
+    Error(std::string("Export failed: ") + error.what());
+    return false;
   }
 }
 

@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "engine/geometry/scene_export.h"
 #include "engine/physics/world.h"
 #include "engine/planning/plan.h"
 #include "engine/project/project.h"
@@ -159,6 +160,16 @@ class Session {
   /// (and load its library). On failure logs and returns false: the current
   /// work is untouched.
   bool Open(const std::filesystem::path& path);
+  /// The design's stones as a scene: one part per placement that has its
+  /// stone, named by the stone id (a second use of one stone gets "_2"), at
+  /// its settled pose. Parts point into stones(): valid until the library or
+  /// an override changes.
+  std::vector<geometry::ScenePart> StackScene() const;
+  /// Exports the design: .glb, .gltf or .obj with one named node (group) per
+  /// stone (geometry::ExportScene); .ply or .stl as one merged mesh (those
+  /// formats have no nodes). Logs what it wrote or why not; returns whether
+  /// it wrote.
+  bool ExportStack(const std::filesystem::path& path);
   /// Writes the autosave file when there are unsaved changes.
   void Autosave();
   std::filesystem::path autosave_path() const;

@@ -116,6 +116,27 @@ TEST(TowerPlanner, CostsAreOfOrderOne) {
   }
 }
 
+TEST(TowerPlanner, TheWeightedTermsAddUpToEachPlacementsTotal) {
+  // Every face shows WeightedTerms; the planner's total must be their sum,
+  // mass and top terms included (a tooltip once summed four of six).
+  BoxPool boxes;
+  TowerRequest request = Request(0);
+  request.parameters.w_mass = 0.2;
+  request.parameters.w_top = 0.1;
+  const Plan plan = PlanTower(boxes.pool(), request);
+  ASSERT_FALSE(plan.placements.empty());
+  bool some_mass_or_top = false;
+  for (const Placement& p : plan.placements) {
+    double sum = 0.0;
+    for (const WeightedTerm& term : WeightedTerms(p.cost, plan.parameters)) sum += term.weighted;
+    EXPECT_EQ(sum, p.cost.total) << p.stone_id;
+    EXPECT_EQ(WeightedTotal(p.cost, plan.parameters), p.cost.total) << p.stone_id;
+    some_mass_or_top = some_mass_or_top || p.cost.mass_term > 0.0 || p.cost.top_term > 0.0;
+  }
+  EXPECT_TRUE(some_mass_or_top) << "the test must exercise Cairn's two terms";
+  EXPECT_STREQ(WeightedTerms({}, plan.parameters)[4].name, "mass");
+}
+
 TEST(TowerPlanner, ACancelStopsTheSearchAndKeepsWhatWasPlaced) {
   BoxPool boxes;
   std::atomic<bool> cancel{false};

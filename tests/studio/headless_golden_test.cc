@@ -78,18 +78,32 @@ TEST(StudioHeadless, ScriptedSessionMatchesTheReferenceScreenshots) {
   EXPECT_FALSE(saved.plan.placements.empty());
   EXPECT_TRUE(saved.plan.stability.evaluated);
 
-  // The exports: the merged stack as OBJ and glTF, and a picture of the view.
+  // The exports: the stack as OBJ and glTF with one named node (group) per
+  // stone, and a picture of the view.
   const std::string obj = ReadFile(out / "stack.obj");
-  EXPECT_NE(obj.find("\nf "), std::string::npos);
   const nlohmann::json gltf = nlohmann::json::parse(ReadFile(out / "stack.gltf"));
   EXPECT_EQ(gltf["asset"]["version"], "2.0");
+  for (const planning::Placement& placement : saved.plan.placements) {
+    EXPECT_NE(obj.find("\ng " + placement.stone_id + "\n"), std::string::npos)
+        << placement.stone_id;
+    bool named = false;
+    for (const nlohmann::json& node : gltf["nodes"])
+      named = named || node.value("name", "") == placement.stone_id;
+    EXPECT_TRUE(named) << placement.stone_id << " has no node in the glTF";
+  }
   // Both hold the same triangles: one OBJ face line per glTF index triple.
   size_t obj_faces = 0;
   for (size_t at = obj.find("\nf "); at != std::string::npos; at = obj.find("\nf ", at + 1)) {
     ++obj_faces;
   }
   EXPECT_GT(obj_faces, 0u);
-  EXPECT_EQ(gltf["accessors"][1]["count"].get<size_t>(), 3 * obj_faces);
+  size_t gltf_indices = 0;
+  for (const nlohmann::json& mesh : gltf["meshes"]) {
+    for (const nlohmann::json& primitive : mesh["primitives"]) {
+      gltf_indices += gltf["accessors"][primitive["indices"].get<size_t>()]["count"].get<size_t>();
+    }
+  }
+  EXPECT_EQ(gltf_indices, 3 * obj_faces);
   EXPECT_TRUE(render::HasContent(render::ReadPng((out / "view.png").string())));
 
   ExpectGoldenScreenshots(

@@ -337,7 +337,7 @@ bool ScriptPlayer::BeforeFrame(session::Session& state, StudioUi& ui) {
   } else if (name == "export") {
     const std::filesystem::path target = Resolve(a[0]);
     const bool ok =
-        target.extension() == ".png" ? ui.ExportPng(target, 1280, 720) : ui.ExportStack(target);
+        target.extension() == ".png" ? ui.ExportPng(target, 1280, 720) : state.ExportStack(target);
     if (!ok) Fail(state.log().back().text);
   } else if (name == "open") {
     if (!state.Open(Resolve(a[0]))) Fail(state.log().back().text);

@@ -13,6 +13,7 @@
 
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
+#include "engine/core/text.h"
 #include "engine/geometry/convex_hull.h"
 #include "engine/geometry/mesh_io.h"
 #include "engine/robot/arm_geometry.h"
@@ -174,76 +175,6 @@ Eigen::Matrix3d RotationFromRollPitchYawDegrees(const Eigen::Vector3d& rpy) {
           Eigen::AngleAxisd(r[1], Eigen::Vector3d::UnitY()) *
           Eigen::AngleAxisd(r[0], Eigen::Vector3d::UnitX()))
       .toRotationMatrix();
-}
-
-std::string Base64(const std::string& bytes) {
-  static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  size_t i = 0;
-  for (; i + 2 < bytes.size(); i += 3) {
-    const unsigned n = (static_cast<unsigned char>(bytes[i]) << 16) |
-                       (static_cast<unsigned char>(bytes[i + 1]) << 8) |
-                       static_cast<unsigned char>(bytes[i + 2]);
-    out += table[(n >> 18) & 63];
-    out += table[(n >> 12) & 63];
-    out += table[(n >> 6) & 63];
-    out += table[n & 63];
-  }
-  if (i < bytes.size()) {
-    unsigned n = static_cast<unsigned char>(bytes[i]) << 16;
-    if (i + 1 < bytes.size()) n |= static_cast<unsigned char>(bytes[i + 1]) << 8;
-    out += table[(n >> 18) & 63];
-    out += table[(n >> 12) & 63];
-    out += i + 1 < bytes.size() ? table[(n >> 6) & 63] : '=';
-    out += '=';
-  }
-  return out;
-}
-
-// glTF 2.0 of one mesh (positions and triangle indices) with an embedded buffer.
-std::string FormatGltf(const geometry::TriangleMesh& mesh) {
-  std::string buffer;
-  Eigen::Vector3f low = Eigen::Vector3f::Constant(1e30f), high = Eigen::Vector3f::Constant(-1e30f);
-  for (const Eigen::Vector3d& v : mesh.vertices) {
-    const Eigen::Vector3f f = v.cast<float>();
-    low = low.cwiseMin(f);
-    high = high.cwiseMax(f);
-    buffer.append(reinterpret_cast<const char*>(f.data()), sizeof(float) * 3);
-  }
-  const size_t index_offset = buffer.size();
-  for (const Eigen::Vector3i& face : mesh.faces) {
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t index = static_cast<uint32_t>(face[k]);
-      buffer.append(reinterpret_cast<const char*>(&index), sizeof(index));
-    }
-  }
-  nlohmann::json gltf = {
-      {"asset", {{"version", "2.0"}, {"generator", "Cairn Studio"}}},
-      {"scene", 0},
-      {"scenes", {{{"nodes", {0}}}}},
-      {"nodes", {{{"mesh", 0}, {"name", "stack"}}}},
-      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"indices", 1}}}}}}},
-      {"buffers",
-       {{{"byteLength", buffer.size()},
-         {"uri", "data:application/octet-stream;base64," + Base64(buffer)}}}},
-      {"bufferViews",
-       {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", index_offset}, {"target", 34962}},
-        {{"buffer", 0},
-         {"byteOffset", index_offset},
-         {"byteLength", buffer.size() - index_offset},
-         {"target", 34963}}}},
-      {"accessors",
-       {{{"bufferView", 0},
-         {"componentType", 5126},
-         {"count", mesh.vertices.size()},
-         {"type", "VEC3"},
-         {"min", {low.x(), low.y(), low.z()}},
-         {"max", {high.x(), high.y(), high.z()}}},
-        {{"bufferView", 1},
-         {"componentType", 5125},
-         {"count", mesh.faces.size() * 3},
-         {"type", "SCALAR"}}}}};
-  return gltf.dump(1) + "\n";
 }
 
 // Saves and restores the draw framebuffer and viewport around offscreen work.
@@ -576,14 +507,16 @@ void StudioUi::DrawToolbar() {
   ImGui::SameLine();
   ImGui::SetNextItemWidth(160);
   TextField("Export", export_path_, sizeof(export_path_));
-  Tooltip(".obj, .ply, .stl or .gltf for the stack's meshes; .png for a picture of the view");
+  Tooltip(
+      ".glb, .gltf or .obj: one named node per stone; .ply or .stl: one merged mesh; .png: a "
+      "picture of the view");
   ImGui::SameLine();
   if (Button("Export stack", !state_.placements().empty(), "the design has no stones")) {
     const fs::path path = export_path_;
     if (path.extension() == ".png") {
       ExportPng(path, 1920, 1080);
     } else {
-      ExportStack(path);
+      state_.ExportStack(path);
     }
   }
   ImGui::SameLine();
@@ -1323,34 +1256,6 @@ void StudioUi::FrameSelection() {
   camera.FitToBounds(bounds, viewport_width_ / std::max(1.0f, viewport_height_), 1.6);
 }
 
-bool StudioUi::ExportStack(const fs::path& path) {
-  geometry::TriangleMesh merged;
-  for (int i = 0; i < static_cast<int>(state_.placements().size()); ++i) {
-    const stones::Stone* stone =
-        state_.FindStone(state_.placements()[static_cast<size_t>(i)].stone_id);
-    if (!stone) continue;
-    const Eigen::Isometry3d pose = state_.placements()[static_cast<size_t>(i)].settled_pose;
-    const int offset = static_cast<int>(merged.vertices.size());
-    for (const Eigen::Vector3d& v : stone->mesh.vertices) merged.vertices.push_back(pose * v);
-    for (const Eigen::Vector3i& f : stone->mesh.faces) {
-      merged.faces.push_back(f + Eigen::Vector3i::Constant(offset));
-    }
-  }
-  try {
-    if (path.extension() == ".gltf") {
-      WriteFileAtomically(path, FormatGltf(merged));
-    } else {
-      geometry::ExportMesh(merged, path);
-    }
-    state_.Info("Exported " + std::to_string(state_.placements().size()) + " stones to " +
-                path.string());
-    return true;
-  } catch (const std::exception& error) {
-    state_.Error(std::string("Export failed: ") + error.what());
-    return false;
-  }
-}
-
 bool StudioUi::ExportPng(const fs::path& path, int width, int height) {
   try {
     render::Image image;
@@ -1430,15 +1335,21 @@ void StudioUi::DrawStack() {
         state_.Select(i);
       }
       if (ImGui::IsItemHovered()) {
-        const planning::PlannerParameters& w = state_.project().plan.parameters;
+        // Every weighted term, so that the sum shown is the total.
+        std::string sum = "cost " + Fixed(p.cost.total, 3) + " =";
+        for (const planning::WeightedTerm& term :
+             planning::WeightedTerms(p.cost, state_.project().plan.parameters)) {
+          if (term.weight == 0.0) continue;
+          sum += std::string(sum.back() == '=' ? " " : " + ") + Fixed(term.weighted, 3) + " " +
+                 term.name;
+        }
         ImGui::SetTooltip(
-            "cost %.3f = %.3f area + %.3f energy + %.3f distance + %.3f normal\n"
+            "%s\n"
             "support %.1f cm2, E_kin %.2g J, CoM offset %.1f mm, tilt %.1f deg\n"
             "%d contacts, %d of %d candidates valid\n%s",
-            p.cost.total, w.w_area * p.cost.area_term, w.w_energy * p.cost.energy_term,
-            w.w_distance * p.cost.distance_term, w.w_normal * p.cost.normal_term,
-            p.cost.support_area * 1e4, p.cost.kinetic_energy, p.cost.com_distance * 1000,
-            p.cost.normal_tilt * 180 / kPi, p.contact_count, p.candidates.valid, p.candidates.tried,
+            sum.c_str(), p.cost.support_area * 1e4, p.cost.kinetic_energy,
+            p.cost.com_distance * 1000, p.cost.normal_tilt * 180 / kPi, p.contact_count,
+            p.candidates.valid, p.candidates.tried,
             (p.robust_trials > 0
                  ? "stayed in " + std::to_string(p.robust_passed) + " of " +
                        std::to_string(p.robust_trials) + " placements with the robot's error" +
@@ -1844,16 +1755,16 @@ void StudioUi::DrawCostPlot() {
   const planning::PlannerParameters& w = state_.project().plan.parameters;
   // Stacked bars of the weighted terms of Eq. 3 per level, like Fig. 7 of the
   // paper, and Cairn's mass and top terms (0 in the paper preset).
-  constexpr int kTerms = 6;
+  constexpr int kTerms = planning::kCostTerms;
   const ImU32 colors[kTerms] = {IM_COL32(86, 156, 214, 255),  IM_COL32(230, 126, 60, 255),
                                 IM_COL32(110, 190, 100, 255), IM_COL32(200, 110, 200, 255),
                                 IM_COL32(150, 150, 150, 255), IM_COL32(220, 200, 90, 255)};
-  const char* names[kTerms] = {"area", "energy", "distance", "normal", "mass", "top"};
+  const auto names = planning::WeightedTerms({}, w);
   for (int k = 0; k < kTerms; ++k) {
-    ImGui::ColorButton(names[k], ImGui::ColorConvertU32ToFloat4(colors[k]),
+    ImGui::ColorButton(names[k].name, ImGui::ColorConvertU32ToFloat4(colors[k]),
                        ImGuiColorEditFlags_NoTooltip, ImVec2(10, 10));
     ImGui::SameLine();
-    ImGui::TextUnformatted(names[k]);
+    ImGui::TextUnformatted(names[k].name);
     if (k < kTerms - 1) ImGui::SameLine();
   }
   const ImVec2 origin = ImGui::GetCursorScreenPos();
@@ -1866,10 +1777,10 @@ void StudioUi::DrawCostPlot() {
   std::vector<std::array<double, kTerms>> terms;
   double highest = 0.0;
   for (const Placement& p : placements) {
-    std::array<double, kTerms> t = {
-        w.w_area * p.cost.area_term,         w.w_energy * p.cost.energy_term,
-        w.w_distance * p.cost.distance_term, w.w_normal * p.cost.normal_term,
-        w.w_mass * p.cost.mass_term,         w.w_top * p.cost.top_term};
+    std::array<double, kTerms> t{};
+    const auto weighted = planning::WeightedTerms(p.cost, w);
+    for (int k = 0; k < kTerms; ++k)
+      t[static_cast<size_t>(k)] = weighted[static_cast<size_t>(k)].weighted;
     terms.push_back(t);
     double sum = 0.0;
     for (double v : t) sum += v;

@@ -62,10 +62,6 @@ class StudioUi {
   void FrameSelection();
   /// Points the camera at the whole design.
   void FrameDesign();
-  /// Writes the design's stones, merged in the world frame, to `path`
-  /// (.obj, .ply, .stl by extension, or .gltf as glTF 2.0 with an embedded
-  /// buffer). Logs and returns false on failure.
-  bool ExportStack(const std::filesystem::path& path);
   /// Renders the viewport's view at `width` x `height` to a PNG file.
   bool ExportPng(const std::filesystem::path& path, int width, int height);
 
