@@ -67,9 +67,9 @@ std::uint64_t StreamSeed(unsigned long long seed, int run, ExecutionStream strea
       .NextBits();
 }
 
-Approval ApprovalOf(const ApprovalRequest& request, std::string operator_name) {
-  return Approval{request.step, request.plan_revision, request.state_hash,
-                  std::move(operator_name)};
+Approval ApprovalOf(const ApprovalRequest& request, std::string operator_name, std::string face) {
+  return Approval{request.step, request.plan_revision, request.state_hash, std::move(operator_name),
+                  std::move(face)};
 }
 
 RejectChoice RejectChoiceFromString(const std::string& text) {
@@ -900,11 +900,13 @@ void Executor::Approve(const Approval& approval) {
   m.current.approved_by = approval.operator_name;
   m.phase = Impl::Phase::kApproved;
   m.Transition(PlacementState::kApproved, json{{"operator", approval.operator_name},
+                                               {"face", approval.face},
                                                {"plan_revision", approval.plan_revision},
                                                {"state_hash", approval.state_hash}});
 }
 
-void Executor::Reject(int step, RejectChoice choice, const std::string& operator_name) {
+void Executor::Reject(int step, RejectChoice choice, const std::string& operator_name,
+                      const std::string& face) {
   Impl& m = *impl_;
   CheckBinding(pending(), step, nullptr, nullptr);
   const int stone = m.chosen.stone_index;
@@ -912,7 +914,7 @@ void Executor::Reject(int step, RejectChoice choice, const std::string& operator
                             : choice == RejectChoice::kReplanWithout ? "replan"
                                                                      : "stop";
   m.Transition(PlacementState::kRejected,
-               json{{"operator", operator_name}, {"choice", choice_name}});
+               json{{"operator", operator_name}, {"face", face}, {"choice", choice_name}});
   switch (choice) {
     case RejectChoice::kSkip:
       m.skipped.insert(stone);
@@ -927,7 +929,7 @@ void Executor::Reject(int step, RejectChoice choice, const std::string& operator
       m.stop_requested.store(true);
       m.driver.Stop();
       m.phase = Impl::Phase::kStopped;
-      m.Journal(json{{"event", "stopped"}, {"by", operator_name}});
+      m.Journal(json{{"event", "stopped"}, {"by", operator_name}, {"face", face}});
       break;
   }
 }

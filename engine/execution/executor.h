@@ -81,9 +81,13 @@ struct Approval {
   std::string plan_revision;
   std::string state_hash;
   std::string operator_name;
+  /// Which face the operator decided in: "cli", "studio", "web", "protocol"
+  /// (the twin). The journal records it beside the operator.
+  std::string face;
 };
 /// The approval of exactly `request`.
-Approval ApprovalOf(const ApprovalRequest& request, std::string operator_name);
+Approval ApprovalOf(const ApprovalRequest& request, std::string operator_name,
+                    std::string face = "cli");
 
 /// What a rejection asks for.
 enum class RejectChoice {
@@ -219,7 +223,8 @@ class Executor {
   ///   shown (…)".
   void Approve(const Approval& approval);
   /// Rejects the pending placement. @throws InputError as Approve.
-  void Reject(int step, RejectChoice choice, const std::string& operator_name);
+  void Reject(int step, RejectChoice choice, const std::string& operator_name,
+              const std::string& face = "cli");
   /// Thread safe, honoured in every state: the driver stops at once.
   void Stop();
   /// After a stop: the next Advance measures afresh and asks again.

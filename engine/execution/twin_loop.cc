@@ -77,7 +77,7 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
   Executor executor(stones, settings, robot, measure, judge, seed, run, nullptr, hooks);
   if (plan != nullptr) executor.Follow(*plan);
   while (executor.Advance() == ExecutorStatus::kAwaitingApproval) {
-    executor.Approve(ApprovalOf(*executor.pending(), "protocol"));
+    executor.Approve(ApprovalOf(*executor.pending(), "protocol", "protocol"));
   }
 
   RunRecord record = named(executor.record());

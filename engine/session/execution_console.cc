@@ -125,21 +125,30 @@ void ExecutionConsole::RequireIdle() const {
   if (busy_.load()) throw InputError("the execution is busy: wait for it, or stop it");
 }
 
-void ExecutionConsole::Approve() {
+void ExecutionConsole::Approve(const ExecutionDecision& decision) {
   RequireIdle();
   if (!run_ || !view_.pending) throw InputError("no placement is awaiting approval");
-  run_->executor.Approve(execution::ApprovalOf(*view_.pending, operator_));
+  execution::Approval approval = execution::ApprovalOf(
+      *view_.pending, decision.operator_name.empty() ? operator_ : decision.operator_name,
+      decision.face);
+  if (decision.step) {
+    approval.step = *decision.step;
+    approval.plan_revision = decision.plan_revision;
+    approval.state_hash = decision.state_hash;
+  }
+  run_->executor.Approve(approval);
   Advance();
 }
 
-void ExecutionConsole::Reject(execution::RejectChoice choice) {
+void ExecutionConsole::Reject(execution::RejectChoice choice, const ExecutionDecision& decision) {
   RequireIdle();
   if (!run_ || !view_.pending) throw InputError("no placement is awaiting approval");
-  run_->executor.Reject(view_.pending->step, choice, operator_);
+  const std::string who = decision.operator_name.empty() ? operator_ : decision.operator_name;
+  run_->executor.Reject(decision.step.value_or(view_.pending->step), choice, who, decision.face);
   // The executor records placements that ran; the console also lists the
   // operator's rejections.
   rejected_.push_back({view_.pending->step, view_.pending->stone_id,
-                       execution::PlacementState::kRejected, operator_, ""});
+                       execution::PlacementState::kRejected, who, ""});
   Advance();
 }
 

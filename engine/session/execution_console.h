@@ -59,6 +59,18 @@ struct ExecutionView {
   int requested = 0;
 };
 
+/// Who decides and where, and what they saw.
+struct ExecutionDecision {
+  std::string operator_name;    ///< "" : the operator Start was given
+  std::string face = "studio";  ///< recorded in the journal beside the operator
+  /// What a remote face showed its operator (the web console sends it
+  /// back): when set, the approval binds to it, so the executor refuses it
+  /// when the placement, the plan or the measured state changed since.
+  std::optional<int> step;
+  std::string plan_revision;
+  std::string state_hash;
+};
+
 class ExecutionConsole {
  public:
   ExecutionConsole();
@@ -78,12 +90,13 @@ class ExecutionConsole {
   void Start(const planning::Plan& plan, std::vector<const stones::Stone*> cell,
              std::shared_ptr<const void> keep_alive, int threads, std::string operator_name,
              const std::optional<robot::Cell>& robot_cell = std::nullopt);
-  /// Approves the placement the view shows (what the operator saw: a stale
-  /// one is refused by the executor). @throws InputError as Executor::Approve,
-  /// or "the execution is busy" while the worker runs.
-  void Approve();
+  /// Approves the placement the view shows (or, with `decision.step`, the one
+  /// the operator saw: a stale one is refused by the executor).
+  /// @throws InputError as Executor::Approve, or "the execution is busy"
+  ///   while the worker runs.
+  void Approve(const ExecutionDecision& decision = {});
   /// @throws InputError as Approve.
-  void Reject(execution::RejectChoice choice);
+  void Reject(execution::RejectChoice choice, const ExecutionDecision& decision = {});
   /// Thread safe, any time: the robot stops at once.
   void Stop();
   /// After a stop: measures afresh and asks again. @throws InputError when busy.

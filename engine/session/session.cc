@@ -920,11 +920,14 @@ bool Session::LoadCell(const std::string& path) {
   return true;
 }
 
-bool Session::ApproveExecution() {
+bool Session::ApproveExecution(const ExecutionDecision& decision) {
   try {
     const std::optional<execution::ApprovalRequest> pending = execution_.view().pending;
-    execution_.Approve();
-    if (pending) Info("Approved step " + std::to_string(pending->step) + ": " + pending->stone_id);
+    execution_.Approve(decision);
+    if (pending) {
+      Info("Approved step " + std::to_string(pending->step) + ": " + pending->stone_id + " (" +
+           decision.face + ")");
+    }
     return true;
   } catch (const InputError& error) {
     Error(std::string("Approve: ") + error.what());
@@ -932,10 +935,10 @@ bool Session::ApproveExecution() {
   }
 }
 
-bool Session::RejectExecution(execution::RejectChoice choice) {
+bool Session::RejectExecution(execution::RejectChoice choice, const ExecutionDecision& decision) {
   try {
     const std::optional<execution::ApprovalRequest> pending = execution_.view().pending;
-    execution_.Reject(choice);
+    execution_.Reject(choice, decision);
     if (pending) {
       Info("Rejected step " + std::to_string(pending->step) + ": " + pending->stone_id +
            (choice == execution::RejectChoice::kSkip            ? " (skipped for this step)"

@@ -242,8 +242,8 @@ class Session {
   bool LoadCell(const std::string& path);
   /// The robot cell, when one was loaded (else the sim robot has no arm).
   const std::optional<robot::Cell>& robot_cell() const { return robot_cell_; }
-  bool ApproveExecution();
-  bool RejectExecution(execution::RejectChoice choice);
+  bool ApproveExecution(const ExecutionDecision& decision = {});
+  bool RejectExecution(execution::RejectChoice choice, const ExecutionDecision& decision = {});
   void StopExecution() { execution_.Stop(); }
   bool ResumeExecution();
   /// Blocks until the execution's worker is idle and applies what it found.

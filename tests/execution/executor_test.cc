@@ -235,6 +235,7 @@ TEST(Journal, EveryTransitionIsALineAndACutLastLineIsDroppedWithAWarning) {
     if (e.at("event") == "transition") states.push_back(e.at("state"));
     if (e.at("event") == "transition" && e.at("state") == "approved") {
       EXPECT_EQ(e.at("operator"), "ada");
+      EXPECT_EQ(e.at("face"), "cli") << "the journal says where the operator approved";
     }
     EXPECT_TRUE(e.contains("seq") && e.contains("time"));
   }
