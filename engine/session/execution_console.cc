@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "engine/core/error.h"
+#include "engine/execution/journal.h"
 #include "engine/execution/measurement.h"
 #include "engine/execution/sim_driver.h"
 #include "engine/robot/sim_arm_driver.h"
@@ -14,8 +15,10 @@ namespace cairn::session {
 // touches it while busy_.
 struct ExecutionConsole::Run {
   Run(std::vector<const stones::Stone*> stones_in, const execution::ExecutionSettings& s,
-      unsigned long long seed, const std::optional<robot::Cell>& robot_cell)
-      : stones(std::move(stones_in)),
+      unsigned long long seed, const std::optional<robot::Cell>& robot_cell,
+      std::optional<execution::JournalWriter> journal_in)
+      : journal(std::move(journal_in)),
+        stones(std::move(stones_in)),
         settings(s),
         robot(stones, settings.planner, settings.reality, settings.placement),
         arm(robot_cell
@@ -28,7 +31,7 @@ struct ExecutionConsole::Run {
             [this](const std::vector<Eigen::Isometry3d>& priors, std::uint64_t measure_seed) {
               return sensor.Measure(robot.reality(), priors, measure_seed);
             },
-            judge, seed, 0) {
+            judge, seed, 0, journal ? &*journal : nullptr) {
     driver().Connect();
   }
 
@@ -44,6 +47,7 @@ struct ExecutionConsole::Run {
   ExecutionView Snapshot() const {
     ExecutionView view;
     view.active = true;
+    if (journal) view.journal = journal->path();
     view.status = executor.status();
     const execution::RunRecord& record = executor.record();
     for (const execution::StepRecord& s : record.steps) {
@@ -72,7 +76,8 @@ struct ExecutionConsole::Run {
     return view;
   }
 
-  std::shared_ptr<const void> keep_alive;  // owns what `stones` point into
+  std::optional<execution::JournalWriter> journal;  // first: the executor writes to it
+  std::shared_ptr<const void> keep_alive;           // owns what `stones` point into
   std::vector<const stones::Stone*> stones;
   execution::ExecutionSettings settings;
   execution::SimDriver robot;
@@ -92,7 +97,8 @@ ExecutionConsole::~ExecutionConsole() {
 void ExecutionConsole::Start(const planning::Plan& plan, std::vector<const stones::Stone*> cell,
                              std::shared_ptr<const void> keep_alive, int threads,
                              std::string operator_name,
-                             const std::optional<robot::Cell>& robot_cell) {
+                             const std::optional<robot::Cell>& robot_cell,
+                             const std::filesystem::path& journal_path) {
   RequireIdle();
   if (plan.placements.empty()) throw InputError("execute: the design has no placements");
   execution::ExecutionSettings settings;
@@ -109,7 +115,22 @@ void ExecutionConsole::Start(const planning::Plan& plan, std::vector<const stone
   settings.threads = threads;
   settings.reality.seed = execution::StreamSeed(plan.seed, 0, execution::ExecutionStream::kReality);
   if (worker_.joinable()) worker_.join();
-  auto run = std::make_shared<Run>(std::move(cell), settings, plan.seed, robot_cell);
+  std::optional<execution::JournalWriter> journal;
+  if (!journal_path.empty()) {
+    execution::JournalHeader header;
+    header.plan_file = journal_path.string();
+    header.plan_hash = execution::Fingerprint(planning::PlanToJson(plan).dump());
+    header.library = plan.library;
+    header.robot = robot_cell ? "sim:" + robot_cell->model.name : "sim";
+    header.measurement = "truth";
+    header.seed = plan.seed;
+    header.approval_mode = "each";
+    std::error_code error;
+    std::filesystem::create_directories(journal_path.parent_path(), error);
+    journal.emplace(execution::JournalWriter::Create(journal_path, header));
+  }
+  auto run =
+      std::make_shared<Run>(std::move(cell), settings, plan.seed, robot_cell, std::move(journal));
   run->executor.Follow(plan);
   run->keep_alive = std::move(keep_alive);
   run_ = std::move(run);

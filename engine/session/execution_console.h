@@ -10,6 +10,7 @@
 
 #include <Eigen/Geometry>
 #include <atomic>
+#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -55,6 +56,7 @@ struct ExecutionView {
   double gripper_opening = 0.0;
   std::vector<Eigen::Vector3d> arm_path;
   std::string outcome;
+  std::filesystem::path journal;  ///< the execution's journal file, when it keeps one
   int placed = 0;
   int requested = 0;
 };
@@ -84,12 +86,15 @@ class ExecutionConsole {
   /// With `robot_cell` the sim robot is the cell's arm (robot::SimArmDriver):
   /// the stones lie in its tray, and a plan made for any orientation is
   /// re-planned within robot::kArmTrayTilt of how they lie.
+  /// With `journal_path`, every transition is journaled there (created: it
+  /// must not exist), with the face and operator of each decision.
   /// Replaces a finished or stopped execution.
   /// @throws InputError when the plan has no placements, names a stone not
   ///   in the cell, or an execution is still running.
   void Start(const planning::Plan& plan, std::vector<const stones::Stone*> cell,
              std::shared_ptr<const void> keep_alive, int threads, std::string operator_name,
-             const std::optional<robot::Cell>& robot_cell = std::nullopt);
+             const std::optional<robot::Cell>& robot_cell = std::nullopt,
+             const std::filesystem::path& journal_path = {});
   /// Approves the placement the view shows (or, with `decision.step`, the one
   /// the operator saw: a stale one is refused by the executor).
   /// @throws InputError as Executor::Approve, or "the execution is busy"

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 #include <sstream>
 
 #include "engine/analysis/verdict.h"
@@ -897,7 +898,7 @@ bool Session::StartExecution(const std::string& operator_name) {
   }
   try {
     execution_.Start(project_.plan, cell, effective_stones_, planner_threads, operator_name,
-                     robot_cell_);
+                     robot_cell_, NewJournalPath());
   } catch (const InputError& error) {
     Error(std::string("Execute: ") + error.what());
     return false;
@@ -906,6 +907,23 @@ bool Session::StartExecution(const std::string& operator_name) {
        (robot_cell_ ? std::string(" and the cell's ") + robot_cell_->model.name + " arm" : "") +
        "; approve each one in the operator console");
   return true;
+}
+
+fs::path Session::NewJournalPath() const {
+  // Beside the project (tower.cairn → tower.journals/), else in the state folder.
+  const fs::path folder = project_path_.empty() ? state_folder_ / "journals"
+                                                : project_path_.parent_path() /
+                                                      (project_path_.stem().string() + ".journals");
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char stamp[32];
+  std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", &utc);
+  for (int n = 1;; ++n) {
+    const fs::path path =
+        folder / (std::string(stamp) + (n > 1 ? "-" + std::to_string(n) : "") + ".jsonl");
+    if (!fs::exists(path)) return path;
+  }
 }
 
 bool Session::LoadCell(const std::string& path) {

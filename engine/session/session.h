@@ -151,6 +151,11 @@ class Session {
   /// The stones as the planner and the preview use them: the library's, with
   /// the project's density and friction overrides applied.
   const std::vector<stones::Stone>& stones() const { return *effective_stones_; }
+  /// The same stones, shared: a face that works on another thread (the web
+  /// server's renderer) keeps them alive while the session moves on.
+  std::shared_ptr<const std::vector<stones::Stone>> shared_stones() const {
+    return effective_stones_;
+  }
   const stones::Stone* FindStone(const std::string& id) const;
 
   /// Writes the project atomically to `path` (or the current path when
@@ -233,8 +238,8 @@ class Session {
   // ---- execution (the operator console) ----
   /// Executes the design's placements with the sim robot (a cell of the
   /// placed stones, then spare library stones), asking `operator_name` for
-  /// each placement. Each of these logs a refusal instead of throwing and
-  /// returns whether it was done.
+  /// each placement, journaled (ExecutionView::journal). Each of these logs a
+  /// refusal instead of throwing and returns whether it was done.
   bool StartExecution(const std::string& operator_name);
   /// Reads the robot cell the execution's sim robot works in (its arm, its
   /// tray; cairn-studio --cell, the script's load_cell). Logs the file's error
@@ -291,6 +296,9 @@ class Session {
   void DesignChanged();
   void RebuildEffectiveStones();
   void StartPlanning(const std::string& label, int count);
+  /// A new journal file for an execution: beside the project, else in the
+  /// state folder, named by the UTC time.
+  std::filesystem::path NewJournalPath() const;
   void ResetSimulation();
   void ApplySimulationRequests();
   bool ValidIndex(int index) const {

@@ -13,27 +13,34 @@
 #include <stb_image.h>
 #pragma GCC diagnostic pop
 
+#include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
 
 namespace cairn::render {
+
+std::string EncodePng(const Image& image) {
+  if (image.width <= 0 || image.height <= 0 ||
+      image.rgba.size() != static_cast<size_t>(image.width) * image.height * 4) {
+    throw InputError("cannot encode an empty or inconsistent image as PNG");
+  }
+  std::string bytes;
+  const auto append = [](void* context, void* data, int size) {
+    static_cast<std::string*>(context)->append(static_cast<const char*>(data),
+                                               static_cast<size_t>(size));
+  };
+  if (!stbi_write_png_to_func(append, &bytes, image.width, image.height, 4, image.rgba.data(),
+                              image.width * 4)) {
+    throw InputError("cannot encode the image as PNG");
+  }
+  return bytes;
+}
 
 void WritePng(const Image& image, const std::string& path) {
   if (image.width <= 0 || image.height <= 0 ||
       image.rgba.size() != static_cast<size_t>(image.width) * image.height * 4) {
     throw InputError(path + ": cannot write an empty or inconsistent image");
   }
-  const std::string temporary = path + ".tmp";
-  if (!stbi_write_png(temporary.c_str(), image.width, image.height, 4, image.rgba.data(),
-                      image.width * 4)) {
-    std::remove(temporary.c_str());
-    throw InputError(path + ": cannot write PNG (is the folder there and writable?)");
-  }
-  std::error_code error;
-  std::filesystem::rename(temporary, path, error);
-  if (error) {
-    std::remove(temporary.c_str());
-    throw InputError(path + ": cannot write PNG: " + error.message());
-  }
+  WriteFileAtomically(path, EncodePng(image));
 }
 
 Image ReadPng(const std::string& path) {

@@ -17,6 +17,10 @@ struct Image {
   }
 };
 
+/// The PNG bytes of `image` (for a web response).
+/// @throws cairn::InputError for an empty or inconsistent image.
+std::string EncodePng(const Image& image);
+
 /// Writes `image` as PNG, atomically (a temporary file renamed into place).
 /// @throws cairn::InputError naming the path when it cannot be written.
 void WritePng(const Image& image, const std::string& path);
