@@ -1,3 +1,13 @@
 # The web console (issue 18): the API against a real civetweb server on a
 # free loopback port, over a real design session.
 cairn_add_test(web_api_test SOURCES web_api_test.cc LIBS cairn_web LABELS web)
+
+# End to end in headless Chromium (Debian's) driven by playwright-core (npm),
+# against a real `cairn serve`; its screenshots are the user guide's.
+add_test(NAME web_e2e_console
+         COMMAND ${CAIRN_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e.mjs
+                 --cairn $<TARGET_FILE:cairn>
+                 --library ${CMAKE_SOURCE_DIR}/assets/stones/default
+                 --client-packages ${CMAKE_SOURCE_DIR}/web/client
+                 --out ${CMAKE_BINARY_DIR}/test-output/web/e2e)
+set_tests_properties(web_e2e_console PROPERTIES LABELS "web;e2e" TIMEOUT 600)
