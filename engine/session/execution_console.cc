@@ -98,7 +98,8 @@ void ExecutionConsole::Start(const planning::Plan& plan, std::vector<const stone
                              std::shared_ptr<const void> keep_alive, int threads,
                              std::string operator_name,
                              const std::optional<robot::Cell>& robot_cell,
-                             const std::filesystem::path& journal_path) {
+                             const std::filesystem::path& journal_path,
+                             const std::string& plan_file) {
   RequireIdle();
   if (plan.placements.empty()) throw InputError("execute: the design has no placements");
   execution::ExecutionSettings settings;
@@ -118,7 +119,7 @@ void ExecutionConsole::Start(const planning::Plan& plan, std::vector<const stone
   std::optional<execution::JournalWriter> journal;
   if (!journal_path.empty()) {
     execution::JournalHeader header;
-    header.plan_file = journal_path.string();
+    header.plan_file = plan_file.empty() ? "(unsaved design)" : plan_file;
     header.plan_hash = execution::Fingerprint(planning::PlanToJson(plan).dump());
     header.library = plan.library;
     header.robot = robot_cell ? "sim:" + robot_cell->model.name : "sim";

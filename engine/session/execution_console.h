@@ -87,14 +87,15 @@ class ExecutionConsole {
   /// the stones lie in its tray, and a plan made for any orientation is
   /// re-planned within robot::kArmTrayTilt of how they lie.
   /// With `journal_path`, every transition is journaled there (created: it
-  /// must not exist), with the face and operator of each decision.
+  /// must not exist), with the face and operator of each decision; the
+  /// journal's header names `plan_file` as what was approved.
   /// Replaces a finished or stopped execution.
   /// @throws InputError when the plan has no placements, names a stone not
   ///   in the cell, or an execution is still running.
   void Start(const planning::Plan& plan, std::vector<const stones::Stone*> cell,
              std::shared_ptr<const void> keep_alive, int threads, std::string operator_name,
              const std::optional<robot::Cell>& robot_cell = std::nullopt,
-             const std::filesystem::path& journal_path = {});
+             const std::filesystem::path& journal_path = {}, const std::string& plan_file = "");
   /// Approves the placement the view shows (or, with `decision.step`, the one
   /// the operator saw: a stale one is refused by the executor).
   /// @throws InputError as Executor::Approve, or "the execution is busy"

@@ -898,7 +898,7 @@ bool Session::StartExecution(const std::string& operator_name) {
   }
   try {
     execution_.Start(project_.plan, cell, effective_stones_, planner_threads, operator_name,
-                     robot_cell_, NewJournalPath());
+                     robot_cell_, NewJournalPath(), project_path_.string());
   } catch (const InputError& error) {
     Error(std::string("Execute: ") + error.what());
     return false;

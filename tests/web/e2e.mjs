@@ -128,6 +128,8 @@ try {
   await page.click('#token-save');
   await page.click('#exec-start');
   await page.waitForSelector('#pending:not(.hidden)', { timeout: 120000 });
+  await page.waitForFunction(() => window.cairn.view.ghostCount() === 1, null, { timeout: 20000 });
+  check(true, "the console's view previews the next placement as a ghost");
   await shot('console-awaiting');
   await page.click('#approve');
   await page.waitForFunction(() => window.cairn.state.execution?.placed === 1, null, { timeout: 120000 });
@@ -136,10 +138,13 @@ try {
   await second.waitForFunction(() => window.cairn.state.execution?.placed === 1, null, { timeout: 20000 });
   check(true, 'the second page saw the stone placed');
   await page.waitForFunction(() => window.cairn.state.execution?.status === 'finished', null, { timeout: 60000 });
+  await page.waitForFunction(() => window.cairn.view.stoneCount() === 1 && window.cairn.view.ghostCount() === 0,
+                             null, { timeout: 20000 });
+  check(true, 'the stack in the view grew by the placed stone');
   await page.click('#journal-load');
   await page.waitForFunction(() => document.querySelectorAll('#journal li').length > 0);
   const journal = await page.textContent('#journal');
-  check(journal.includes('"face":"web"') && journal.includes('"operator":"e2e operator"'),
+  check(journal.includes('→ approved by e2e operator (web)'),
         'the journal records the web face and the operator');
   await shot('console-placed');
   check(pageErrors.length === 0, `no errors in the pages${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);

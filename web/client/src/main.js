@@ -10,6 +10,17 @@ const $ = (id) => document.getElementById(id);
 const state = { plan: null, job: null, execution: null, simulation: null, log: [], library: [] };
 let view = null;
 let selected = -1;
+let tab = 'design';
+const stoneColors = () => new Map(state.library.map((s) => [s.id, s.color]));
+
+// The 3-D view shows the design, or on the console's tab the cell as built.
+function refreshView() {
+  if (tab === 'console' && state.execution?.active) {
+    view?.showExecution(state.execution, stoneColors());
+  } else {
+    view?.setPlacements(placements(), stoneColors());
+  }
+}
 
 function placements() {
   return state.plan?.plan?.placements ?? [];
@@ -52,8 +63,7 @@ function renderPlan() {
   $('undo').disabled = !state.plan?.undo;
   $('undo').title = state.plan?.undo ? `Undo ${state.plan.undo}` : 'Nothing to undo';
   $('redo').disabled = !state.plan?.redo;
-  const colors = new Map(state.library.map((s) => [s.id, s.color]));
-  view?.setPlacements(all, colors);
+  if (tab === 'design') refreshView();
   drawCostChart($('chart'), all);
   renderSelection();
   const drop = state.plan?.drop_test;
@@ -80,6 +90,12 @@ function renderSelection() {
   $('selection').classList.toggle('hidden', !p);
   if (!p) return;
   $('selection-title').textContent = `${selected}: ${p.stone_id} (${p.status})`;
+  const stone = state.library.find((s) => s.id === p.stone_id);
+  $('selection-stone').textContent = stone
+    ? `${stone.mass.toFixed(3)} kg, ${stone.size.map((d) => (d * 100).toFixed(1)).join(' × ')} cm, ` +
+      `friction ${stone.friction.toFixed(2)}, density ${stone.density.toFixed(0)} kg/m³; ` +
+      `rests on ${p.supported_by ?? 'ground'}, support ${((p.cost.support_area ?? 0) * 1e4).toFixed(1)} cm²`
+    : 'not in the loaded library';
   const rows = [['term', 'value', 'weight', 'weighted']];
   for (const t of p.weighted_terms ?? []) {
     rows.push([t.name, t.term.toFixed(3), t.weight.toFixed(3), t.weighted.toFixed(3)]);
@@ -139,6 +155,7 @@ function renderLog(entries, replace) {
 function renderExecution() {
   const e = state.execution;
   if (!e) return;
+  if (tab === 'console') refreshView();
   $('exec-status').textContent = e.active ? e.status.replace('_', ' ') + (e.busy ? ' (robot working)' : '') : 'not started';
   $('exec-count').textContent = e.active ? `${e.placed} of ${e.requested} placed` : '';
   const pending = e.pending;
@@ -205,6 +222,14 @@ async function refreshLibraryIfChanged() {
   renderPlan();
 }
 
+function showTab(name) {
+  tab = name;
+  for (const button of document.querySelectorAll('.tab')) button.classList.toggle('active', button.dataset.tab === name);
+  $('design').classList.toggle('hidden', name !== 'design');
+  $('console').classList.toggle('hidden', name !== 'console');
+  refreshView();
+}
+
 // ---- wiring ----
 
 function wire() {
@@ -219,13 +244,7 @@ function wire() {
   $('lock').onclick = () => act('PATCH', `/api/placements/${selected}`,
                                 { status: placements()[selected]?.status === 'locked' ? 'unlocked' : 'locked' });
   $('remove').onclick = async () => { await act('DELETE', `/api/placements/${selected}`); select(-1); };
-  for (const tab of document.querySelectorAll('.tab')) {
-    tab.onclick = () => {
-      for (const other of document.querySelectorAll('.tab')) other.classList.toggle('active', other === tab);
-      $('design').classList.toggle('hidden', tab.dataset.tab !== 'design');
-      $('console').classList.toggle('hidden', tab.dataset.tab !== 'console');
-    };
-  }
+  for (const button of document.querySelectorAll('.tab')) button.onclick = () => showTab(button.dataset.tab);
   $('operator').value = operatorName();
   const showToken = () => {
     $('token-state').textContent = operatorToken()
@@ -249,9 +268,15 @@ function wire() {
   $('reject-replan').onclick = () => decide('reject', { choice: 'replan' });
   $('journal-load').onclick = async () => {
     const journal = await act('GET', '/api/execution/journal');
+    // One line per entry: its time, what happened, and who decided where.
     $('journal').replaceChildren(...journal.entries.map((entry) => {
       const item = document.createElement('li');
-      item.textContent = JSON.stringify(entry);
+      const time = entry.time ? new Date(entry.time).toLocaleTimeString() : '';
+      const what = entry.event === 'transition'
+        ? `step ${entry.step} ${entry.stone ?? ''} → ${entry.state}` : entry.event;
+      const who = entry.operator ? ` by ${entry.operator} (${entry.face || 'unknown face'})` : '';
+      item.textContent = `${time} ${what}${who}${entry.reason ? ' — ' + entry.reason : ''}`;
+      item.title = JSON.stringify(entry);
       return item;
     }));
   };
@@ -259,7 +284,7 @@ function wire() {
 
 window.addEventListener('DOMContentLoaded', () => {
   view = new DesignView($('view'), { onPick: select });
-  window.cairn = { view, state };  // for the end-to-end tests and the curious
+  window.cairn = { view, state, tab: () => tab };  // for the end-to-end tests and the curious
   wire();
   subscribe(apply, (live) => {
     $('connection').textContent = live ? 'live' : 'reconnecting…';

@@ -91,11 +91,7 @@ export class DesignView {
     const meshes = await Promise.all(placements.map(async (p) => {
       const geometry = await this.geometry(p.stone_id);
       const ghost = p.status === 'proposed';
-      const color = new THREE.Color().setRGB(...(colors.get(p.stone_id) ?? [0.62, 0.58, 0.52]),
-                                             THREE.LinearSRGBColorSpace);
-      const material = new THREE.MeshStandardMaterial({ color, roughness: 0.9, transparent: ghost,
-                                                        opacity: ghost ? 0.45 : 1, depthWrite: !ghost });
-      const mesh = new THREE.Mesh(geometry, material);
+      const mesh = new THREE.Mesh(geometry, this.material(p.stone_id, ghost, colors));
       mesh.matrixAutoUpdate = false;
       mesh.matrix.copy(poseToMatrix(p.settled_pose ?? p.pose));
       mesh.castShadow = !ghost;
@@ -116,6 +112,39 @@ export class DesignView {
       this.supports.add(line);
     }
     this.highlight(this.selected);
+  }
+
+  /**
+   * The cell as the robot built it: the executed stack at its measured
+   * poses, and the next placement's target as a ghost (the operator's
+   * preview). Replaces the design's stones until showDesign().
+   */
+  async showExecution(execution, colors) {
+    const token = (this.version = (this.version ?? 0) + 1);
+    const wanted = (execution.stack ?? []).map((i) => ({ ...execution.cell[i], ghost: false }));
+    if (execution.pending) {
+      wanted.push({ stone_id: execution.pending.stone_id, pose: execution.pending.target, ghost: true });
+    }
+    const meshes = await Promise.all(wanted.map(async (item) => {
+      const mesh = new THREE.Mesh(await this.geometry(item.stone_id), this.material(item.stone_id, item.ghost, colors));
+      mesh.matrixAutoUpdate = false;
+      mesh.matrix.copy(poseToMatrix(item.pose));
+      mesh.castShadow = !item.ghost;
+      mesh.userData = { index: -1, ghost: item.ghost };
+      return mesh;
+    }));
+    if (token !== this.version) return;
+    for (const mesh of this.stones) this.world.remove(mesh);
+    this.stones = meshes;
+    for (const mesh of meshes) this.world.add(mesh);
+    this.supports.clear();
+  }
+
+  material(stoneId, ghost, colors) {
+    const color = new THREE.Color().setRGB(...(colors.get(stoneId) ?? [0.62, 0.58, 0.52]),
+                                           THREE.LinearSRGBColorSpace);
+    return new THREE.MeshStandardMaterial({ color, roughness: 0.9, transparent: ghost,
+                                            opacity: ghost ? 0.45 : 1, depthWrite: !ghost });
   }
 
   /** Moves the stones to the simulation's poses (a "frame" message). */
