@@ -1,6 +1,10 @@
 #include "app/cli/commands.h"
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -22,6 +26,30 @@ void AddRegisteredCommands(CLI::App& root) {
   std::stable_sort(registry.begin(), registry.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });
   for (const auto& entry : registry) entry.second(root);
+}
+
+namespace {
+std::atomic<bool> stop_requested{false};
+void OnStopSignal(int) {
+  stop_requested = true;
+}
+}  // namespace
+
+void CatchStopSignals() {
+  std::signal(SIGINT, OnStopSignal);
+  std::signal(SIGTERM, OnStopSignal);
+}
+
+void WaitForStop(double duration_seconds) {
+  const auto started = std::chrono::steady_clock::now();
+  while (!stop_requested) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (duration_seconds > 0 &&
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() >
+            duration_seconds) {
+      return;
+    }
+  }
 }
 
 CLI::App& BenchGroup(CLI::App& root) {

@@ -27,6 +27,13 @@ void AddRegisteredCommands(CLI::App& root);
 /// their own subcommand to it (`cairn bench plan`, `cairn bench detect`, …).
 CLI::App& BenchGroup(CLI::App& root);
 
+/// For a command that serves until told to stop (`cairn serve`, `cairn robot
+/// emulate`): from now on SIGINT and SIGTERM ask it to stop, in order.
+void CatchStopSignals();
+/// Returns once SIGINT or SIGTERM came (after CatchStopSignals), or after
+/// `duration_seconds` when that is > 0.
+void WaitForStop(double duration_seconds);
+
 /// Thrown by a command that finished but must exit with `code` (e.g. 2 when a
 /// plan was written but is incomplete). The message, if any, is printed.
 struct CommandExit {

@@ -3,9 +3,7 @@
 // driver's tests and for trying `cairn execute --robot ur://` without a
 // robot (engine/robot/ur/emulator.h, docs/robot.md).
 #include <CLI/CLI.hpp>
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -19,11 +17,6 @@
 
 namespace cairn::cli {
 namespace {
-
-std::atomic<bool> g_stop{false};
-void OnSignal(int) {
-  g_stop = true;
-}
 
 struct EmulateArgs {
   std::string model = "ur10";
@@ -74,18 +67,9 @@ void RunEmulate(const EmulateArgs& args) {
             << std::flush;
   // Before the ports file tells anyone to connect: a SIGTERM then still
   // ends the emulator in order, its record complete.
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  CatchStopSignals();
   if (!args.ports_file.empty()) WriteFileAtomically(args.ports_file, ports.dump(2) + "\n");
-  const auto started = std::chrono::steady_clock::now();
-  while (!g_stop) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    if (args.duration > 0 &&
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() >
-            args.duration) {
-      break;
-    }
-  }
+  WaitForStop(args.duration);
   const robot::ur::EmulatorSnapshot end = emulator->Snapshot();
   emulator->Shutdown();
   std::cout << "emulator stopped after " << end.robot_time << " s of robot time, "

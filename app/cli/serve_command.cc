@@ -3,9 +3,7 @@
 // browser client, and pictures from the project's renderer, headless
 // (docs/web-api.md, the user guide's "Web console").
 #include <CLI/CLI.hpp>
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <iostream>
 #include <memory>
 #include <thread>
@@ -13,6 +11,7 @@
 #include "app/cli/commands.h"
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
+#include "engine/core/text.h"
 #include "ui/render/render_worker.h"
 #include "web/server/api.h"
 #include "web/server/http_server.h"
@@ -22,11 +21,6 @@ namespace cairn::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::atomic<bool> g_stop{false};
-void OnSignal(int) {
-  g_stop = true;
-}
 
 struct ServeArgs {
   std::string bind = "127.0.0.1:8080";
@@ -47,17 +41,11 @@ std::pair<std::string, int> ParseBind(const std::string& text) {
   const size_t colon = text.rfind(':');
   const std::string host = colon == std::string::npos ? "127.0.0.1" : text.substr(0, colon);
   const std::string port = colon == std::string::npos ? text : text.substr(colon + 1);
-  size_t used = 0;
-  int value = -1;
-  try {
-    value = std::stoi(port, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != port.size() || value < 0 || value > 65535) {
+  const std::optional<long long> value = ParseInteger(port);
+  if (!value || *value < 0 || *value > 65535) {
     throw InputError("--bind '" + text + "': expected HOST:PORT with a port in 0..65535");
   }
-  return {host.empty() ? "127.0.0.1" : host, value};
+  return {host.empty() ? "127.0.0.1" : host, static_cast<int>(*value)};
 }
 
 bool IsLoopback(const std::string& host) {
@@ -138,22 +126,13 @@ void RunServe(const ServeArgs& args) {
               << "); the REST API and the WebSocket work without it\n";
   }
   std::cout << std::flush;
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  CatchStopSignals();
   if (!args.ready_file.empty()) {
     WriteFileAtomically(
         args.ready_file,
         nlohmann::json{{"url", server.url()}, {"port", server.port()}}.dump() + "\n");
   }
-  const auto started = std::chrono::steady_clock::now();
-  while (!g_stop) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    if (args.duration > 0 &&
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() >
-            args.duration) {
-      break;
-    }
-  }
+  WaitForStop(args.duration);
   std::cout << "cairn serve: stopped\n";
 }
 

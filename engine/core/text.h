@@ -3,8 +3,10 @@
 // Numbers as every face prints them (CLI tables, studio tooltips, web
 // messages): one home, so that the same value reads the same everywhere.
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 namespace cairn {
@@ -16,6 +18,16 @@ inline std::string Fixed(double value, int decimals) {
   char buffer[64];
   std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
   return buffer;
+}
+
+/// The whole of `text` as a decimal integer ("12", "-3"), or nullopt when it
+/// is empty, has anything else in it, or does not fit.
+inline std::optional<long long> ParseInteger(const std::string& text) {
+  long long value = 0;
+  const char* end = text.data() + text.size();
+  const auto [at, error] = std::from_chars(text.data(), end, value);
+  if (text.empty() || error != std::errc() || at != end) return std::nullopt;
+  return value;
 }
 
 }  // namespace cairn

@@ -110,6 +110,13 @@ try {
   check(/Stands|Falls/.test(verdict), `the drop test shows its verdict: "${verdict}"`);
   await shot('drop-test');
 
+  // The server's own picture of the design (the project's renderer, headless).
+  const [status, type, bytes] = await page.evaluate(async () => {
+    const response = await fetch('/api/render.png?width=320&height=240&view=front');
+    return [response.status, response.headers.get('content-type'), (await response.arrayBuffer()).byteLength];
+  });
+  check(status === 200 && type === 'image/png' && bytes > 2000, `GET /api/render.png draws the design (${status}, ${bytes} bytes)`);
+
   // 4. A second page stays in sync with the first.
   const second = await context.newPage();
   await second.goto(`${url}/`);
@@ -147,6 +154,16 @@ try {
   check(journal.includes('→ approved by e2e operator (web)'),
         'the journal records the web face and the operator');
   await shot('console-placed');
+  // 6. On a tablet: touch, the console's buttons large enough for a finger.
+  const tablet = await browser.newContext({ viewport: { width: 1024, height: 768 }, hasTouch: true, isMobile: true });
+  const pad = await tablet.newPage();
+  await pad.goto(`${url}/`);
+  await pad.waitForSelector('#connection.live');
+  await pad.tap('#tab-console');
+  const height = await pad.evaluate(() => document.getElementById('exec-start').getBoundingClientRect().height);
+  check(height >= 44, `on a tablet the console's buttons are finger-sized (${height.toFixed(0)} px >= 44)`);
+  await shot('tablet-console', pad);
+  await tablet.close();
   check(pageErrors.length === 0, `no errors in the pages${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
 } finally {
   await browser.close();

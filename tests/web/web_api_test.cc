@@ -78,6 +78,18 @@ struct Console {
   std::unique_ptr<Server> server;
 };
 
+// Polls GET /api/execution until it is `status` with the robot idle (60 s at most).
+json WaitForExecution(const Console& console, const std::string& status) {
+  json execution;
+  for (int i = 0; i < 600; ++i) {
+    execution = console.GetJson("/api/execution");
+    if (execution["status"] == status && !execution["busy"].get<bool>()) return execution;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ADD_FAILURE() << "the execution did not become " << status << ": " << execution.dump();
+  return execution;
+}
+
 // Plans `count` stones and accepts them; returns the state after.
 json PlanAndAccept(const Console& console, int count) {
   const HttpResult job = console.Post("/api/jobs/plan-tower", {{"count", count}});
@@ -213,13 +225,14 @@ TEST(WebApi, AnOperatorApprovesWithTheTokenAndTheJournalSaysWhoAndWhere) {
   const HttpResult start =
       console.Post("/api/execution/start", {{"operator", "ada"}}, {kJson, kBearer});
   ASSERT_EQ(start.status, 202) << start.body;
-  json execution;
-  for (int i = 0; i < 600; ++i) {
-    execution = console.GetJson("/api/execution");
-    if (execution["status"] == "awaiting_approval" && !execution["busy"].get<bool>()) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  ASSERT_EQ(execution["status"], "awaiting_approval") << execution.dump();
+  json execution = WaitForExecution(console, "awaiting_approval");
+  // Stop and resume: the robot stops at once; resuming measures afresh and asks again.
+  ASSERT_EQ(console.Post("/api/execution/stop", {{"operator", "grace"}}, {kJson, kBearer}).status,
+            202);
+  WaitForExecution(console, "stopped");
+  ASSERT_EQ(console.Post("/api/execution/resume", json::object(), {kJson, kBearer}).status, 202);
+  execution = WaitForExecution(console, "awaiting_approval");
+  ASSERT_EQ(execution["status"], "awaiting_approval");
   const json pending = execution["pending"];
   // An approval of something else than what was shown is refused as stale.
   const HttpResult stale = console.Post("/api/execution/approve",
@@ -237,12 +250,7 @@ TEST(WebApi, AnOperatorApprovesWithTheTokenAndTheJournalSaysWhoAndWhere) {
                                            {"state_hash", pending["state_hash"]}},
                                           {kJson, kBearer});
   ASSERT_EQ(approve.status, 202) << approve.body;
-  for (int i = 0; i < 600; ++i) {
-    execution = console.GetJson("/api/execution");
-    if (execution["status"] == "finished") break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  EXPECT_EQ(execution["status"], "finished") << execution.dump();
+  execution = WaitForExecution(console, "finished");
   EXPECT_EQ(execution["placed"], 1);
   const json journal = console.GetJson("/api/execution/journal");
   bool approved_in_web = false;
@@ -286,6 +294,20 @@ TEST(WebApi, ViewersGetTheFullStateFirstAndStayInSync) {
   ASSERT_TRUE(early.WaitForMessages(early_count + 1, 5000));
   ASSERT_TRUE(late.WaitForMessages(late_count + 1, 5000));
   EXPECT_EQ(console.server->viewers(), 2);
+  // While the live preview plays, every sync sends the stones' poses.
+  const size_t before = early.messages().size();
+  ASSERT_EQ(console.Post("/api/simulation", {{"action", "play"}}).status, 200);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  ASSERT_EQ(console.Post("/api/simulation", {{"action", "pause"}}).status, 200);
+  int frames = 0;
+  const std::vector<std::string> messages = early.messages();
+  for (size_t i = before; i < messages.size(); ++i) {
+    const json message = json::parse(messages[i]);
+    if (message["type"] != "frame") continue;
+    ++frames;
+    EXPECT_EQ(message["poses"].size(), 1u);
+  }
+  EXPECT_GE(frames, 10) << "about 30 frames a second while playing";
 }
 
 TEST(WebApi, AWebSocketFromAnotherOriginIsRefusedAndAnOversizeMessageClosesIt) {

@@ -8,6 +8,7 @@
 
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
+#include "engine/core/text.h"
 #include "engine/core/version.h"
 #include "engine/execution/executor.h"
 #include "engine/execution/journal.h"
@@ -121,12 +122,8 @@ std::optional<Eigen::Isometry3d> PoseField(const json& body, const char* name) {
 int QueryInteger(const Request& request, const char* name, int fallback, int low, int high) {
   const auto it = request.query.find(name);
   if (it == request.query.end()) return fallback;
-  try {
-    size_t used = 0;
-    const int value = std::stoi(it->second, &used);
-    if (used == it->second.size() && value >= low && value <= high) return value;
-  } catch (const std::exception&) {
-  }
+  const std::optional<long long> value = ParseInteger(it->second);
+  if (value && *value >= low && *value <= high) return static_cast<int>(*value);
   throw HttpError{400,
                   std::string("query '") + name + "' must be an integer in " + std::to_string(low) +
                       ".." + std::to_string(high),
@@ -166,20 +163,14 @@ std::string LastError(const session::Session& session) {
 }
 
 int PlacementIndex(const session::Session& session, const std::string& text) {
-  size_t used = 0;
-  int index = -1;
-  try {
-    index = std::stoi(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || index < 0 || index >= static_cast<int>(session.placements().size())) {
+  const std::optional<long long> index = ParseInteger(text);
+  if (!index || *index < 0 || *index >= static_cast<long long>(session.placements().size())) {
     throw HttpError{404,
                     "no placement '" + text + "' (the design has " +
                         std::to_string(session.placements().size()) + ")",
                     {}};
   }
-  return index;
+  return static_cast<int>(*index);
 }
 
 const stones::Stone& StoneOrThrow(const session::Session& session, const std::string& id) {
