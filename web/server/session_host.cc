@@ -31,6 +31,18 @@ const char* StatusName(execution::ExecutorStatus status) {
   return "running";
 }
 
+const char* LevelName(session::LogEntry::Level level) {
+  switch (level) {
+    case session::LogEntry::Level::kError:
+      return "error";
+    case session::LogEntry::Level::kWarning:
+      return "warning";
+    case session::LogEntry::Level::kInfo:
+      return "info";
+  }
+  return "info";
+}
+
 json VerdictJson(const planning::StabilityVerdict& verdict) {
   json stones = json::array();
   for (const planning::StoneStability& s : verdict.stones) {
@@ -341,10 +353,7 @@ void SessionHost::Publish() {
     const size_t from =
         log.size() > published_log_ ? published_log_ : (log.size() > 20 ? log.size() - 20 : 0);
     for (size_t i = from; i < log.size(); ++i) {
-      const char* level = log[i].level == session::LogEntry::Level::kError     ? "error"
-                          : log[i].level == session::LogEntry::Level::kWarning ? "warning"
-                                                                               : "info";
-      entries.push_back({{"level", level}, {"text", log[i].text}});
+      entries.push_back({{"level", LevelName(log[i].level)}, {"text", log[i].text}});
     }
     published_log_ = log.size();
     published_log_last_ = log_last;
@@ -354,10 +363,7 @@ void SessionHost::Publish() {
 
   json tail = json::array();
   for (size_t i = log.size() > 20 ? log.size() - 20 : 0; i < log.size(); ++i) {
-    tail.push_back({{"level", log[i].level == session::LogEntry::Level::kError     ? "error"
-                              : log[i].level == session::LogEntry::Level::kWarning ? "warning"
-                                                                                   : "info"},
-                    {"text", log[i].text}});
+    tail.push_back({{"level", LevelName(log[i].level)}, {"text", log[i].text}});
   }
   auto state = std::make_shared<const std::string>(json{
       {"type", "state"},
