@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "engine/core/error.h"
@@ -248,7 +250,22 @@ Server::Server(const ServerOptions& options, Handlers handlers) : impl_(std::mak
 }
 
 Server::~Server() {
-  if (impl_->context != nullptr) mg_stop(impl_->context);
+  if (impl_->context == nullptr) return;
+  // civetweb's listening thread polls its sockets 2 s at a time and notices
+  // mg_stop only then; a connection wakes it at once.
+  const std::string address = impl_->options.bind_address == "0.0.0.0"
+                                  ? std::string("127.0.0.1")
+                                  : impl_->options.bind_address;
+  const int port = impl_->port;
+  std::thread waker([address, port] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    char error[128] = "";
+    if (mg_connection* c = mg_connect_client(address.c_str(), port, 0, error, sizeof error)) {
+      mg_close_connection(c);
+    }
+  });
+  mg_stop(impl_->context);
+  waker.join();
 }
 
 int Server::port() const {
