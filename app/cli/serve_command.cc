@@ -12,6 +12,8 @@
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
 #include "engine/core/text.h"
+#include "engine/robot/cell.h"
+#include "engine/robot/ur/ur_driver.h"
 #include "ui/render/render_worker.h"
 #include "web/server/api.h"
 #include "web/server/http_server.h"
@@ -29,6 +31,7 @@ struct ServeArgs {
   std::string unit = "cm";
   std::string cell;
   std::string robot = "sim";
+  double speed = 0.1;
   std::string token_file;
   std::string client = CAIRN_WEB_CLIENT_DIR;
   std::string state_folder;
@@ -70,11 +73,33 @@ web::SceneRenderer MakeRenderer(std::shared_ptr<render::RenderWorker> worker) {
   };
 }
 
+// The UR controller at `url` as an execution's robot, mirrored by the sim
+// cell. A protective stop is not unlocked from a browser: the driver stops
+// and the operator unlocks at the teach pendant, then resumes.
+session::RobotFactory UrFactory(const std::string& url, const robot::Cell& cell, double speed,
+                                const fs::path& state_file) {
+  return [=](execution::SimDriver& twin,
+             std::vector<const stones::Stone*> stones) -> std::unique_ptr<execution::RobotDriver> {
+    robot::ur::UrDriverOptions options;
+    options.url = url;
+    options.cell = cell;
+    options.speed = speed;
+    options.state_file = state_file;
+    std::error_code error;
+    fs::remove(state_file, error);  // a new execution: no stone in the gripper
+    options.confirm_unlock = [](const std::string&) { return false; };
+    return std::make_unique<robot::ur::UrDriver>(options, twin, std::move(stones));
+  };
+}
+
 void RunServe(const ServeArgs& args) {
-  if (args.robot != "sim") {
-    throw InputError("--robot " + args.robot +
-                     ": the web console drives the sim robot only so far (cairn execute --robot "
-                     "ur://HOST drives a UR controller)");
+  const bool ur = args.robot.rfind("ur://", 0) == 0;
+  if (args.robot != "sim" && !ur) {
+    throw InputError("--robot '" + args.robot + "': must be sim or ur://HOST");
+  }
+  if (ur && args.cell.empty()) throw InputError("--robot " + args.robot + " needs --cell CELL");
+  if (!(args.speed > 0.0 && args.speed <= 1.0)) {
+    throw InputError("--speed " + std::to_string(args.speed) + " is not in (0, 1]");
   }
   const auto [host, port] = ParseBind(args.bind);
   const fs::path state_folder =
@@ -93,6 +118,11 @@ void RunServe(const ServeArgs& args) {
   session.library = args.library;
   session.library_unit = args.unit;
   session.cell = args.cell;
+  if (ur) {
+    session.robot = UrFactory(args.robot, robot::ReadCell(args.cell), args.speed,
+                              state_folder / "ur-driver.json");
+    session.robot_name = args.robot;
+  }
   web::SessionHost host_session(session);
 
   web::ApiOptions api_options;

@@ -15,15 +15,16 @@ namespace cairn::session {
 // touches it while busy_.
 struct ExecutionConsole::Run {
   Run(std::vector<const stones::Stone*> stones_in, const execution::ExecutionSettings& s,
-      unsigned long long seed, const std::optional<robot::Cell>& robot_cell,
+      unsigned long long seed, const ExecutionSetup& setup,
       std::optional<execution::JournalWriter> journal_in)
       : journal(std::move(journal_in)),
         stones(std::move(stones_in)),
         settings(s),
         robot(stones, settings.planner, settings.reality, settings.placement),
-        arm(robot_cell
-                ? std::make_unique<robot::SimArmDriver>(ArmOptions(*robot_cell), robot, stones)
-                : nullptr),
+        external(setup.robot ? setup.robot(robot, stones) : nullptr),
+        arm(setup.robot_cell && !external ? std::make_unique<robot::SimArmDriver>(
+                                                ArmOptions(*setup.robot_cell), robot, stones)
+                                          : nullptr),
         sensor(execution::ParsePoseNoise("pos=1mm,rot=0.5deg")),
         judge(stones, settings.tolerance),
         executor(
@@ -32,7 +33,9 @@ struct ExecutionConsole::Run {
               return sensor.Measure(robot.reality(), priors, measure_seed);
             },
             judge, seed, 0, journal ? &*journal : nullptr) {
-    driver().Connect();
+    if (const execution::DriverResult connected = driver().Connect(); !connected.ok()) {
+      throw InputError("robot " + driver().name() + ": " + connected.reason);
+    }
   }
 
   static robot::SimArmOptions ArmOptions(const robot::Cell& cell) {
@@ -41,6 +44,7 @@ struct ExecutionConsole::Run {
     return options;
   }
   execution::RobotDriver& driver() {
+    if (external) return *external;
     return arm ? static_cast<execution::RobotDriver&>(*arm) : robot;
   }
 
@@ -81,6 +85,8 @@ struct ExecutionConsole::Run {
   std::vector<const stones::Stone*> stones;
   execution::ExecutionSettings settings;
   execution::SimDriver robot;
+  std::unique_ptr<execution::RobotDriver>
+      external;                              // a robot handed in (a UR), mirrored by `robot`
   std::unique_ptr<robot::SimArmDriver> arm;  // with a robot cell: the arm that moves `robot`
   execution::TruthMeasurement sensor;
   execution::MeasuredJudge judge;
@@ -95,14 +101,14 @@ ExecutionConsole::~ExecutionConsole() {
 }
 
 void ExecutionConsole::Start(const planning::Plan& plan, std::vector<const stones::Stone*> cell,
-                             std::shared_ptr<const void> keep_alive, int threads,
-                             std::string operator_name,
-                             const std::optional<robot::Cell>& robot_cell,
-                             const std::filesystem::path& journal_path,
-                             const std::string& plan_file) {
+                             std::shared_ptr<const void> keep_alive, ExecutionSetup setup) {
   RequireIdle();
   if (plan.placements.empty()) throw InputError("execute: the design has no placements");
   execution::ExecutionSettings settings;
+  if (setup.robot && !setup.robot_cell) {
+    throw InputError("execute: " + setup.robot_name + " needs the robot cell (--cell)");
+  }
+  const std::optional<robot::Cell>& robot_cell = setup.robot_cell;
   if (robot_cell) robot::LayStonesInTray(*robot_cell, settings.reality);
   if (static_cast<int>(cell.size()) > execution::TableSlots(settings.reality)) {
     cell.resize(static_cast<size_t>(execution::TableSlots(settings.reality)));
@@ -113,29 +119,30 @@ void ExecutionConsole::Start(const planning::Plan& plan, std::vector<const stone
     settings.planner.max_tray_tilt = robot::kArmTrayTilt;
   }
   settings.count = static_cast<int>(plan.placements.size());
-  settings.threads = threads;
+  settings.threads = setup.threads;
   settings.reality.seed = execution::StreamSeed(plan.seed, 0, execution::ExecutionStream::kReality);
   if (worker_.joinable()) worker_.join();
   std::optional<execution::JournalWriter> journal;
-  if (!journal_path.empty()) {
+  if (!setup.journal.empty()) {
     execution::JournalHeader header;
-    header.plan_file = plan_file.empty() ? "(unsaved design)" : plan_file;
+    header.plan_file = setup.plan_file.empty() ? "(unsaved design)" : setup.plan_file;
     header.plan_hash = execution::Fingerprint(planning::PlanToJson(plan).dump());
     header.library = plan.library;
-    header.robot = robot_cell ? "sim:" + robot_cell->model.name : "sim";
+    header.robot = setup.robot  ? setup.robot_name
+                   : robot_cell ? "sim:" + robot_cell->model.name
+                                : "sim";
     header.measurement = "truth";
     header.seed = plan.seed;
     header.approval_mode = "each";
     std::error_code error;
-    std::filesystem::create_directories(journal_path.parent_path(), error);
-    journal.emplace(execution::JournalWriter::Create(journal_path, header));
+    std::filesystem::create_directories(setup.journal.parent_path(), error);
+    journal.emplace(execution::JournalWriter::Create(setup.journal, header));
   }
-  auto run =
-      std::make_shared<Run>(std::move(cell), settings, plan.seed, robot_cell, std::move(journal));
+  auto run = std::make_shared<Run>(std::move(cell), settings, plan.seed, setup, std::move(journal));
   run->executor.Follow(plan);
   run->keep_alive = std::move(keep_alive);
   run_ = std::move(run);
-  operator_ = std::move(operator_name);
+  operator_ = std::move(setup.operator_name);
   view_ = ExecutionView{};
   rejected_.clear();
   view_.active = true;

@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 #include <atomic>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -19,6 +20,7 @@
 #include <vector>
 
 #include "engine/execution/executor.h"
+#include "engine/execution/sim_driver.h"
 #include "engine/planning/plan.h"
 #include "engine/robot/cell.h"
 
@@ -73,6 +75,32 @@ struct ExecutionDecision {
   std::string state_hash;
 };
 
+/// Makes the robot an execution drives, given the sim cell it mirrors (the
+/// digital twin whose stones the measurement sees) and the cell's stones:
+/// how a face that may link sockets (cairn serve) hands in a UR driver, which
+/// engine/session cannot link.
+using RobotFactory = std::function<std::unique_ptr<execution::RobotDriver>(
+    execution::SimDriver& twin, std::vector<const stones::Stone*> stones)>;
+
+/// How an execution runs.
+struct ExecutionSetup {
+  int threads = 1;            ///< the planner's, when it plans again
+  std::string operator_name;  ///< who decides when a decision names no one
+  /// The robot cell: its stones lie in its tray, a plan made for any
+  /// orientation is re-planned within robot::kArmTrayTilt of how they lie,
+  /// and without `robot` the sim robot is the cell's arm (robot::SimArmDriver).
+  std::optional<robot::Cell> robot_cell;
+  /// The robot to drive instead of the sim (e.g. a UR over RTDE), with its
+  /// name for the journal ("ur://host"). Needs robot_cell.
+  RobotFactory robot;
+  std::string robot_name;
+  /// Every transition is journaled here (created: it must not exist), with
+  /// the face and operator of each decision; the header names `plan_file`
+  /// as what was approved. Empty: no journal.
+  std::filesystem::path journal;
+  std::string plan_file;
+};
+
 class ExecutionConsole {
  public:
   ExecutionConsole();
@@ -82,20 +110,13 @@ class ExecutionConsole {
 
   /// Starts executing `plan` in a sim cell of `cell` (the plan's placed
   /// stones first; `keep_alive` owns what they point into), the truth
-  /// sensor with its default noise, approvals by `operator_name` one by one.
-  /// With `robot_cell` the sim robot is the cell's arm (robot::SimArmDriver):
-  /// the stones lie in its tray, and a plan made for any orientation is
-  /// re-planned within robot::kArmTrayTilt of how they lie.
-  /// With `journal_path`, every transition is journaled there (created: it
-  /// must not exist), with the face and operator of each decision; the
-  /// journal's header names `plan_file` as what was approved.
-  /// Replaces a finished or stopped execution.
+  /// sensor with its default noise, approvals one by one (see
+  /// ExecutionSetup). Replaces a finished or stopped execution.
   /// @throws InputError when the plan has no placements, names a stone not
-  ///   in the cell, or an execution is still running.
+  ///   in the cell, an execution is still running, or the robot cannot be
+  ///   reached (naming it and why).
   void Start(const planning::Plan& plan, std::vector<const stones::Stone*> cell,
-             std::shared_ptr<const void> keep_alive, int threads, std::string operator_name,
-             const std::optional<robot::Cell>& robot_cell = std::nullopt,
-             const std::filesystem::path& journal_path = {}, const std::string& plan_file = "");
+             std::shared_ptr<const void> keep_alive, ExecutionSetup setup);
   /// Approves the placement the view shows (or, with `decision.step`, the one
   /// the operator saw: a stale one is refused by the executor).
   /// @throws InputError as Executor::Approve, or "the execution is busy"

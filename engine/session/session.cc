@@ -897,14 +897,23 @@ bool Session::StartExecution(const std::string& operator_name) {
     }
   }
   try {
-    execution_.Start(project_.plan, cell, effective_stones_, planner_threads, operator_name,
-                     robot_cell_, NewJournalPath(), project_path_.string());
+    ExecutionSetup setup;
+    setup.threads = planner_threads;
+    setup.operator_name = operator_name;
+    setup.robot_cell = robot_cell_;
+    setup.robot = robot_factory_;
+    setup.robot_name = robot_name_;
+    setup.journal = NewJournalPath();
+    setup.plan_file = project_path_.string();
+    execution_.Start(project_.plan, cell, effective_stones_, std::move(setup));
   } catch (const InputError& error) {
     Error(std::string("Execute: ") + error.what());
     return false;
   }
-  Info("Executing " + std::to_string(placements().size()) + " placements with the sim robot" +
-       (robot_cell_ ? std::string(" and the cell's ") + robot_cell_->model.name + " arm" : "") +
+  Info("Executing " + std::to_string(placements().size()) + " placements with " +
+       (robot_factory_ ? robot_name_
+        : robot_cell_  ? "the sim robot and the cell's " + robot_cell_->model.name + " arm"
+                       : std::string("the sim robot")) +
        "; approve each one in the operator console");
   return true;
 }

@@ -247,6 +247,13 @@ class Session {
   bool LoadCell(const std::string& path);
   /// The robot cell, when one was loaded (else the sim robot has no arm).
   const std::optional<robot::Cell>& robot_cell() const { return robot_cell_; }
+  /// Executions drive the robot `factory` makes (named `name`, e.g.
+  /// "ur://host") instead of the sim robot; it needs a loaded cell. An empty
+  /// factory goes back to the sim robot.
+  void SetRobot(RobotFactory factory, std::string name) {
+    robot_factory_ = std::move(factory);
+    robot_name_ = std::move(name);
+  }
   bool ApproveExecution(const ExecutionDecision& decision = {});
   bool RejectExecution(execution::RejectChoice choice, const ExecutionDecision& decision = {});
   void StopExecution() { execution_.Stop(); }
@@ -323,6 +330,8 @@ class Session {
   std::vector<SimulationRequest> simulation_requests_;
   std::optional<double> requested_speed_;
   std::optional<robot::Cell> robot_cell_;
+  RobotFactory robot_factory_;
+  std::string robot_name_;
   ExecutionConsole execution_;  // last: stopped and joined before the stones it uses go
 };
 

@@ -11,3 +11,7 @@ add_test(NAME web_e2e_console
                  --client-packages ${CMAKE_SOURCE_DIR}/web/client
                  --out ${CMAKE_BINARY_DIR}/test-output/web/e2e)
 set_tests_properties(web_e2e_console PROPERTIES LABELS "web;e2e" TIMEOUT 600)
+
+# cairn serve --robot ur:// against cairn robot emulate: two real processes.
+cairn_add_test(web_serve_ur_test SOURCES serve_ur_test.cc LIBS cairn_web LABELS "web;robot")
+add_dependencies(web_serve_ur_test cairn)

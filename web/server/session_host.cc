@@ -205,6 +205,11 @@ SessionHost::SessionHost(SessionHostOptions options) : options_(std::move(option
   if (!options_.cell.empty() && !session_->LoadCell(options_.cell.string())) {
     throw InputError(last_error());
   }
+  if (options_.robot) {
+    if (options_.cell.empty())
+      throw InputError(options_.robot_name + ": needs the robot cell (--cell)");
+    session_->SetRobot(options_.robot, options_.robot_name);
+  }
   if (!options_.project.empty() && !fs::exists(options_.project)) {
     if (!session_->Save(options_.project)) throw InputError(last_error());
   }

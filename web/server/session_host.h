@@ -39,6 +39,10 @@ struct SessionHostOptions {
   std::string library_unit = "cm";
   /// The robot cell for the sim robot's arm (empty: the sim robot has none).
   std::filesystem::path cell;
+  /// Executions drive this robot instead of the sim (a UR, which cairn_web
+  /// cannot link: cairn serve hands it in); needs `cell`.
+  session::RobotFactory robot;
+  std::string robot_name;
   double frames_per_second = 30.0;  ///< the sync point's rate (the preview's frames)
   int planner_threads = 0;          ///< 0: the session's default
 };
