@@ -33,6 +33,26 @@ std::string WaitForFile(const fs::path& file) {
   return ReadText(file);
 }
 
+// The two processes: stopped however the test ends, their logs shown when it failed.
+struct Processes {
+  fs::path dir;
+  pid_t emulator = -1;
+  pid_t server = -1;
+  ~Processes() {
+    for (const pid_t pid : {server, emulator}) {
+      if (pid > 0) {
+        kill(pid, SIGTERM);
+        testing::WaitExit(pid);
+      }
+    }
+    if (::testing::Test::HasFailure()) {
+      ADD_FAILURE() << "serve.log:\n"
+                    << ReadText(dir / "serve.log") << "\nemulator.log:\n"
+                    << ReadText(dir / "emulator.log");
+    }
+  }
+};
+
 TEST(ServeUr, TheWebOperatorApprovesAndTheUrDriverBuildsIt) {
   const fs::path dir = fs::path(CAIRN_BINARY_DIR) / "test-output" / "web" / "serve-ur";
   fs::remove_all(dir);
@@ -42,13 +62,14 @@ TEST(ServeUr, TheWebOperatorApprovesAndTheUrDriverBuildsIt) {
     fs::copy_file(scanned / (std::string(id) + ".obj"),
                   dir / "stones" / (std::string(id) + ".obj"));
   }
-  const pid_t emulator =
+  Processes processes{dir};
+  processes.emulator =
       SpawnCairn({"robot", "emulate", "--rtde-port", "0", "--script-port", "0", "--dashboard-port",
                   "0", "--time-scale", "20", "--ports-file", (dir / "ports.json").string(),
                   "--record", (dir / "emulator.jsonl").string()},
                  dir / "emulator.log");
   const std::string url = json::parse(WaitForFile(dir / "ports.json")).at("url");
-  const pid_t server = SpawnCairn(
+  processes.server = SpawnCairn(
       {"serve", "--bind", "127.0.0.1:0", "--project", (dir / "tower.cairn").string(), "--library",
        (dir / "stones").string(), "--cell", cairn::testing::ShippedCellPath().string(), "--robot",
        url, "--state-folder", (dir / "state").string(), "--ready-file",
@@ -112,13 +133,14 @@ TEST(ServeUr, TheWebOperatorApprovesAndTheUrDriverBuildsIt) {
     approved = approved || (entry.value("state", "") == "approved" && entry["face"] == "web");
   }
   EXPECT_TRUE(approved);
-  // The controller really ran programs.
-  EXPECT_NE(ReadText(dir / "emulator.jsonl").find("program"), std::string::npos);
-
-  kill(server, SIGTERM);
-  kill(emulator, SIGTERM);
-  EXPECT_EQ(testing::WaitExit(server), 0) << ReadText(dir / "serve.log");
-  testing::WaitExit(emulator);
+  kill(processes.server, SIGTERM);
+  EXPECT_EQ(testing::WaitExit(processes.server), 0) << "cairn serve stops in order on SIGTERM";
+  processes.server = -1;
+  // The controller really ran programs (its record is complete once it stopped).
+  kill(processes.emulator, SIGTERM);
+  testing::WaitExit(processes.emulator);
+  processes.emulator = -1;
+  EXPECT_NE(ReadText(dir / "emulator.jsonl").find("\"program\""), std::string::npos);
 }
 
 }  // namespace

@@ -457,8 +457,12 @@ TEST(WebApi, FortyMalformedRequestsGetTheirFourHundredsAndChangeNothing) {
     EXPECT_EQ(body.value("status", 0), bad.status) << where;
     EXPECT_NE(body.value("error", "").find(bad.error), std::string::npos)
         << where << ": " << body.value("error", "");
-    if (bad.status == 405) EXPECT_EQ(result.headers.count("allow"), 1u) << where;
-    if (bad.status == 401) EXPECT_EQ(result.headers.count("www-authenticate"), 1u) << where;
+    if (bad.status == 405) {
+      EXPECT_EQ(result.headers.count("allow"), 1u) << where;
+    }
+    if (bad.status == 401) {
+      EXPECT_EQ(result.headers.count("www-authenticate"), 1u) << where;
+    }
   }
   // The server is still up and the design untouched.
   EXPECT_EQ(console.Get("/healthz").status, 200);

@@ -350,8 +350,17 @@ Response Api::Route(const Request& request) {
                     {{"Allow", allowed}}};
   }
   const std::string route = s.size() > 1 ? s[1] : "";
+  if (route == "jobs") return Jobs(request, s);
+  if (route == "placements" || route == "undo" || route == "redo" || route == "simulation") {
+    return Edit(request, s);
+  }
+  if (route == "execution") return Execution(request, s);
+  return Read(request, s);
+}
 
-  // ---- reading ----
+// Reading: the state, the library and stones, the documents, pictures, exports.
+Response Api::Read(const Request& request, const std::vector<std::string>& s) {
+  const std::string route = s.size() > 1 ? s[1] : "";
   if (route == "state") return Bytes(*host_.StateText(), "application/json; charset=utf-8");
   if (route == "library") {
     return JsonResponse(host_.Call([](session::Session& session) { return LibraryJson(session); }));
@@ -396,7 +405,12 @@ Response Api::Route(const Request& request) {
     return response;
   }
 
-  // ---- background jobs: one at a time ----
+  throw HttpError{404, "no such route: " + request.path, {}};
+}
+
+// Background jobs, one at a time.
+Response Api::Jobs(const Request& request, const std::vector<std::string>& s) {
+  const std::string route = s.size() > 1 ? s[1] : "";
   if (route == "jobs") {
     if (s[2] == "current") {
       if (s.size() == 3) {
@@ -430,7 +444,13 @@ Response Api::Route(const Request& request) {
                         202);
   }
 
-  // ---- edits, each one undo step ----
+  throw HttpError{404, "no such route: " + request.path, {}};
+}
+
+// Edits, each one undo step, and the live preview.
+Response Api::Edit(const Request& request, const std::vector<std::string>& s) {
+  const std::string& method = request.method;
+  const std::string route = s.size() > 1 ? s[1] : "";
   if (route == "placements" && s.size() == 2) {
     const json body = Body(request, {"stone_id", "pose"});
     const std::string stone_id = RequiredString(body, "stone_id");
@@ -503,7 +523,12 @@ Response Api::Route(const Request& request) {
     }));
   }
 
-  // ---- execution: reading is open, deciding needs the operator token ----
+  throw HttpError{404, "no such route: " + request.path, {}};
+}
+
+// Execution: reading is open, deciding needs the operator token.
+Response Api::Execution(const Request& request, const std::vector<std::string>& s) {
+  const std::string route = s.size() > 1 ? s[1] : "";
   if (route == "execution") {
     if (s.size() == 2) {
       return JsonResponse(

@@ -74,7 +74,11 @@ class Api {
   Handlers MakeHandlers();
 
  private:
-  Response Route(const Request& request);
+  Response Route(const Request& request);  // checks route and method, then one of:
+  Response Read(const Request& request, const std::vector<std::string>& segments);
+  Response Jobs(const Request& request, const std::vector<std::string>& segments);
+  Response Edit(const Request& request, const std::vector<std::string>& segments);
+  Response Execution(const Request& request, const std::vector<std::string>& segments);
   Response Static(const Request& request);
   Response Thumbnail(const std::string& stone_id);
   Response RenderView(const Request& request);
