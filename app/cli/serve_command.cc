@@ -12,7 +12,6 @@
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
 #include "engine/core/text.h"
-#include "engine/robot/cell.h"
 #include "engine/robot/ur/ur_driver.h"
 #include "ui/render/render_worker.h"
 #include "web/server/api.h"
@@ -76,10 +75,9 @@ web::SceneRenderer MakeRenderer(std::shared_ptr<render::RenderWorker> worker) {
 // The UR controller at `url` as an execution's robot, mirrored by the sim
 // cell. A protective stop is not unlocked from a browser: the driver stops
 // and the operator unlocks at the teach pendant, then resumes.
-session::RobotFactory UrFactory(const std::string& url, const robot::Cell& cell, double speed,
-                                const fs::path& state_file) {
-  return [=](execution::SimDriver& twin,
-             std::vector<const stones::Stone*> stones) -> std::unique_ptr<execution::RobotDriver> {
+session::RobotFactory UrFactory(const std::string& url, double speed, const fs::path& state_file) {
+  return [=](execution::SimDriver& twin, std::vector<const stones::Stone*> stones,
+             const robot::Cell& cell) -> std::unique_ptr<execution::RobotDriver> {
     robot::ur::UrDriverOptions options;
     options.url = url;
     options.cell = cell;
@@ -119,8 +117,7 @@ void RunServe(const ServeArgs& args) {
   session.library_unit = args.unit;
   session.cell = args.cell;
   if (ur) {
-    session.robot = UrFactory(args.robot, robot::ReadCell(args.cell), args.speed,
-                              state_folder / "ur-driver.json");
+    session.robot = UrFactory(args.robot, args.speed, state_folder / "ur-driver.json");
     session.robot_name = args.robot;
   }
   web::SessionHost host_session(session);

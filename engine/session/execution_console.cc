@@ -21,7 +21,7 @@ struct ExecutionConsole::Run {
         stones(std::move(stones_in)),
         settings(s),
         robot(stones, settings.planner, settings.reality, settings.placement),
-        external(setup.robot ? setup.robot(robot, stones) : nullptr),
+        external(setup.robot ? setup.robot(robot, stones, *setup.robot_cell) : nullptr),
         arm(setup.robot_cell && !external ? std::make_unique<robot::SimArmDriver>(
                                                 ArmOptions(*setup.robot_cell), robot, stones)
                                           : nullptr),

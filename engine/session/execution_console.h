@@ -76,11 +76,11 @@ struct ExecutionDecision {
 };
 
 /// Makes the robot an execution drives, given the sim cell it mirrors (the
-/// digital twin whose stones the measurement sees) and the cell's stones:
-/// how a face that may link sockets (cairn serve) hands in a UR driver, which
-/// engine/session cannot link.
+/// digital twin whose stones the measurement sees), the cell's stones and
+/// the robot cell the session loaded: how a face that may link sockets
+/// (cairn serve) hands in a UR driver, which engine/session cannot link.
 using RobotFactory = std::function<std::unique_ptr<execution::RobotDriver>(
-    execution::SimDriver& twin, std::vector<const stones::Stone*> stones)>;
+    execution::SimDriver& twin, std::vector<const stones::Stone*> stones, const robot::Cell& cell)>;
 
 /// How an execution runs.
 struct ExecutionSetup {
