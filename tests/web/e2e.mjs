@@ -33,6 +33,19 @@ function check(ok, what) {
   if (!ok) process.exitCode = 1;
 }
 
+// Waits (up to `timeout` ms) for `condition` in `page`, as check `what`: a
+// timeout is recorded as that check failing, then ends the run (the later
+// steps build on it).
+async function waitCheck(page, condition, what, timeout = 30000) {
+  try {
+    await page.waitForFunction(condition, null, { timeout });
+  } catch (error) {
+    check(false, `${what}: ${String(error.message).split('\n')[0]}`);
+    throw error;
+  }
+  check(true, what);
+}
+
 // ---- the server: a fresh project on the built-in stones ----
 const readyFile = join(out, 'ready.json');
 const server = spawn(args.cairn, ['serve', '--bind', '127.0.0.1:0', '--project', join(out, 'e2e.cairn'),
@@ -121,33 +134,29 @@ try {
   const second = await context.newPage();
   await second.goto(`${url}/`);
   await second.waitForSelector('#connection.live');
-  await second.waitForFunction(() => window.cairn.view.stoneCount() === 1, null, { timeout: 20000 });
-  check(true, 'a late page gets the whole design first');
+  await waitCheck(second, () => window.cairn.view.stoneCount() === 1, 'a late page gets the whole design first', 20000);
 
   // 5. The operator console: refused without the token, approves with it.
   await page.click('#tab-console');
   await page.click('#exec-start');
-  await page.waitForFunction(() => document.getElementById('exec-error').textContent.includes('401'));
-  check(true, 'starting without the token is refused (401)');
+  await waitCheck(page, () => document.getElementById('exec-error').textContent.includes('401'),
+                  'starting without the token is refused (401)');
   await shot('console-refused');
   await page.fill('#token', token);
   await page.fill('#operator', 'e2e operator');
   await page.click('#token-save');
   await page.click('#exec-start');
   await page.waitForSelector('#pending:not(.hidden)', { timeout: 120000 });
-  await page.waitForFunction(() => window.cairn.view.ghostCount() === 1, null, { timeout: 20000 });
-  check(true, "the console's view previews the next placement as a ghost");
+  await waitCheck(page, () => window.cairn.view.ghostCount() === 1,
+                  "the console's view previews the next placement as a ghost", 20000);
   await shot('console-awaiting');
   await page.click('#approve');
-  await page.waitForFunction(() => window.cairn.state.execution?.placed === 1, null, { timeout: 120000 });
-  check(true, 'approving with the token places the stone');
+  await waitCheck(page, () => window.cairn.state.execution?.placed === 1, 'approving with the token places the stone', 120000);
   // The second page saw the execution too.
-  await second.waitForFunction(() => window.cairn.state.execution?.placed === 1, null, { timeout: 20000 });
-  check(true, 'the second page saw the stone placed');
+  await waitCheck(second, () => window.cairn.state.execution?.placed === 1, 'the second page saw the stone placed', 20000);
   await page.waitForFunction(() => window.cairn.state.execution?.status === 'finished', null, { timeout: 60000 });
-  await page.waitForFunction(() => window.cairn.view.stoneCount() === 1 && window.cairn.view.ghostCount() === 0,
-                             null, { timeout: 20000 });
-  check(true, 'the stack in the view grew by the placed stone');
+  await waitCheck(page, () => window.cairn.view.stoneCount() === 1 && window.cairn.view.ghostCount() === 0,
+                  'the stack in the view grew by the placed stone', 20000);
   await page.click('#journal-load');
   await page.waitForFunction(() => document.querySelectorAll('#journal li').length > 0);
   const journal = await page.textContent('#journal');

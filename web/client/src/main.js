@@ -35,12 +35,13 @@ function report(error) {
   return text;
 }
 
+// A request from a button: its refusal goes to the log; null then.
 async function act(method, path, body, options) {
   try {
     return await call(method, path, body, options);
   } catch (error) {
     report(error);
-    throw error;
+    return null;
   }
 }
 
@@ -243,7 +244,7 @@ function wire() {
   $('accept').onclick = () => act('PATCH', `/api/placements/${selected}`, { status: 'accepted' });
   $('lock').onclick = () => act('PATCH', `/api/placements/${selected}`,
                                 { status: placements()[selected]?.status === 'locked' ? 'unlocked' : 'locked' });
-  $('remove').onclick = async () => { await act('DELETE', `/api/placements/${selected}`); select(-1); };
+  $('remove').onclick = async () => { if (await act('DELETE', `/api/placements/${selected}`)) select(-1); };
   for (const button of document.querySelectorAll('.tab')) button.onclick = () => showTab(button.dataset.tab);
   $('operator').value = operatorName();
   const showToken = () => {
