@@ -1,6 +1,8 @@
 // `cairn bench detect`: the detector over seeded synthetic scenes of scanned
 // stones, beside Open3D's FPFH + RANSAC + ICP on the same scenes.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <iostream>
@@ -10,6 +12,7 @@
 #include "app/cli/commands.h"
 #include "app/cli/model_cache.h"
 #include "engine/core/error.h"
+#include "engine/execution/twin_loop.h"
 #include "engine/perception/detection_benchmark.h"
 #include "engine/perception/detector.h"
 #include "engine/perception/synthetic_scene.h"
@@ -35,7 +38,79 @@ struct BenchDetectArgs {
   perception::DetectorOptions detector;  // tuning knobs exposed below
   ModelCacheArgs model_cache;
   std::string sensor = "d435";
+  int unscanned = 0;  ///< stones per scene the detector has no model of
+  int held_out = 10;  ///< library stones left out of the detector for them
 };
+
+// The library's usable stones split into those the detector knows and a
+// seeded set of `held_out` it never sees (the unscanned stones), by id.
+struct HeldOut {
+  std::vector<std::string> known, unscanned;
+};
+HeldOut SplitLibrary(const stones::StoneLibrary& library, int held_out, unsigned long long seed) {
+  std::vector<std::string> usable;
+  for (const stones::Stone& stone : library.stones())
+    if (stone.status != stones::StoneStatus::kRefused) usable.push_back(stone.id);
+  if (held_out < 1 || held_out >= static_cast<int>(usable.size()))
+    throw InputError("--held-out " + std::to_string(held_out) + ": need 1 to " +
+                     std::to_string(usable.size() - 1) + " of the library's " +
+                     std::to_string(usable.size()) + " usable stones");
+  HeldOut split;
+  std::vector<bool> out(usable.size(), false);
+  for (int i : execution::DrawPool(static_cast<int>(usable.size()), held_out, seed ^ 0x5EEDULL))
+    out[static_cast<std::size_t>(i)] = true;
+  for (std::size_t i = 0; i < usable.size(); ++i)
+    (out[i] ? split.unscanned : split.known).push_back(usable[i]);
+  return split;
+}
+
+// The stones of scene `seed`: `count` in all, `unscanned` of them from the
+// held-out set (seeded draws from each set).
+std::vector<stones::Stone> SceneStones(const stones::StoneLibrary& library, const HeldOut& split,
+                                       int count, int unscanned, unsigned long long seed) {
+  std::vector<stones::Stone> chosen;
+  const std::vector<int> known = execution::DrawPool(static_cast<int>(split.known.size()),
+                                                     count - unscanned, seed ^ 0x4B4EULL);
+  const std::vector<int> unknown =
+      execution::DrawPool(static_cast<int>(split.unscanned.size()), unscanned, seed ^ 0x554EULL);
+  for (int i : known) chosen.push_back(library.Get(split.known[static_cast<std::size_t>(i)]));
+  for (int i : unknown) chosen.push_back(library.Get(split.unscanned[static_cast<std::size_t>(i)]));
+  return chosen;
+}
+
+// The p-quantile of `values` (nearest rank; 0 for none).
+double Percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const auto rank =
+      static_cast<std::size_t>(std::lround(p * static_cast<double>(values.size() - 1)));
+  return values[std::min(rank, values.size() - 1)];
+}
+
+void PrintUnknownSummary(const std::vector<perception::UnknownScore>& scores) {
+  int expected = 0, reported = 0, known_as_unknown = 0, false_unknowns = 0, bracketed = 0;
+  std::vector<double> ratios, errors, centroid;
+  for (const auto& s : scores) {
+    expected += s.expected;
+    reported += s.reported;
+    known_as_unknown += s.known_as_unknown;
+    false_unknowns += s.false_unknowns;
+    bracketed += s.bracketed;
+    for (double r : s.volume_ratios) {
+      ratios.push_back(r);
+      errors.push_back(std::abs(r - 1.0));
+    }
+    centroid.insert(centroid.end(), s.centroid_errors.begin(), s.centroid_errors.end());
+  }
+  std::printf(
+      "%-28s reported %d/%d  known stones reported unknown %d  false unknowns %d  median volume "
+      "estimate/true %.3f (10-90 %%: %.3f-%.3f)  median |volume error| %.1f%%  true volume in "
+      "[low, high] %d/%zu  median centroid error %.1f mm\n",
+      "unscanned stones", reported, expected, known_as_unknown, false_unknowns,
+      perception::Median(ratios), Percentile(ratios, 0.1), Percentile(ratios, 0.9),
+      100.0 * perception::Median(errors), bracketed, ratios.size(),
+      1000.0 * perception::Median(centroid));
+}
 
 double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
@@ -68,8 +143,19 @@ void Run(const BenchDetectArgs& args) {
   options.log = args.log;
   options.sensor = sensor;
   perception::Detector detector(options);
+  HeldOut split;
+  if (args.unscanned > 0) {
+    if (args.unscanned > args.min_stones)
+      throw InputError("--unscanned " + std::to_string(args.unscanned) +
+                       " is more than --min-stones " + std::to_string(args.min_stones));
+    split = SplitLibrary(library, args.held_out, args.seed);
+    std::string ids;
+    for (const std::string& id : split.unscanned) ids += (ids.empty() ? "" : " ") + id;
+    std::printf("unscanned: %d stones per scene from %d left out of the detector (%s)\n",
+                args.unscanned, args.held_out, ids.c_str());
+  }
   const perception::PreparationReport preparation_report =
-      PrepareLibraryModels(detector, library, args.library, args.model_cache);
+      PrepareLibraryModels(detector, library, args.library, args.model_cache, split.unscanned);
   std::printf("%s\n", DescribePreparation(preparation_report).c_str());
   const double preparation = preparation_report.seconds;
   auto start = std::chrono::steady_clock::now();
@@ -89,6 +175,7 @@ void Run(const BenchDetectArgs& args) {
 #endif
 
   std::vector<perception::SceneScore> ours, theirs;
+  std::vector<perception::UnknownScore> unknown_scores;
   std::vector<double> cpu_seconds;
   for (int i = 0; i < args.scenes; ++i) {
     perception::SyntheticSceneOptions scene_options;
@@ -98,8 +185,21 @@ void Run(const BenchDetectArgs& args) {
     scene_options.stones =
         args.min_stones +
         static_cast<int>(scene_options.seed % (args.max_stones - args.min_stones + 1));
+    // With unscanned stones the scene's stones are drawn from both sets; the
+    // known ones are scored as always, the unscanned ones as unknown objects.
+    std::vector<stones::Stone> drawn;
+    if (args.unscanned > 0)
+      drawn = SceneStones(library, split, scene_options.stones, args.unscanned, scene_options.seed);
     const perception::SyntheticScene scene =
-        perception::SynthesizeScene(library.stones(), scene_options);
+        perception::SynthesizeScene(args.unscanned > 0 ? drawn : library.stones(), scene_options);
+    perception::SyntheticScene known_scene = scene;
+    known_scene.stones.erase(std::remove_if(known_scene.stones.begin(), known_scene.stones.end(),
+                                            [&](const perception::SceneStone& s) {
+                                              return std::find(split.unscanned.begin(),
+                                                               split.unscanned.end(),
+                                                               s.id) != split.unscanned.end();
+                                            }),
+                             known_scene.stones.end());
 
     if (args.log) {
       std::vector<std::pair<std::string, Eigen::Isometry3d>> truth;
@@ -113,8 +213,11 @@ void Run(const BenchDetectArgs& args) {
     const perception::DetectionResult result = detector.Detect(scene.cloud);
     const double cpu = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
     perception::SceneScore score =
-        perception::ScoreScene(scene, result.detections, library.stones());
+        perception::ScoreScene(known_scene, result.detections, library.stones());
     score.seconds = Seconds(start);
+    if (args.unscanned > 0)
+      unknown_scores.push_back(
+          perception::ScoreUnknowns(scene, result.unknowns, split.unscanned, library.stones()));
     cpu_seconds.push_back(cpu);
     ours.push_back(score);
     std::printf("scene %2d (seed %llu, %d stones): cairn %d/%d found, %d FP, %.3f s (cpu %.3f s)",
@@ -136,6 +239,18 @@ void Run(const BenchDetectArgs& args) {
       for (const auto& s : scene.stones) {
         std::printf("    truth %s visible %.2f (%d px)\n", s.id.c_str(), s.visible_share,
                     s.visible_pixels);
+      }
+      for (const auto& u : result.unknowns) {
+        const Eigen::Vector3d c = u.shape.pose.translation();
+        if (u.shape.valid)
+          std::printf(
+              "    unknown object: %zu points at (%.3f, %.3f, %.3f) m, volume %.0f cm³ [%.0f, "
+              "%.0f]\n",
+              u.points.size(), c.x(), c.y(), c.z(), 1e6 * u.shape.volume, 1e6 * u.shape.volume_low,
+              1e6 * u.shape.volume_high);
+        else
+          std::printf("    unknown object: %zu points, no estimate (%s)\n", u.points.size(),
+                      u.shape.refusal.c_str());
       }
       for (const auto& d : result.detections) {
         std::printf(
@@ -159,6 +274,7 @@ void Run(const BenchDetectArgs& args) {
       "%-28s median cpu time %.3f s/scene (all threads; wall time above depends on the machine's "
       "load)\n",
       "", perception::Median(cpu_seconds));
+  if (args.unscanned > 0) PrintUnknownSummary(unknown_scores);
 #if CAIRN_HAVE_OPEN3D
   if (baseline)
     PrintSummary(perception::Summarize("open3d fpfh+ransac+icp", theirs, baseline_preparation));
@@ -186,6 +302,12 @@ const CommandRegistration kRegistration(900, [](CLI::App& root) {
   AddModelCacheOptions(cmd, args->model_cache);
   cmd->add_option("--sensor", args->sensor,
                   "The scenes' camera: d435, structured-light, tof or perfect")
+      ->capture_default_str();
+  cmd->add_option("--unscanned", args->unscanned,
+                  "Stones per scene the detector has no model of (scored as unknown objects)")
+      ->capture_default_str();
+  cmd->add_option("--held-out", args->held_out,
+                  "Library stones left out of the detector for --unscanned (seeded)")
       ->capture_default_str();
   auto& d = args->detector;
   cmd->add_option("--neighbours", d.neighbours, "Descriptor-space neighbours per scene keypoint")

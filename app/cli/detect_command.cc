@@ -16,6 +16,7 @@
 #include "engine/perception/library_models.h"
 #include "engine/perception/point_cloud.h"
 #include "engine/perception/rgbd_io.h"
+#include "engine/stones/stone_library.h"
 
 namespace cairn::cli {
 namespace {
@@ -34,7 +35,87 @@ struct DetectArgs {
   std::vector<std::string> models;
   std::string intrinsics;
   std::string color;
+  std::string add_unknown;  ///< library folder the estimated stones are added to
+  double density = 2600.0;  ///< kg/m³ of an estimated stone (granite, limestone ~2600-2700)
 };
+
+// "unknown-SCENE-1", … : the first id not yet in `library`.
+std::string UnknownId(const stones::StoneLibrary& library, const std::string& scene, int& next) {
+  std::string stem = std::filesystem::path(scene).stem().string();
+  for (char& c : stem)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_') c = '_';
+  for (;; ++next) {
+    const std::string id = "unknown-" + stem + "-" + std::to_string(next);
+    bool taken = false;
+    for (const stones::Stone& stone : library.stones()) taken = taken || stone.id == id;
+    if (!taken) return ++next, id;
+  }
+}
+
+// The unknown objects as JSON and on stdout; with --add-unknown, those with
+// an estimate become `estimated` stones of that library (ids in the JSON).
+nlohmann::json ReportUnknowns(const DetectArgs& args, const perception::DetectionResult& result,
+                              const perception::Calibration* calibration) {
+  std::unique_ptr<stones::StoneLibrary> target;
+  if (!args.add_unknown.empty()) {
+    target = std::make_unique<stones::StoneLibrary>(
+        std::filesystem::is_regular_file(std::filesystem::path(args.add_unknown) / "manifest.json")
+            ? stones::StoneLibrary::Load(args.add_unknown)
+            : stones::StoneLibrary::FromStones({}));
+  }
+  nlohmann::json unknowns = nlohmann::json::array();
+  int next = 1, added = 0;
+  for (const perception::UnknownObject& unknown : result.unknowns) {
+    nlohmann::json entry{{"segment", unknown.segment}, {"points", unknown.points.size()}};
+    if (!unknown.shape.valid) {
+      entry["estimate"] = nullptr;
+      entry["refusal"] = unknown.shape.refusal;
+      std::printf("unknown object: %zu points, no shape estimate (%s)\n", unknown.points.size(),
+                  unknown.shape.refusal.c_str());
+      unknowns.push_back(entry);
+      continue;
+    }
+    const perception::ShapeEstimate& shape = unknown.shape;
+    const Eigen::Isometry3d pose =
+        calibration ? calibration->ObjectInRobot(shape.pose) : shape.pose;
+    entry["pose"] = perception::PoseToJson(pose);
+    entry["method"] = perception::kShapeEstimationMethod;
+    entry["volume_m3"] = shape.volume;
+    entry["volume_range_m3"] = {shape.volume_low, shape.volume_high};
+    entry["mass_kg"] = args.density * shape.volume;
+    entry["mass_range_kg"] = {args.density * shape.volume_low, args.density * shape.volume_high};
+    entry["extents_m"] = {shape.extents.x(), shape.extents.y(), shape.extents.z()};
+    std::string added_as;
+    if (target) {
+      stones::ImportOptions import;
+      import.unit = "m";
+      import.density = args.density;
+      const std::string id = UnknownId(*target, args.scene, next);
+      stones::Stone stone = stones::BuildStone(id, args.scene + " (estimated)", shape.mesh, import);
+      stone.estimate = stones::StoneEstimate{perception::kShapeEstimationMethod, shape.volume_low,
+                                             shape.volume_high, args.scene};
+      stone.color = {0.80f, 0.55f, 0.35f};  // drawn apart from scanned stones (also in the studio)
+      target->Add(std::move(stone));
+      entry["added_as"] = id;
+      added_as = "; added as " + id;
+      ++added;
+    }
+    const Eigen::Vector3d at = pose.translation();
+    std::printf(
+        "unknown object: %zu points at (%.3f, %.3f, %.3f) m, volume %.0f cm³ (%.0f-%.0f), mass "
+        "%.2f kg (%.2f-%.2f) at %.0f kg/m³%s\n",
+        unknown.points.size(), at.x(), at.y(), at.z(), 1e6 * shape.volume, 1e6 * shape.volume_low,
+        1e6 * shape.volume_high, args.density * shape.volume, args.density * shape.volume_low,
+        args.density * shape.volume_high, args.density, added_as.c_str());
+    unknowns.push_back(entry);
+  }
+  if (target && added > 0) {
+    target->Save(args.add_unknown);
+    std::printf("%d estimated stone%s added to %s\n", added, added == 1 ? "" : "s",
+                args.add_unknown.c_str());
+  }
+  return unknowns;
+}
 
 // A point cloud (PCD, PLY), or a depth PNG with its intrinsics (and colour).
 perception::PointCloud ReadScene(const DetectArgs& args) {
@@ -111,6 +192,7 @@ void Run(const DetectArgs& args) {
     std::printf("%s  fitness %.3f  inlier RMSE %.2f mm  inlier ratio %.3f\n", d.stone_id.c_str(),
                 d.fitness, 1000.0 * d.inlier_rmse, d.inlier_ratio);
   }
+  const nlohmann::json unknowns = ReportUnknowns(args, result, calibration.get());
   const nlohmann::json json = {{"schema", "cairn.detections/1"},
                                {"scene", args.scene},
                                {"library", args.library},
@@ -121,12 +203,14 @@ void Run(const DetectArgs& args) {
                                {"descriptor", perception::ToString(options.descriptor)},
                                {"min_inlier_ratio", options.min_inlier_ratio},
                                {"seconds", result.timings.total},
-                               {"detections", detections}};
+                               {"detections", detections},
+                               {"unknown_objects", unknowns}};
   if (!args.output.empty()) WriteFileAtomically(args.output, json.dump(2) + "\n");
-  std::printf("%zu stone%s found in %zu segment%s (%.3f s; %s)\n", result.detections.size(),
-              result.detections.size() == 1 ? "" : "s", static_cast<std::size_t>(result.segments),
-              result.segments == 1 ? "" : "s", result.timings.total,
-              DescribePreparation(preparation).c_str());
+  std::printf("%zu stone%s found, %zu unknown object%s, in %zu segment%s (%.3f s; %s)\n",
+              result.detections.size(), result.detections.size() == 1 ? "" : "s",
+              result.unknowns.size(), result.unknowns.size() == 1 ? "" : "s",
+              static_cast<std::size_t>(result.segments), result.segments == 1 ? "" : "s",
+              result.timings.total, DescribePreparation(preparation).c_str());
 }
 
 const CommandRegistration kRegistration(50, [](CLI::App& root) {
@@ -164,6 +248,12 @@ const CommandRegistration kRegistration(50, [](CLI::App& root) {
                   "The camera the scene came from (its models are prepared as it sees): d435, "
                   "structured-light, tof or perfect")
       ->capture_default_str();
+  cmd->add_option("--add-unknown", args->add_unknown,
+                  "Add each unknown object with a shape estimate to this library folder "
+                  "(created if missing) as an `estimated` stone");
+  cmd->add_option("--density", args->density, "kg/m³ for the mass of unknown objects")
+      ->capture_default_str()
+      ->check(CLI::Range(100.0, 20000.0));
   cmd->callback([args] { Run(*args); });
 });
 

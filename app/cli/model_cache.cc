@@ -42,8 +42,9 @@ perception::PreparationReport PrepareModels(perception::Detector& detector,
 perception::PreparationReport PrepareLibraryModels(perception::Detector& detector,
                                                    const stones::StoneLibrary& library,
                                                    const std::string& library_name,
-                                                   const ModelCacheArgs& cache) {
-  if (perception::AddLibraryModels(detector, library) == 0)
+                                                   const ModelCacheArgs& cache,
+                                                   const std::vector<std::string>& leave_out) {
+  if (perception::AddLibraryModels(detector, library, leave_out) == 0)
     throw InputError(library_name + ": no usable stones");
   return PrepareModels(detector, ModelCacheFolder(library, cache));
 }

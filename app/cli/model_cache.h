@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "engine/perception/detector.h"
 #include "engine/stones/stone_library.h"
@@ -30,14 +31,15 @@ std::filesystem::path ModelCacheFolder(const stones::StoneLibrary& library,
 perception::PreparationReport PrepareModels(perception::Detector& detector,
                                             const std::filesystem::path& cache);
 
-/// Adds `library`'s stones to `detector` and prepares them through the cache
-/// (a progress bar on a terminal; each cache warning on stderr as "cairn:
-/// warning: …").
+/// Adds `library`'s stones (but those in `leave_out`) to `detector` and
+/// prepares them through the cache (a progress bar on a terminal; each cache
+/// warning on stderr as "cairn: warning: …").
 /// @throws cairn::InputError "LIBRARY: no usable stones" when none can be added.
 perception::PreparationReport PrepareLibraryModels(perception::Detector& detector,
                                                    const stones::StoneLibrary& library,
                                                    const std::string& library_name,
-                                                   const ModelCacheArgs& cache);
+                                                   const ModelCacheArgs& cache,
+                                                   const std::vector<std::string>& leave_out = {});
 
 /// "66 models: 66 from the cache in 0.41 s", "66 models: 3 prepared, 63 from the cache in 2.10 s".
 std::string DescribePreparation(const perception::PreparationReport& report);

@@ -132,6 +132,12 @@ nlohmann::ordered_json StoneInfoJson(const Stone& stone) {
   entry["collision_parts"] = stone.collision_parts.size();
   entry["warnings"] = stone.warnings;
   if (!usable) entry["refusal"] = stone.refusal;
+  if (stone.estimate) {
+    entry["estimated"] = {
+        {"method", stone.estimate->method},
+        {"volume_range_m3", {stone.estimate->volume_low, stone.estimate->volume_high}},
+        {"source", stone.estimate->source}};
+  }
   return entry;
 }
 
@@ -156,8 +162,12 @@ void RunInfo(const std::string& path, bool json) {
     const std::string faces = std::to_string(stone.mesh.faces.size()) + "/" +
                               std::to_string(stone.simulation_mesh.faces.size());
     std::string warnings;
+    if (stone.estimate)  // never scanned: say so first, with its volume's range
+      warnings = "estimated from " + stone.estimate->source + " (volume " +
+                 Format("%.0f", stone.estimate->volume_low * 1e6) + "-" +
+                 Format("%.0f", stone.estimate->volume_high * 1e6) + " cm3)";
     for (size_t i = 0; i < stone.warnings.size(); ++i)
-      warnings += (i ? "; " : "") + stone.warnings[i];
+      warnings += (warnings.empty() ? "" : "; ") + stone.warnings[i];
     std::printf("%-16s %-9s %-20s %10.1f %8.3f %-26s %6.3f %11s  %s\n", stone.id.c_str(),
                 stones::ToString(stone.status), ExtentsCm(stone).c_str(), stone.mass.volume * 1e6,
                 stone.mass.mass, com.c_str(), stone.hull_volume_ratio, faces.c_str(),

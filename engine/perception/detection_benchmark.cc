@@ -60,6 +60,62 @@ SceneScore ScoreScene(const SyntheticScene& scene, const std::vector<Detection>&
   return score;
 }
 
+UnknownScore ScoreUnknowns(const SyntheticScene& scene, const std::vector<UnknownObject>& unknowns,
+                           const std::vector<std::string>& unscanned,
+                           const std::vector<stones::Stone>& stones, const ScoreOptions& options,
+                           double max_offset) {
+  auto is_unscanned = [&](const std::string& id) {
+    return std::find(unscanned.begin(), unscanned.end(), id) != unscanned.end();
+  };
+  auto stone_of = [&](const std::string& id) -> const stones::Stone* {
+    for (const auto& stone : stones)
+      if (stone.id == id) return &stone;
+    return nullptr;
+  };
+  UnknownScore score;
+  std::vector<Eigen::Vector3d> centres;  // true centres of mass, camera frame
+  for (const auto& truth : scene.stones) {
+    const stones::Stone* stone = stone_of(truth.id);
+    centres.push_back(truth.pose_camera *
+                      (stone ? stone->mass.center_of_mass : Eigen::Vector3d::Zero()));
+    if (is_unscanned(truth.id) && truth.visible_share >= options.min_visible_share &&
+        truth.visible_pixels >= options.min_visible_pixels)
+      ++score.expected;
+  }
+  std::vector<bool> taken(scene.stones.size(), false);
+  for (const UnknownObject& unknown : unknowns) {
+    if (!unknown.shape.valid) continue;
+    const Eigen::Vector3d centroid = unknown.shape.pose.translation();
+    int nearest = -1;
+    for (std::size_t k = 0; k < centres.size(); ++k) {
+      if (nearest < 0 || (centres[k] - centroid).norm() <
+                             (centres[static_cast<std::size_t>(nearest)] - centroid).norm())
+        nearest = static_cast<int>(k);
+    }
+    const std::size_t k = static_cast<std::size_t>(std::max(nearest, 0));
+    if (nearest < 0 || (centres[k] - centroid).norm() > max_offset || taken[k]) {
+      ++score.false_unknowns;
+      continue;
+    }
+    taken[k] = true;
+    const SceneStone& truth = scene.stones[k];
+    if (!is_unscanned(truth.id)) {
+      ++score.known_as_unknown;
+      continue;
+    }
+    if (truth.visible_share >= options.min_visible_share &&
+        truth.visible_pixels >= options.min_visible_pixels)
+      ++score.reported;
+    const stones::Stone* stone = stone_of(truth.id);
+    const double volume = stone ? stone->mass.volume : 0.0;
+    if (volume > 0.0) score.volume_ratios.push_back(unknown.shape.volume / volume);
+    score.centroid_errors.push_back((centres[k] - centroid).norm());
+    if (unknown.shape.volume_low <= volume && volume <= unknown.shape.volume_high)
+      ++score.bracketed;
+  }
+  return score;
+}
+
 double Median(std::vector<double> values) {
   if (values.empty()) return 0.0;
   std::sort(values.begin(), values.end());

@@ -49,6 +49,28 @@ struct ScoreOptions {
 SceneScore ScoreScene(const SyntheticScene& scene, const std::vector<Detection>& detections,
                       const std::vector<stones::Stone>& stones, const ScoreOptions& options = {});
 
+/// How the unknown objects of one scene match its unscanned stones (those
+/// whose models the detector was not given).
+struct UnknownScore {
+  int expected = 0;  ///< unscanned stones that count (visible as ScoreOptions says)
+  int reported = 0;  ///< of those, reported as an unknown object with a shape estimate
+  /// Unknown objects nearest a stone the detector has a model of (it missed it).
+  int known_as_unknown = 0;
+  /// Unknown objects with an estimate near no stone, or a second one for a stone.
+  int false_unknowns = 0;
+  std::vector<double> volume_ratios;    ///< estimate / true volume, of the reported
+  std::vector<double> centroid_errors;  ///< m, estimate's centroid to the true one
+  int bracketed = 0;  ///< reported whose [volume_low, volume_high] holds the true volume
+};
+
+/// Scores `unknowns` against `scene`: each unknown object with a valid
+/// estimate goes to the stone whose centre of mass is nearest its centroid,
+/// if within `max_offset` (m). `stones` must hold every stone of the scene.
+UnknownScore ScoreUnknowns(const SyntheticScene& scene, const std::vector<UnknownObject>& unknowns,
+                           const std::vector<std::string>& unscanned,
+                           const std::vector<stones::Stone>& stones,
+                           const ScoreOptions& options = {}, double max_offset = 0.03);
+
 /// Totals over many scenes.
 struct BenchmarkSummary {
   std::string method;

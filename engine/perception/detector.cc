@@ -683,7 +683,7 @@ struct Detector::Impl {
     // A new member of these structs must be added below if it shapes the
     // prepared models (then bump nothing: the key changes by itself).
     static_assert(sizeof(DepthNoiseModel) == 104, "DepthNoiseModel changed: update the key");
-    static_assert(sizeof(DetectorOptions) == 496, "DetectorOptions changed: update the key");
+    static_assert(sizeof(DetectorOptions) == 528, "DetectorOptions changed: update the key");
     ContentHash hash;
     hash.Int(kModelFormatVersion);
     hash.Int(static_cast<int>(options.keypoints)).Int(static_cast<int>(options.descriptor));
@@ -1160,7 +1160,9 @@ struct Detector::Impl {
     return v.detection.free_space_violation <= options.max_free_space_violation &&
            v.detection.inlier_ratio >= options.min_inlier_ratio &&
            v.detection.fitness >= options.min_fitness && v.detection.inlier_rmse <= MaxRmse() &&
-           v.inliers >= options.segmentation.min_cluster_points;
+           v.inliers >= options.segmentation.min_cluster_points &&
+           !(v.detection.inlier_ratio < options.marginal_ratio * options.min_inlier_ratio &&
+             v.detection.fitness < options.marginal_fitness);
   }
 
   /// Matching, grouping, ICP and verification of one segment against the
@@ -1438,7 +1440,13 @@ struct Detector::Impl {
     FitProjection(scene);
     result.timings.segmentation = Seconds(stage);
     result.segments = static_cast<int>(segmented.clusters.size());
+    result.table.found = segmented.table.found;
+    result.table.plane = segmented.table.plane;
+    const Eigen::Vector3d viewpoint = scene.sensor_pose.translation().cast<double>();
     if (objects.empty() || models.empty()) {
+      std::vector<Segment> segments(segmented.clusters.size());
+      for (std::size_t c = 0; c < segments.size(); ++c) segments[c].points = segmented.clusters[c];
+      ReportUnknowns(segments, {}, viewpoint, result);
       result.timings.total = Seconds(start);
       return result;
     }
@@ -1471,7 +1479,7 @@ struct Detector::Impl {
       keypoint_at[scene_keypoints[kp]] = static_cast<int>(kp);
 
     std::vector<bool> used(models.size(), false);
-    std::vector<std::pair<int, int>> nn_found;
+    std::vector<int> found;  // the model of each detection
     for (int round = 0; round < static_cast<int>(models.size()) + 16; ++round) {
       for (Segment& segment : segments) {
         if (!segment.evaluated) EvaluateSegment(segment, used, result.timings);
@@ -1490,6 +1498,7 @@ struct Detector::Impl {
       accepted.detection.segment = best_segment;
       used[accepted.model] = true;
       result.detections.push_back(accepted.detection);
+      found.push_back(accepted.model);
 
       // Remove the points the stone explains; what is left of the segment is
       // split again and searched for further stones.
@@ -1541,8 +1550,55 @@ struct Detector::Impl {
       }
       result.timings.refinement += Seconds(refine_start);
     }
+    ReportUnknowns(segments, found, viewpoint, result);
     result.timings.total = Seconds(start);
     return result;
+  }
+
+  /// The segments left unexplained (not emptied by a detection) that are
+  /// objects of their own, with their shapes estimated; `found` holds the
+  /// model of each of result.detections.
+  void ReportUnknowns(const std::vector<Segment>& segments, const std::vector<int>& found,
+                      const Eigen::Vector3d& viewpoint, DetectionResult& result) const {
+    if (!options.report_unknown || !result.table.found) return;
+    const auto started = Clock::now();
+    const float explained2 = static_cast<float>(std::pow(options.unknown_explained_distance, 2));
+    for (std::size_t s = 0; s < segments.size(); ++s) {
+      const std::vector<int>& points = segments[s].points;
+      if (static_cast<int>(points.size()) < options.unknown_shape.min_points) continue;
+      // A fragment of a stone just found (its rim beyond the removal band).
+      std::vector<bool> explained(points.size(), false);
+      for (std::size_t k = 0; k < found.size(); ++k) {
+        const Eigen::Isometry3d scene_to_model = result.detections[k].pose.inverse();
+        std::vector<float> queries;
+        queries.reserve(3 * points.size());
+        for (int index : points) {
+          const Eigen::Vector3f q =
+              (scene_to_model * objects.points[index].cast<double>()).cast<float>();
+          queries.insert(queries.end(), {q.x(), q.y(), q.z()});
+        }
+        std::vector<int> nn;
+        std::vector<float> d2;
+        NearestDense(models[found[k]], queries, nn, d2);
+        for (std::size_t i = 0; i < points.size(); ++i)
+          explained[i] = explained[i] || (nn[i] >= 0 && d2[i] <= explained2);
+      }
+      if (2 * std::count(explained.begin(), explained.end(), true) >
+          static_cast<std::ptrdiff_t>(points.size()))
+        continue;
+      UnknownObject unknown;
+      unknown.segment = static_cast<int>(s);
+      unknown.points.reserve(points.size());
+      for (int index : points) unknown.points.push_back(objects.points[index]);
+      unknown.shape =
+          EstimateShape(unknown.points, result.table.plane, viewpoint, options.unknown_shape);
+      result.unknowns.push_back(std::move(unknown));
+    }
+    std::stable_sort(result.unknowns.begin(), result.unknowns.end(),
+                     [](const UnknownObject& a, const UnknownObject& b) {
+                       return a.points.size() > b.points.size();
+                     });
+    result.timings.unknowns = Seconds(started);
   }
 };
 

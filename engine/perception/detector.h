@@ -21,6 +21,7 @@
 #include "engine/geometry/triangle_mesh.h"
 #include "engine/perception/point_cloud.h"
 #include "engine/perception/segmentation.h"
+#include "engine/perception/shape_estimation.h"
 #include "engine/perception/virtual_camera.h"
 
 namespace cairn::perception {
@@ -89,6 +90,15 @@ struct DetectorOptions {
   double inlier_distance = 0.004;   ///< a point is explained within this distance, m
   double min_inlier_ratio = 0.20;   ///< verification: share of model points explained (paper: 20 %)
   double min_fitness = 0.80;        ///< share of the scene points in the model's box it explains
+  /// Weak on both counts: a hypothesis whose inlier ratio is below
+  /// `marginal_ratio` × min_inlier_ratio *and* whose fitness is below
+  /// `marginal_fitness` is rejected. With stones in view that have no model
+  /// (unscanned ones), a wrong model laid on one of them passed each bound
+  /// alone at its edge (inlier ratios 0.22 and 0.26, fitness 0.83 and 0.88:
+  /// 2 false positives in 40 scenes); every right detection on the bench
+  /// had an inlier ratio ≥ 0.36 or a fitness ≥ 0.97.
+  double marginal_ratio = 1.5;
+  double marginal_fitness = 0.90;
   /// Inlier RMSE above this rejects a hypothesis, m, for the D435. Its
   /// axial noise is σ = 0.0026·z²: 1.7–2.1 mm at the 0.8–0.9 m of the
   /// scenes' far stones, where right poses measured 2.02 mm (2 mm rejected
@@ -103,6 +113,15 @@ struct DetectorOptions {
   /// Above this share of such points a hypothesis is rejected: a wrong model
   /// laid on part of a stone sticks out where the camera saw the table.
   double max_free_space_violation = 0.10;
+
+  /// Unscanned stones: a segment no model explains, of at least
+  /// `unknown_shape.min_points` points, is reported as an unknown object
+  /// with its shape estimated (shape_estimation.h). A segment whose points
+  /// lie mostly (more than half) within `unknown_explained_distance` of a
+  /// stone just found is a fragment of that stone, not an object.
+  bool report_unknown = true;
+  double unknown_explained_distance = 0.012;
+  ShapeEstimationOptions unknown_shape;
 
   int threads = 2;  ///< OpenMP threads for normals and descriptors
   std::uint64_t seed = 1;
@@ -127,11 +146,23 @@ struct DetectionTimings {
   double features = 0.0;
   double matching = 0.0;    ///< descriptor matching + geometric consistency
   double refinement = 0.0;  ///< ICP + verification
+  double unknowns = 0.0;    ///< shape estimation of the unknown objects
   double total = 0.0;
+};
+
+/// A segment that matches no model: a stone that was never scanned, or one
+/// the detector missed.
+struct UnknownObject {
+  int segment = -1;                     ///< as Detection::segment
+  std::vector<Eigen::Vector3f> points;  ///< its points in the scene frame, working resolution
+  ShapeEstimate shape;                  ///< valid = false: too little seen (see its refusal)
 };
 
 struct DetectionResult {
   std::vector<Detection> detections;  ///< best first; each stone at most once
+  /// Segments no model explains (options.report_unknown), largest first.
+  std::vector<UnknownObject> unknowns;
+  PlaneFit table;  ///< the table plane in the scene frame (its inliers not kept)
   DetectionTimings timings;
   int segments = 0;
 };

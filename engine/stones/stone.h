@@ -23,6 +23,18 @@ enum class StoneStatus {
   kRefused,   ///< unusable; `refusal` says why. No mass properties are computed.
 };
 
+/// What is known of a stone that was never scanned: its shape was estimated
+/// from what a camera saw of it (perception::EstimateShape), so its mesh,
+/// volume and mass are uncertain. The planner gives such a stone a larger
+/// safety margin (PlannerParameters::estimated_error_scale) and the studio
+/// draws it apart.
+struct StoneEstimate {
+  std::string method;        ///< how the shape was completed (perception::kShapeEstimationMethod)
+  double volume_low = 0.0;   ///< m³, the least its volume can be by the method
+  double volume_high = 0.0;  ///< m³, the most
+  std::string source;        ///< the scene it was seen in
+};
+
 /// A convex piece of a stone's collision model, vertices in the mesh-file
 /// frame, metres.
 struct ConvexPart {
@@ -58,6 +70,8 @@ struct Stone {
 
   /// Optional model point cloud for detection (path relative to the library).
   std::string model_cloud_file;
+  /// Set for a stone estimated from a camera's view instead of scanned.
+  std::optional<StoneEstimate> estimate;
 
   StoneStatus status = StoneStatus::kOk;
   std::vector<std::string> warnings;  ///< what was repaired or looks implausible

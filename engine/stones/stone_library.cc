@@ -355,6 +355,12 @@ Json StoneJson(const Stone& stone, const std::string& cache_key) {
   entry["collision"] = ToString(stone.collision_kind);
   entry["simulation_faces"] = stone.simulation_faces;
   if (!stone.model_cloud_file.empty()) entry["model_cloud"] = stone.model_cloud_file;
+  if (stone.estimate) {
+    entry["estimated"] = {{"method", stone.estimate->method},
+                          {"volume_low_m3", Rounded(stone.estimate->volume_low)},
+                          {"volume_high_m3", Rounded(stone.estimate->volume_high)},
+                          {"source", stone.estimate->source}};
+  }
 
   Json computed;
   computed["cache_key"] = cache_key;
@@ -440,6 +446,19 @@ Stone SpecFromJson(const Json& entry, const std::string& where, ImportOptions* o
       !fs::is_regular_file(fs::path(where).parent_path() / stone.model_cloud_file, error)) {
     throw InputError(stone_where + ": model cloud '" + stone.model_cloud_file + "' is missing");
   }
+  if (entry.contains("estimated")) {
+    const Json& estimated = entry.at("estimated");
+    const std::string where_estimated = stone_where + ": 'estimated'";
+    if (!estimated.is_object()) throw InputError(where_estimated + " must be an object");
+    StoneEstimate estimate;
+    estimate.method = Field<std::string>(estimated, "method", "", where_estimated);
+    estimate.volume_low = Field<double>(estimated, "volume_low_m3", 0.0, where_estimated);
+    estimate.volume_high = Field<double>(estimated, "volume_high_m3", 0.0, where_estimated);
+    estimate.source = Field<std::string>(estimated, "source", "", where_estimated);
+    if (!(estimate.volume_low >= 0.0 && estimate.volume_high >= estimate.volume_low))
+      throw InputError(where_estimated + ": need 0 <= volume_low_m3 <= volume_high_m3");
+    stone.estimate = estimate;
+  }
   if (entry.contains("color")) {
     const Eigen::Vector3d c = VectorField(entry, "color", stone_where);
     stone.color = c.cwiseMax(0.0).cwiseMin(1.0).cast<float>();
@@ -492,6 +511,7 @@ Stone LoadStone(const fs::path& dir, const Json& entry, const std::string& where
   stone.mesh_file = spec.mesh_file;
   stone.model_cloud_file = spec.model_cloud_file;
   stone.color = spec.color;
+  stone.estimate = spec.estimate;
   return stone;
 }
 
@@ -853,6 +873,13 @@ StoneLibrary StoneLibrary::FromStones(std::vector<Stone> stones) {
   StoneLibrary library;
   library.stones_ = std::move(stones);
   return library;
+}
+
+void StoneLibrary::Add(Stone stone) {
+  for (const Stone& other : stones_) {
+    if (other.id == stone.id) throw InputError("stone id '" + stone.id + "' appears twice");
+  }
+  stones_.push_back(std::move(stone));
 }
 
 const Stone& StoneLibrary::Get(const std::string& id) const {

@@ -100,6 +100,11 @@ class StoneLibrary {
   /// @throws cairn::InputError naming the file that cannot be written.
   void Save(const std::filesystem::path& dir) const;
 
+  /// Appends a stone (one built in memory, e.g. an estimated one: Save
+  /// writes its mesh as ID.obj unless it has a mesh_file).
+  /// @throws cairn::InputError("stone id 'x' appears twice").
+  void Add(Stone stone);
+
   /// Every stone, in manifest order; refused stones are included with status
   /// kRefused (no mesh, no mass properties).
   const std::vector<Stone>& stones() const { return stones_; }

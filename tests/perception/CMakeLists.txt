@@ -2,6 +2,7 @@
 # and the detection pipeline on scanned stones.
 cairn_add_test(perception_test
   SOURCES cloud_io_test.cc virtual_camera_test.cc frames_test.cc segmentation_test.cc
+          shape_estimation_test.cc
   LIBS cairn_perception LABELS perception)
 cairn_add_test(perception_detector_test SOURCES detector_test.cc LIBS cairn_perception LABELS perception)
 cairn_add_test(perception_models_test SOURCES model_cache_test.cc point_cloud_model_test.cc LIBS cairn_perception LABELS perception)
@@ -41,6 +42,18 @@ add_test(NAME perception.cli.stones_prepare
 set_tests_properties(perception.cli.stones_prepare PROPERTIES LABELS perception
   FIXTURES_REQUIRED perception_cli_scene
   PASS_REGULAR_EXPRESSION "8 models: 8 prepared in [0-9.]+ s; cache .*cli_named_cache/detector-[0-9a-f]+\n.*8 models: 8 from the cache in")
+# Unscanned stones: with half of the scene's library the other stones are
+# unknown objects, added to a library of estimated stones that loads again.
+set(_half_library ${CMAKE_CURRENT_BINARY_DIR}/cli_half_library)
+file(GLOB _half_stones ${CAIRN_SHARED_DIR}/stones/scanned/clean/stone_00[0-3].obj)
+file(COPY ${_half_stones} DESTINATION ${_half_library})
+set(_estimated ${CMAKE_CURRENT_BINARY_DIR}/cli_estimated)
+add_test(NAME perception.cli.detect_unknown
+  COMMAND sh -c "rm -rf '${_estimated}' && '$<TARGET_FILE:cairn>' detect --scene '${_scene}' --library '${_half_library}' --add-unknown '${_estimated}' -o '${CMAKE_CURRENT_BINARY_DIR}/cli_unknown.json' && grep -q '\"added_as\": \"unknown-cli_scene-1\"' '${CMAKE_CURRENT_BINARY_DIR}/cli_unknown.json' && '$<TARGET_FILE:cairn>' stones info '${_estimated}'")
+set_tests_properties(perception.cli.detect_unknown PROPERTIES LABELS perception
+  FIXTURES_REQUIRED perception_cli_scene
+  ENVIRONMENT "XDG_CACHE_HOME=${_user_cache}"
+  PASS_REGULAR_EXPRESSION "unknown object: [0-9]+ points at .* volume [0-9]+ cm³ \\([0-9]+-[0-9]+\\), mass [0-9.]+ kg .*added as unknown-cli_scene-1.*estimated stones? added to .*unknown-cli_scene-1")
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/garbage.pcd "this is not a point cloud\n")
 add_test(NAME perception.cli.detect_garbage_pcd_fails
   COMMAND cairn detect --scene ${CMAKE_CURRENT_BINARY_DIR}/garbage.pcd --library ${CAIRN_SHARED_DIR}/stones/scanned/clean)

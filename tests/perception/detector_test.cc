@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <string>
@@ -166,6 +167,63 @@ TEST(Detector, SceneWithoutLibraryStonesGivesNoDetections) {
   const DetectionResult result = detector.Detect(scene.cloud);
   EXPECT_GT(result.segments, 0);
   EXPECT_TRUE(result.detections.empty()) << result.detections.front().stone_id;
+  // They are all there, as unknown objects (stones that touch are one).
+  EXPECT_GE(result.unknowns.size(), 2u);
+  for (const UnknownObject& unknown : result.unknowns)
+    EXPECT_TRUE(unknown.shape.valid) << unknown.shape.refusal;
+}
+
+// Issue 20: 3 library stones and 2 the detector has no model of, in five
+// settled scenes. The known ones are found as always (scenes where a stone
+// is mostly hidden excepted: there a wrong model may fit it); each unscanned
+// one is an unknown object whose volume estimate is within 25 % of the truth
+// in the median (the acceptance measure), and none is off by 40 %.
+TEST(Detector, UnscannedStonesAreUnknownObjectsWithTheirVolume) {
+  Detector detector = MakeDetector(SmallLibrary(), KeypointMethod::kVoxel, DescriptorMethod::kFpfh);
+  const std::vector<stones::Stone> pool = Stones({0, 1, 2, 20, 21});
+  const std::vector<std::string> unscanned{"stone_020", "stone_021"};
+  std::vector<double> ratios;
+  for (std::uint64_t seed = 41; seed <= 45; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const SyntheticScene scene = Scene(pool, 5, seed);
+    const DetectionResult result = detector.Detect(scene.cloud);
+    SyntheticScene known = scene;
+    known.stones.erase(std::remove_if(known.stones.begin(), known.stones.end(),
+                                      [&](const SceneStone& s) {
+                                        return std::find(unscanned.begin(), unscanned.end(),
+                                                         s.id) != unscanned.end();
+                                      }),
+                       known.stones.end());
+    const bool all_in_view = std::all_of(known.stones.begin(), known.stones.end(),
+                                         [](const SceneStone& s) { return s.visible_share > 0.5; });
+    const SceneScore score = ScoreScene(known, result.detections, pool);
+    if (all_in_view) {
+      EXPECT_EQ(score.false_positives, 0);
+      EXPECT_EQ(score.found, score.expected);
+    }
+    const UnknownScore unknowns = ScoreUnknowns(scene, result.unknowns, unscanned, pool);
+    EXPECT_EQ(unknowns.reported, unknowns.expected);
+    EXPECT_EQ(unknowns.false_unknowns, 0);
+    for (double ratio : unknowns.volume_ratios) {
+      EXPECT_NEAR(ratio, 1.0, 0.4);
+      ratios.push_back(ratio);
+    }
+  }
+  ASSERT_GE(ratios.size(), 8u);
+  EXPECT_NEAR(Median(ratios), 1.0, 0.25);
+}
+
+// Every stone known and found: nothing is left over as an unknown object
+// (a found stone's rim beyond the removal band is a fragment of it).
+TEST(Detector, ScenesOfKnownStonesLeaveNoUnknownObjects) {
+  Detector detector = MakeDetector(SmallLibrary(), KeypointMethod::kVoxel, DescriptorMethod::kFpfh);
+  for (std::uint64_t seed : {11, 12, 13}) {
+    const SyntheticScene scene = Scene(SmallLibrary(), 4, seed);
+    const DetectionResult result = detector.Detect(scene.cloud);
+    const SceneScore score = ScoreScene(scene, result.detections, SmallLibrary());
+    if (score.found + score.unexpected_found < static_cast<int>(scene.stones.size())) continue;
+    EXPECT_TRUE(result.unknowns.empty()) << "seed " << seed << ": " << result.unknowns.size();
+  }
 }
 
 TEST(Detector, EmptyTableGivesNoDetections) {

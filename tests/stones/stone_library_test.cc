@@ -267,6 +267,35 @@ TEST(StoneLibrary, LoadUsesTheCacheAndRebuildsWhenTheMeshChanges) {
   EXPECT_NEAR(block.mass.mass, 1.5e-3, 1e-12);
 }
 
+// An estimated stone (issue 20) is added to a library, saved and loaded
+// with what is known of it; a bad `estimated` block is named.
+TEST(StoneLibrary, EstimatedStonesKeepTheirEstimateThroughSaveAndLoad) {
+  TempDir dir("estimated");
+  StoneLibrary library = StoneLibrary::FromStones({});
+  Stone stone = BuildStone("unknown-scene-1", "scene.pcd (estimated)",
+                           geometry::MakeBox({0.1, 0.08, 0.05}), ImportOptions{});
+  stone.estimate = StoneEstimate{"a method", 3.5e-4, 4.5e-4, "scene.pcd"};
+  library.Add(stone);
+  EXPECT_EQ(ErrorOf([&] { library.Add(stone); }), "stone id 'unknown-scene-1' appears twice");
+  library.Save(dir.path());
+  const StoneLibrary loaded = StoneLibrary::Load(dir.path());
+  const Stone& back = loaded.Get("unknown-scene-1");
+  ASSERT_TRUE(back.estimate.has_value());
+  EXPECT_EQ(back.estimate->method, "a method");
+  EXPECT_DOUBLE_EQ(back.estimate->volume_low, 3.5e-4);
+  EXPECT_DOUBLE_EQ(back.estimate->volume_high, 4.5e-4);
+  EXPECT_EQ(back.estimate->source, "scene.pcd");
+  EXPECT_NEAR(back.mass.volume, 4e-4, 1e-12);
+
+  geometry::ExportMesh(geometry::MakeBox({10, 10, 10}), dir / "a.obj");
+  WriteText(dir / "manifest.json",
+            R"({"schema": "cairn.stones/1", "stones": [{"id": "a", "file": "a.obj", )"
+            R"("estimated": {"volume_low_m3": 2, "volume_high_m3": 1}}]})");
+  EXPECT_EQ(ErrorOf([&] { StoneLibrary::Load(dir.path()); }),
+            (dir / "manifest.json").string() +
+                ": stone 'a': 'estimated': need 0 <= volume_low_m3 <= volume_high_m3");
+}
+
 TEST(StoneLibrary, LoadErrorsNameThePath) {
   TempDir dir("errors");
   const std::string manifest = (dir / "manifest.json").string();
