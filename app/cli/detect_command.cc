@@ -94,7 +94,6 @@ nlohmann::json ReportUnknowns(const DetectArgs& args, const perception::Detectio
       stones::Stone stone = stones::BuildStone(id, args.scene + " (estimated)", shape.mesh, import);
       stone.estimate = stones::StoneEstimate{perception::kShapeEstimationMethod, shape.volume_low,
                                              shape.volume_high, args.scene};
-      stone.color = {0.80f, 0.55f, 0.35f};  // drawn apart from scanned stones (also in the studio)
       target->Add(std::move(stone));
       entry["added_as"] = id;
       added_as = "; added as " + id;

@@ -4,6 +4,7 @@
 // results.json, tables, the Fig. 7-like cost plot and a render of each tower;
 // `--sweep` repeats it over a grid of placement noise (docs/digital-twin.md).
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -76,8 +77,9 @@ struct SimulateArgs {
   std::string sweep_positions = "0,2,5";
   std::string sweep_rotations = "0,1,3";
   int sweep_runs = 0;
-  std::string cell;           // the robot cell: stones in its tray, its arm in the loop
-  std::string carry = "arm";  // with --cell: arm, or kinematic (the stone alone)
+  std::vector<std::string> unscanned;  // pool stones the detector has no model of
+  std::string cell;                    // the robot cell: stones in its tray, its arm in the loop
+  std::string carry = "arm";           // with --cell: arm, or kinematic (the stone alone)
 };
 
 std::vector<double> ParseNumberList(const std::string& text, const std::string& option) {
@@ -294,6 +296,13 @@ void RunSimulate(const SimulateArgs& args) {
                      std::to_string(args.pool));
   }
   perception::SensorPreset(args.sensor);  // an unknown name is one line, before any work
+  if (!args.unscanned.empty() && args.measure != "detect")
+    throw InputError(
+        "--unscanned: only the detector meets stones without a model (--measure detect)");
+  if (!args.unscanned.empty() && !args.cell.empty() && args.carry == "arm")
+    throw InputError(
+        "--unscanned with --cell: the sim arm cannot carry estimated stones yet (use --carry "
+        "kinematic)");
   if (args.measure != "detect" && args.measure != "truth") {
     throw InputError("--measure '" + args.measure + "': must be detect or truth");
   }
@@ -378,7 +387,21 @@ void RunSimulate(const SimulateArgs& args) {
     camera.camera.intrinsics = model.intrinsics;
     camera.camera.noise = model.noise;
     camera.detector.sensor = model;
-    auto detector = std::make_unique<execution::DetectorMeasurement>(pool, camera);
+    // Stones named by --unscanned are not the detector's models: it meets
+    // them as unknown objects and the planner uses their estimated shapes.
+    std::vector<const stones::Stone*> models;
+    for (const stones::Stone* stone : pool) {
+      if (std::find(args.unscanned.begin(), args.unscanned.end(), stone->id) ==
+          args.unscanned.end())
+        models.push_back(stone);
+    }
+    for (const std::string& id : args.unscanned) {
+      if (std::none_of(pool.begin(), pool.end(),
+                       [&](const stones::Stone* stone) { return stone->id == id; }))
+        throw InputError("--unscanned " + id + ": not a stone of the pool (" + pool_text + ")");
+    }
+    if (models.empty()) throw InputError("--unscanned: the detector needs at least one model");
+    auto detector = std::make_unique<execution::DetectorMeasurement>(models, camera);
     for (const std::string& warning : detector->preparation().warnings)
       std::fprintf(stderr, "cairn: warning: %s\n", warning.c_str());
     sensor = std::move(detector);
@@ -395,6 +418,7 @@ void RunSimulate(const SimulateArgs& args) {
               {"measurement_noise",
                args.measure == "truth" ? execution::FormatPoseNoise(measure_noise) : "detector"},
               {"sensor", args.measure == "truth" ? "" : args.sensor},
+              {"unscanned", args.unscanned},
               {"mismatch", args.mismatch},
               {"reality", args.reality},
               {"cell", args.cell},
@@ -500,6 +524,10 @@ const CommandRegistration kSimulateCommand(50, [](CLI::App& root) {
   cmd->add_option("--sensor", args->sensor,
                   "the camera of --measure detect: d435, structured-light, tof or perfect")
       ->capture_default_str();
+  cmd->add_option("--unscanned", args->unscanned,
+                  "a pool stone the detector has no model of (repeatable): it is met as an "
+                  "unknown object, its shape estimated, and planned with a larger margin")
+      ->delimiter(',');
   cmd->add_option("--mismatch", args->mismatch, "reality vs model, e.g. friction=0.2,mass=0.05")
       ->capture_default_str();
   cmd->add_option("--reality", args->reality,

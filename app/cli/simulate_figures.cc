@@ -304,7 +304,7 @@ void TowerRenderer::RenderCell(const CellPicture& picture, const std::string& pa
     render::SceneMesh item;
     item.mesh = mesh_of(*stones[i]);
     item.pose = picture.poses[i];
-    item.color = stones[i]->color;
+    item.color = cairn::stones::DisplayColor(*stones[i]);
     item.selected = false;
     scene.meshes.push_back(item);
     const bool framed = std::find(picture.framed.begin(), picture.framed.end(),

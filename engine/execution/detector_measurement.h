@@ -14,6 +14,8 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -25,6 +27,7 @@
 #include "engine/perception/synthetic_scene.h"
 #include "engine/perception/virtual_camera.h"
 #include "engine/stones/stone.h"
+#include "engine/stones/stone_library.h"
 
 namespace cairn::execution {
 
@@ -75,6 +78,67 @@ class DetectorMeasurement : public SceneMeasurement {
 
   const perception::PreparationReport& preparation() const { return preparation_; }
 
+  /// Images the table and estimates each unknown object's shape
+  /// (perception::EstimateShape). An unknown object is the run's stone whose
+  /// true centre of mass is nearest it, within kAssociation, among those no
+  /// model explained: that names it (the twin's bookkeeping, as a person
+  /// would label a new stone); its shape and pose come from the cloud alone.
+  /// Seen in several views, the estimate from the most points is kept.
+  std::vector<EstimatedStone> Survey(const RealityWorld& reality, std::uint64_t seed) override {
+    estimated_.clear();
+    std::vector<const stones::Stone*> stones;
+    std::vector<Eigen::Isometry3d> true_poses;
+    for (int i = 0; i < reality.stone_count(); ++i) {
+      stones.push_back(&reality.stone(i));
+      true_poses.push_back(reality.TrueMeshPose(i));
+    }
+    std::vector<bool> recognised(stones.size(), false);
+    struct Seen {
+      perception::ShapeEstimate shape;
+      Eigen::Isometry3d pose;  // world
+    };
+    std::map<int, Seen> best;
+    int view_index = 0;
+    for (const Eigen::Isometry3d& view : WantedViews(reality)) {
+      perception::SyntheticSceneOptions camera = options_.camera;
+      camera.seed = seed * 2 + static_cast<std::uint64_t>(view_index++);
+      const perception::DetectionResult result =
+          detector_.Detect(perception::RenderScene(stones, true_poses, view, camera).cloud);
+      for (const perception::Detection& d : result.detections)
+        for (std::size_t i = 0; i < stones.size(); ++i)
+          recognised[i] = recognised[i] || stones[i]->id == d.stone_id;
+      for (const perception::UnknownObject& unknown : result.unknowns) {
+        if (!unknown.shape.valid) continue;
+        const Eigen::Isometry3d pose = view * unknown.shape.pose;
+        int nearest = -1;
+        double distance = kAssociation;
+        for (int i = 0; i < reality.stone_count(); ++i) {
+          const double d = (reality.TrueCenterOfMass(i) - pose.translation()).norm();
+          if (d < distance) nearest = i, distance = d;
+        }
+        if (nearest < 0) continue;
+        auto it = best.find(nearest);
+        if (it == best.end() || it->second.shape.points < unknown.shape.points)
+          best[nearest] = Seen{unknown.shape, pose};
+      }
+    }
+    std::vector<EstimatedStone> out;
+    for (const auto& [index, seen] : best) {
+      if (recognised[static_cast<size_t>(index)]) continue;  // known after all, in another view
+      stones::ImportOptions import;
+      import.unit = "m";
+      auto stone = std::make_shared<stones::Stone>(
+          stones::BuildStone(stones[static_cast<size_t>(index)]->id, "the survey's estimate",
+                             seen.shape.mesh, import));
+      stone->estimate =
+          stones::StoneEstimate{perception::kShapeEstimationMethod, seen.shape.volume_low,
+                                seen.shape.volume_high, "the twin's survey of the table"};
+      estimated_[index] = seen.pose;
+      out.push_back(EstimatedStone{index, std::move(stone), seen.pose});
+    }
+    return out;
+  }
+
   std::string name() const override { return "detect"; }
 
   MeasuredScene Measure(const RealityWorld& reality, const std::vector<Eigen::Isometry3d>& priors,
@@ -90,24 +154,7 @@ class DetectorMeasurement : public SceneMeasurement {
       stones.push_back(&reality.stone(i));
       true_poses.push_back(reality.TrueMeshPose(i));
     }
-    // One table view per column of slots (the stones lie in a grid beyond the site).
-    std::vector<Eigen::Isometry3d> views{options_.site_view};
-    std::vector<std::pair<double, std::vector<double>>> columns;  // x → slot ys
-    for (int i = 0; i < reality.stone_count(); ++i) {
-      const Eigen::Vector2d slot = reality.TableSlot(i);
-      auto column = std::find_if(columns.begin(), columns.end(), [&](const auto& c) {
-        return std::abs(c.first - slot.x()) < 0.02;
-      });
-      if (column == columns.end()) column = columns.insert(columns.end(), {slot.x(), {}});
-      column->second.push_back(slot.y());
-    }
-    for (const auto& [x, ys] : columns) {
-      const double y =
-          0.5 * (*std::min_element(ys.begin(), ys.end()) + *std::max_element(ys.begin(), ys.end()));
-      views.push_back(
-          perception::LookAt({x, y - options_.table_view_back, options_.table_view_height},
-                             {x, y, 0.0}, Eigen::Vector3d::UnitZ()));
-    }
+    const std::vector<Eigen::Isometry3d> views = WantedViews(reality);
 
     MeasuredScene scene;
     for (int i = 0; i < reality.stone_count(); ++i) {
@@ -138,6 +185,21 @@ class DetectorMeasurement : public SceneMeasurement {
           stone.score = d.fitness;
         }
       }
+      // An estimated stone is seen again where an unknown object lies at its
+      // estimate's place: it has not moved, and keeps the estimate's pose.
+      // (Once moved it is not tracked: its shape is too rough for the pose
+      // the detector gives known stones, so it keeps the pose it was placed at.)
+      for (const perception::UnknownObject& unknown : result.unknowns) {
+        if (!unknown.shape.valid) continue;
+        const Eigen::Vector3d at = view * unknown.shape.pose.translation();
+        for (const auto& [index, seen] : estimated_) {
+          MeasuredStone& stone = scene.stones[static_cast<size_t>(index)];
+          if (stone.found || (at - seen.translation()).norm() > kStillThere) continue;
+          stone.found = true;
+          stone.mesh_pose = seen;
+          stone.score = 0.0;  // no model to score against
+        }
+      }
     }
     for (const MeasuredStone& stone : scene.stones) scene.missed += stone.found ? 0 : 1;
     scene.time_s =
@@ -146,7 +208,38 @@ class DetectorMeasurement : public SceneMeasurement {
   }
 
  private:
+  /// An unknown object this near (m, centroid to centre of mass) is the stone.
+  static constexpr double kAssociation = 0.04;
+  /// An estimated stone whose unknown object is this near its estimate (m) has not moved.
+  static constexpr double kStillThere = 0.02;
+
+  /// The views a measurement asks for: one over the site, one over each
+  /// column of table slots.
+  std::vector<Eigen::Isometry3d> WantedViews(const RealityWorld& reality) const {
+    // One table view per column of slots (the stones lie in a grid beyond the site).
+    std::vector<Eigen::Isometry3d> views{options_.site_view};
+    std::vector<std::pair<double, std::vector<double>>> columns;  // x → slot ys
+    for (int i = 0; i < reality.stone_count(); ++i) {
+      const Eigen::Vector2d slot = reality.TableSlot(i);
+      auto column = std::find_if(columns.begin(), columns.end(), [&](const auto& c) {
+        return std::abs(c.first - slot.x()) < 0.02;
+      });
+      if (column == columns.end()) column = columns.insert(columns.end(), {slot.x(), {}});
+      column->second.push_back(slot.y());
+    }
+    for (const auto& [x, ys] : columns) {
+      const double y =
+          0.5 * (*std::min_element(ys.begin(), ys.end()) + *std::max_element(ys.begin(), ys.end()));
+      views.push_back(
+          perception::LookAt({x, y - options_.table_view_back, options_.table_view_height},
+                             {x, y, 0.0}, Eigen::Vector3d::UnitZ()));
+    }
+
+    return views;
+  }
+
   DetectorMeasurementOptions options_;
+  std::map<int, Eigen::Isometry3d> estimated_;  ///< run index → the estimate's pose (Survey)
   perception::Detector detector_;
   perception::PreparationReport preparation_;
 };

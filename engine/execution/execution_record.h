@@ -177,6 +177,14 @@ struct RunRecord {
   std::string outcome;
   double table_detection_time = 0.0;  ///< s, the first measurement of the table
   int table_missed = 0;               ///< stones the first measurement missed
+  /// Stones the sensor had no model of, planned by their estimated shapes
+  /// (SceneMeasurement::Survey), with the estimate's volume and the true one, m³.
+  struct Estimated {
+    std::string id;
+    double volume = 0.0;
+    double true_volume = 0.0;
+  };
+  std::vector<Estimated> estimated;
   std::vector<StepRecord> steps;
   /// Where every stone of the run is at the end, true (for renders).
   std::vector<Eigen::Isometry3d> final_true_poses;

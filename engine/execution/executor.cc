@@ -150,10 +150,13 @@ void TruthJudge::Judge(int stone, const std::vector<int>& stack, const MeasuredS
                        StepRecord& s) {
   const SuccessTolerance& tol = tolerance_;
   const stones::Stone& placed = reality_.stone(stone);
-  const Eigen::Vector3d planned_com = s.target * placed.mass.center_of_mass;
+  // The target of the true mesh-file frame (the planner's frame of an
+  // estimated stone is the estimate's).
+  const Eigen::Isometry3d target = s.target * reality_.PlannerFrame(stone);
+  const Eigen::Vector3d planned_com = target * placed.mass.center_of_mass;
   s.true_pose = reality_.TrueMeshPose(stone);
   s.placed_displacement = (reality_.TrueCenterOfMass(stone) - planned_com).norm();
-  s.placed_rotation = RotationDifference(s.true_pose, s.target);
+  s.placed_rotation = RotationDifference(s.true_pose, target);
   s.creep = (reality_.TrueCenterOfMass(stone) - placed_settled_).norm();
   for (size_t k = 0; k < stack.size(); ++k) {
     const int index = stack[k];

@@ -19,6 +19,10 @@
 #include "engine/geometry/support_polygon.h"
 #include "engine/planning/pose_search.h"
 
+namespace cairn::stones {
+struct Stone;
+}
+
 namespace cairn::execution {
 
 class RealityWorld;
@@ -51,11 +55,30 @@ struct MeasuredScene {
   int missed = 0;       ///< stones not found
 };
 
+/// A stone the sensor has no model of (never scanned), as it estimated it
+/// from a first look at the table: the planner places it by this shape.
+struct EstimatedStone {
+  int index = 0;  ///< the run's stone index of the object it saw
+  /// The estimated stone in its own frame (stones::Stone::estimate set).
+  std::shared_ptr<const stones::Stone> stone;
+  /// Where the estimate's frame was seen, world.
+  Eigen::Isometry3d mesh_pose = Eigen::Isometry3d::Identity();
+};
+
 /// A sensor of the real scene. Implementations must be deterministic in
 /// (reality, priors, seed).
 class SceneMeasurement {
  public:
   virtual ~SceneMeasurement() = default;
+  /// Looks at the table once before a run and returns the stones it cannot
+  /// recognise, each estimated from what it saw; from then on Measure
+  /// reports an estimated stone in the estimate's frame. A sensor that
+  /// knows every stone (the default) returns none.
+  virtual std::vector<EstimatedStone> Survey(const RealityWorld& reality, std::uint64_t seed) {
+    (void)reality;
+    (void)seed;
+    return {};
+  }
   /// "truth", "detect", …: recorded in the results.
   virtual std::string name() const = 0;
   /// Measures every stone of `reality`. `priors` (one per stone, index order)

@@ -60,6 +60,7 @@ struct RealityWorld::Impl {
   std::vector<double> frictions;
   std::vector<double> masses;
   std::vector<Eigen::Vector2d> slots;
+  std::vector<Eigen::Isometry3d> planner_frames;  // empty: every one the identity
   std::unique_ptr<physics::RigidWorld> world;
   double time_step = 1.0 / 240.0;
   int held = -1;  // the stone in the gripper
@@ -201,6 +202,18 @@ Eigen::Isometry3d RealityWorld::TrueMeshPose(int index) const {
   return impl_->world->MeshPose(index);
 }
 
+void RealityWorld::SetPlannerFrame(int index, const Eigen::Isometry3d& mesh_in_planner_frame) {
+  impl_->Check(index);
+  impl_->planner_frames.resize(impl_->stones.size(), Eigen::Isometry3d::Identity());
+  impl_->planner_frames[static_cast<size_t>(index)] = mesh_in_planner_frame;
+}
+
+Eigen::Isometry3d RealityWorld::PlannerFrame(int index) const {
+  impl_->Check(index);
+  return impl_->planner_frames.empty() ? Eigen::Isometry3d::Identity()
+                                       : impl_->planner_frames[static_cast<size_t>(index)];
+}
+
 Eigen::Vector3d RealityWorld::TrueCenterOfMass(int index) const {
   impl_->Check(index);
   return impl_->world->CenterOfMass(index);
@@ -258,10 +271,10 @@ PlacementExecution RealityWorld::Carry(int index, const Eigen::Isometry3d& targe
   m.Check(index);
   physics::RigidWorld& world = *m.world;
   PlacementExecution result;
-  result.target = target_mesh_pose;
+  result.target = target_mesh_pose * PlannerFrame(index);  // the mesh-file frame's target
   // The gripper's error turns the stone about its centre of mass (where it
   // is held), not about the mesh file's origin.
-  result.commanded = PerturbPose(target_mesh_pose, error, random,
+  result.commanded = PerturbPose(result.target, error, random,
                                  m.stones[static_cast<size_t>(index)]->mass.center_of_mass);
   // Transfer: lift, move over the target, lower to the approach height. Held
   // above everything else, the stone meets nothing, so only the timing is

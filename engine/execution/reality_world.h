@@ -144,6 +144,17 @@ class RealityWorld {
   /// Where stone `index` was dropped (the centre of its table slot), world xy.
   Eigen::Vector2d TableSlot(int index) const;
 
+  /// The frame the planner describes stone `index` in: the pose of the
+  /// stone's mesh-file frame in it. Identity, unless the planner knows the
+  /// stone only by an estimated shape (a stone never scanned, in the
+  /// estimate's own frame); the gripper then carries the true stone rigidly
+  /// from where it was seen, so a target T for the planner's frame puts the
+  /// mesh-file frame at T · PlannerFrame(index) (Carry, Place, and the
+  /// twin's judge use it). Set by whoever made the estimate, from the pose
+  /// it measured: planner_pose⁻¹ · TrueMeshPose at that moment.
+  void SetPlannerFrame(int index, const Eigen::Isometry3d& mesh_in_planner_frame);
+  Eigen::Isometry3d PlannerFrame(int index) const;
+
   /// Picks stone `index` where it lies, carries it kinematically (immobile,
   /// nothing simulated in the air) to `approach_height` above the target with
   /// the placement error applied, descends step by step with the physics
@@ -153,6 +164,7 @@ class RealityWorld {
   /// for `settle_time`. Draws the error from `random`.
   /// It is exactly Grasp, Carry, Descend, Release and Simulate(settle_time)
   /// in that order — the phases the sim driver runs one call at a time.
+  /// `target_mesh_pose` is in the planner's frame of the stone (PlannerFrame).
   PlacementExecution Place(int index, const Eigen::Isometry3d& target_mesh_pose,
                            const PlacementSettings& settings, const PoseNoise& error,
                            planning::CandidateRandom& random);

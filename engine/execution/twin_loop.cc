@@ -53,8 +53,24 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
   RobotDriver& robot = arm_driver ? static_cast<RobotDriver&>(*arm_driver) : cell;
   robot.Connect();
   TruthJudge judge(cell.reality(), settings.tolerance);
+  // Stones the sensor cannot recognise are planned by the shapes it
+  // estimates of them; the gripper carries the true stone from where the
+  // estimate's frame was seen (RealityWorld::SetPlannerFrame).
+  std::vector<const stones::Stone*> planned = stones;
+  const std::vector<EstimatedStone> estimated = measurement.Survey(
+      cell.reality(), StreamSeed(seed, run, ExecutionStream::kMeasurement, 0xE5));
+  std::vector<RunRecord::Estimated> estimated_record;
+  for (const EstimatedStone& e : estimated) {
+    if (arm_driver) throw InputError("twin: stones without a model cannot go with the sim arm yet");
+    planned.at(static_cast<size_t>(e.index)) = e.stone.get();
+    cell.reality().SetPlannerFrame(e.index,
+                                   e.mesh_pose.inverse() * cell.reality().TrueMeshPose(e.index));
+    estimated_record.push_back(
+        {e.stone->id, e.stone->mass.volume, cell.reality().stone(e.index).mass.volume});
+  }
   auto named = [&](RunRecord record) {
     record.measurement = measurement.name();
+    record.estimated = estimated_record;
     return record;
   };
   ExecutorObservers hooks;
@@ -74,7 +90,7 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
                                   std::uint64_t measure_seed) {
     return measurement.Measure(cell.reality(), priors, measure_seed);
   };
-  Executor executor(stones, settings, robot, measure, judge, seed, run, nullptr, hooks);
+  Executor executor(planned, settings, robot, measure, judge, seed, run, nullptr, hooks);
   if (plan != nullptr) executor.Follow(*plan);
   while (executor.Advance() == ExecutorStatus::kAwaitingApproval) {
     executor.Approve(ApprovalOf(*executor.pending(), "protocol", "protocol"));

@@ -1,5 +1,6 @@
 #include "engine/execution/twin_report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -103,6 +104,10 @@ json RunToJson(const RunRecord& run) {
   for (int index : run.stack) stack.push_back(run.stone_ids.at(static_cast<size_t>(index)));
   PhaseTimes total;
   for (const StepRecord& s : run.steps) total += s.times;
+  json estimated = json::array();
+  for (const RunRecord::Estimated& e : run.estimated)
+    estimated.push_back(
+        {{"stone", e.id}, {"volume_m3", e.volume}, {"true_volume_m3", e.true_volume}});
   return json{{"run", run.run},
               {"stones", run.stone_ids},
               {"measurement", run.measurement},
@@ -113,6 +118,7 @@ json RunToJson(const RunRecord& run) {
               {"outcome", run.outcome},
               {"table_detection_s", run.table_detection_time},
               {"table_missed", run.table_missed},
+              {"estimated_stones", estimated},
               {"steps", steps},
               {"stack", stack},
               {"final_true_poses", final_poses},
@@ -197,9 +203,14 @@ std::string FormatRunTable(const std::vector<RunRecord>& runs, int requested) {
       if (!s.planned) continue;
       costs += Printf("%.2f", s.cost.total) + (s.success ? "  " : "F ");
     }
-    char line[512];
-    std::snprintf(line, sizeof line, "%3d  %d of %d   %-42s %6.1f s  %s\n", run.run + 1,
-                  run.stacked, requested, costs.c_str(), run.wall_time, run.outcome.c_str());
+    std::string estimated;  // stones planned by their estimated shapes
+    for (const RunRecord::Estimated& e : run.estimated)
+      estimated += " (" + e.id + " estimated: " +
+                   Printf("%.0f cm³, truly %.0f", e.volume * 1e6, e.true_volume * 1e6) + ")";
+    char line[640];
+    std::snprintf(line, sizeof line, "%3d  %d of %d   %-42s %6.1f s  %s%s\n", run.run + 1,
+                  run.stacked, requested, costs.c_str(), run.wall_time, run.outcome.c_str(),
+                  estimated.c_str());
     out << line;
   }
   return out.str();
@@ -264,7 +275,12 @@ planning::Plan TowerPlan(const RunRecord& run, const std::vector<const stones::S
     planning::Placement p;
     p.step = s.step;
     p.stone_id = s.stone_id;
-    p.pose = s.target;
+    // An estimated stone was planned in its estimate's frame; the plan names
+    // the library's stone, so it gets the target of its mesh file's frame.
+    const bool estimated =
+        std::any_of(run.estimated.begin(), run.estimated.end(),
+                    [&](const RunRecord::Estimated& e) { return e.id == s.stone_id; });
+    p.pose = estimated ? s.execution.target : s.target;
     for (size_t i = 0; i < run.stone_ids.size(); ++i) {
       if (run.stone_ids[i] == s.stone_id && i < run.final_true_poses.size()) {
         p.settled_pose = run.final_true_poses[i];

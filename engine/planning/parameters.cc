@@ -48,6 +48,7 @@ const std::vector<Field>& Fields() {
       {"last_fit_rounds", nullptr, nullptr, &P::last_fit_rounds},
       {"robust_position_sigma", nullptr, &P::robust_position_sigma},
       {"robust_rotation_sigma", nullptr, &P::robust_rotation_sigma},
+      {"estimated_error_scale", nullptr, &P::estimated_error_scale},
       {"robust_hold_time", nullptr, &P::robust_hold_time},
       {"robust_creep", nullptr, &P::robust_creep},
       {"min_load_factor", nullptr, &P::min_load_factor},
@@ -193,6 +194,7 @@ void PlannerParameters::Validate() const {
   require(robust_retry_below >= 0, "robust_retry_below", "must be >= 0");
   require(robust_position_sigma >= 0, "robust_position_sigma", "must be >= 0");
   require(robust_rotation_sigma >= 0, "robust_rotation_sigma", "must be >= 0");
+  require(estimated_error_scale >= 1, "estimated_error_scale", "must be >= 1");
   require(robust_hold_time >= 0, "robust_hold_time", "must be >= 0");
   require(robust_creep > 0, "robust_creep", "must be > 0");
   require(min_load_factor >= 0 && min_load_factor <= 1, "min_load_factor", "must be in 0..1");

@@ -109,6 +109,13 @@ struct PlannerParameters {
   int tower_rollouts = 8;
   double robust_position_sigma = 0.002;                 ///< m, the robot's placement error
   double robust_rotation_sigma = 0.017453292519943295;  ///< rad (1°)
+  /// A stone that was never scanned (stones::Stone::estimate) is placed in
+  /// its robustness trials with this many times the robot's error: its
+  /// shape, and with it where it bears and where its centre of mass is, are
+  /// known only to the estimate's accuracy (volume within ~10 % in the
+  /// median, its centroid within ~1 cm: docs/perception.md), so only poses
+  /// that survive a wider scatter are kept for it — the larger safety margin.
+  double estimated_error_scale = 2.0;
   /// After a trial's placement settled, the stack is held this long (s) and
   /// no stone may move farther than `robust_creep` (m) or turn by
   /// verdict_max_rotation meanwhile: a stone still sliding a millimetre a

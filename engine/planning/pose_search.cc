@@ -888,9 +888,10 @@ PlacementTrial PlaceWithError(const PlanningContext& context, const StackState& 
   constexpr double kDisplacement = 0.005, kRotation = 3.0 * M_PI / 180.0;
   constexpr double kStackDisplacement = 0.003;
   const stones::Stone& stone = context.stone(stone_index);
+  const double scale = stone.estimate ? p.estimated_error_scale : 1.0;  // the wider margin
   const Eigen::Isometry3d commanded =
-      PerturbedPose(target_mesh_pose, p.robust_position_sigma, p.robust_rotation_sigma, random,
-                    stone.mass.center_of_mass);
+      PerturbedPose(target_mesh_pose, scale * p.robust_position_sigma,
+                    scale * p.robust_rotation_sigma, random, stone.mass.center_of_mass);
   World world(context.world_options());
   AddStack(world, context, stack);
   const BodyId id = world.AddStone(context.model(stone_index), commanded, context.material());

@@ -78,4 +78,11 @@ struct Stone {
   std::string refusal;                ///< why a refused stone is unusable
 };
 
+/// The colour a stone is drawn in: its own, but every estimated stone in
+/// one colour no scan is given by default (a saturated sand orange), so that
+/// no view lets a designer take an estimate for a scanned stone.
+inline Eigen::Vector3f DisplayColor(const Stone& stone) {
+  return stone.estimate ? Eigen::Vector3f(0.85f, 0.50f, 0.20f) : stone.color;
+}
+
 }  // namespace cairn::stones

@@ -13,6 +13,7 @@
 #include "engine/execution/pose_noise.h"
 #include "engine/execution/reality_world.h"
 #include "engine/execution/twin_loop.h"
+#include "engine/stones/stone_library.h"
 #include "tests/execution/test_cell.h"
 
 namespace cairn::execution {
@@ -208,6 +209,62 @@ TEST(TwinLoop, StacksTheSlabsWhenRealityIsMujoco) {
   EXPECT_EQ(run.outcome, "complete") << run.outcome;
   EXPECT_EQ(run.stacked, 3);
   ExpectSameRunAgain(slabs, settings, run);
+}
+
+// A sensor that knows the slabs' poses but has no model of one of them: it
+// "estimates" that one as its true shape in a frame of its own (offset and
+// turned from the mesh file's), as an estimate's frame is. The planner plans
+// the stone in that frame; the gripper must carry the true stone rigidly
+// from where the frame was seen, or it lands centimetres off its target.
+class EstimatingSensor : public SceneMeasurement {
+ public:
+  EstimatingSensor(const stones::Stone& unscanned, int index, const Eigen::Isometry3d& frame)
+      : truth_(PoseNoise{}), index_(index), frame_(frame) {
+    geometry::TriangleMesh mesh = unscanned.mesh;
+    for (Eigen::Vector3d& v : mesh.vertices) v = frame_ * v;  // vertices in the estimate's frame
+    estimate_ = std::make_shared<stones::Stone>(
+        stones::BuildStone(unscanned.id, "test estimate", mesh, stones::ImportOptions{}));
+    estimate_->estimate = stones::StoneEstimate{"test", 0.0, 1.0, "test"};
+  }
+  std::string name() const override { return "estimating"; }
+  std::vector<EstimatedStone> Survey(const RealityWorld& reality, std::uint64_t) override {
+    return {EstimatedStone{index_, estimate_, reality.TrueMeshPose(index_) * frame_.inverse()}};
+  }
+  MeasuredScene Measure(const RealityWorld& reality, const std::vector<Eigen::Isometry3d>& priors,
+                        std::uint64_t seed) override {
+    MeasuredScene scene = truth_.Measure(reality, priors, seed);
+    auto& stone = scene.stones[static_cast<size_t>(index_)];
+    stone.mesh_pose = stone.mesh_pose * frame_.inverse();  // the estimate's frame, world
+    return scene;
+  }
+
+ private:
+  TruthMeasurement truth_;
+  int index_;
+  Eigen::Isometry3d frame_;
+  std::shared_ptr<stones::Stone> estimate_;
+};
+
+TEST(TwinLoop, AnEstimatedStoneIsPlannedInItsOwnFrameAndPlacedOnTarget) {
+  const Slabs slabs;
+  const TwinSettings settings = FastSettings(3);
+  Eigen::Isometry3d frame = Eigen::Isometry3d::Identity();
+  frame.rotate(Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()));
+  frame.translation() = Eigen::Vector3d(0.03, -0.02, 0.01);
+  EstimatingSensor sensor(slabs.medium, 1, frame);
+  const RunRecord run = RunTwin(slabs.all(), settings, sensor, 0, 11, {});
+  EXPECT_EQ(run.outcome, "complete") << run.outcome;
+  ASSERT_EQ(run.estimated.size(), 1u);
+  EXPECT_EQ(run.estimated[0].id, "medium");
+  EXPECT_NEAR(run.estimated[0].volume, run.estimated[0].true_volume, 1e-9);
+  for (const StepRecord& step : run.steps) {
+    if (step.stone_id != "medium") continue;
+    EXPECT_TRUE(step.success) << step.failure;
+    EXPECT_LT(step.placed_displacement, 0.005);
+    // The plan's target is the estimate's frame; the true stone sits at
+    // the same place in its mesh file's frame.
+    EXPECT_LT((step.true_pose.translation() - (step.target * frame).translation()).norm(), 0.005);
+  }
 }
 
 // Looking ahead, each step executes the first placement of a plan of the

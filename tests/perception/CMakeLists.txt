@@ -27,7 +27,7 @@ add_test(NAME perception.cli.detect
 set_tests_properties(perception.cli.detect PROPERTIES LABELS perception
   FIXTURES_REQUIRED perception_cli_scene FIXTURES_SETUP perception_cli_cache
   ENVIRONMENT "XDG_CACHE_HOME=${_user_cache}"
-  PASS_REGULAR_EXPRESSION "stones? found in [0-9]+ segments? .*8 models: 8 prepared in")
+  PASS_REGULAR_EXPRESSION "stones? found, [0-9]+ unknown objects?, in [0-9]+ segments? .*8 models: 8 prepared in")
 # A new process with the cache present prepares nothing and finds the same.
 add_test(NAME perception.cli.detect_from_cache
   COMMAND sh -c "'$<TARGET_FILE:cairn>' detect --scene '${_scene}' --library '${_library}' --calib '${CMAKE_CURRENT_BINARY_DIR}/cli_calib.json' -o '${CMAKE_CURRENT_BINARY_DIR}/cli_detections_cached.json' && grep -v seconds '${CMAKE_CURRENT_BINARY_DIR}/cli_detections.json' > a.txt && grep -v seconds '${CMAKE_CURRENT_BINARY_DIR}/cli_detections_cached.json' > b.txt && cmp a.txt b.txt")
@@ -113,3 +113,12 @@ foreach(_case
   set_tests_properties(perception.cli.rgbd_${_name} PROPERTIES LABELS perception
     FIXTURES_REQUIRED perception_cli_rgbd PASS_REGULAR_EXPRESSION "${_message}")
 endforeach()
+
+# The twin meets a pool stone it has no model of (issue 20): it is estimated
+# from the survey of the table, planned with the wider margin, and the tower
+# still completes (one run of the default pool, stone_017 unscanned).
+add_test(NAME perception.cli.simulate_unscanned
+  COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/sim_unscanned' && '$<TARGET_FILE:cairn>' simulate --library '${CAIRN_SHARED_DIR}/stones/scanned/clean' --unit cm --runs 1 --seed 1 --threads 2 --no-render --unscanned stone_017 -o '${CMAKE_CURRENT_BINARY_DIR}/sim_unscanned' && grep -q '\"stone\": \"stone_017\"' '${CMAKE_CURRENT_BINARY_DIR}/sim_unscanned/results.json'")
+set_tests_properties(perception.cli.simulate_unscanned PROPERTIES LABELS perception TIMEOUT 300
+  ENVIRONMENT "XDG_CACHE_HOME=${_user_cache}"
+  PASS_REGULAR_EXPRESSION "  1  4 of 4 .* complete \\(stone_017 estimated: [0-9]+ cm³, truly [0-9]+\\)")

@@ -34,13 +34,14 @@ std::string FormatLength(double metres) {
 SheetEntry SheetEntryFromStone(const stones::Stone& stone) {
   SheetEntry entry;
   entry.id = stone.id;
-  entry.color = stone.color;
+  entry.color = stones::DisplayColor(stone);
   entry.mass_kg = stone.mass.mass;
   if (stone.status == stones::StoneStatus::kRefused || stone.mesh.empty()) {
     entry.note = "refused: " + stone.refusal;
     return entry;
   }
   if (stone.status == stones::StoneStatus::kRepaired) entry.note = "repaired";
+  if (stone.estimate) entry.note = "estimated";
   entry.mesh = std::make_shared<geometry::TriangleMesh>(stone.mesh);
   // Principal axes ascending in moment: the first is the longest direction,
   // the last the thinnest, so the stone lies flat with its length along x.

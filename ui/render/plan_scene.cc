@@ -53,7 +53,7 @@ Scene MakePlanScene(const planning::Plan& plan, const stones::StoneLibrary& libr
     SceneMesh item;
     item.mesh = mesh;
     item.pose = placement.pose;
-    item.color = stone.color;
+    item.color = stones::DisplayColor(stone);
     scene.meshes.push_back(item);
 
     const geometry::SupportPolygon& support = placement.support;

@@ -309,7 +309,7 @@ void StudioUi::AddRobotCell(const session::ExecutionView& execution,
     render::SceneMesh mesh;
     mesh.mesh = MeshOf(*stone);
     mesh.pose = beside * execution.cell_poses[i];
-    mesh.color = stone->color;
+    mesh.color = stones::DisplayColor(*stone);
     scene.meshes.push_back(mesh);
   }
   // The arm's links (UR grey-blue), the gripper (dark), as their collision solids.
@@ -381,7 +381,7 @@ unsigned StudioUi::ThumbnailOf(const stones::Stone& stone, int* budget) {
     render::Scene scene;
     render::SceneMesh mesh;
     mesh.mesh = MeshOf(stone);
-    mesh.color = stone.color;
+    mesh.color = stones::DisplayColor(stone);
     scene.meshes.push_back(mesh);
     render::Camera view;
     view.FitToBounds(scene.MeshBounds(), 1.0, 1.05);
@@ -631,6 +631,17 @@ void StudioUi::DrawLibrary() {
           std::string all;
           for (const std::string& w : stone->warnings) all += w + "\n";
           Tooltip(all.c_str());
+        }
+        if (stone->estimate) {  // never scanned: its shape is a camera's estimate
+          const Eigen::Vector3f c = stones::DisplayColor(*stone);
+          ImGui::TextColored(ImVec4(c.x(), c.y(), c.z(), 1), "estimated");
+          char what[320];
+          std::snprintf(what, sizeof what,
+                        "never scanned: its shape was estimated from %s (%s); volume %.0f-%.0f "
+                        "cm3. The planner places it with a larger safety margin.",
+                        stone->estimate->source.c_str(), stone->estimate->method.c_str(),
+                        stone->estimate->volume_low * 1e6, stone->estimate->volume_high * 1e6);
+          Tooltip(what);
         }
         if (used.count(stone->id)) ImGui::TextDisabled("in design");
       }
@@ -1082,7 +1093,7 @@ render::Scene StudioUi::BuildScene() {
     render::SceneMesh mesh;
     mesh.mesh = MeshOf(*stone);
     mesh.pose = pose;
-    mesh.color = stone->color;
+    mesh.color = stones::DisplayColor(*stone);
     mesh.ghost = proposed;
     mesh.selected = i == state_.selected() || i == hovered_;
     scene.meshes.push_back(mesh);
@@ -1124,7 +1135,7 @@ render::Scene StudioUi::BuildScene() {
       render::SceneMesh mesh;
       mesh.mesh = MeshOf(*stone);
       mesh.pose = beside * execution.cell_poses[static_cast<size_t>(index)];
-      mesh.color = stone->color;
+      mesh.color = stones::DisplayColor(*stone);
       scene.meshes.push_back(mesh);
     }
     if (execution.pending) {
