@@ -115,6 +115,8 @@ struct PlannerParameters {
   /// known only to the estimate's accuracy (volume within ~10 % in the
   /// median, its centroid within ~1 cm: docs/perception.md), so only poses
   /// that survive a wider scatter are kept for it — the larger safety margin.
+  /// Its benefit is not measurable yet: with one stone unscanned, 1, 2 and 3
+  /// completed 4, 3 and 4 of the 6 twin runs that used it (docs/digital-twin.md).
   double estimated_error_scale = 2.0;
   /// After a trial's placement settled, the stack is held this long (s) and
   /// no stone may move farther than `robust_creep` (m) or turn by
