@@ -1503,24 +1503,14 @@ struct Detector::Impl {
       // Remove the points the stone explains; what is left of the segment is
       // split again and searched for further stones.
       auto refine_start = Clock::now();
-      const Model& model = models[accepted.model];
-      const Eigen::Isometry3d scene_to_model = accepted.detection.pose.inverse();
       const float remove2 = static_cast<float>(std::pow(2.0 * options.inlier_distance, 2));
       const std::vector<int>& points = segments[best_segment].points;
-      std::vector<float> queries;
-      queries.reserve(3 * points.size());
-      for (int index : points) {
-        const Eigen::Vector3f q =
-            (scene_to_model * objects.points[index].cast<double>()).cast<float>();
-        queries.insert(queries.end(), {q.x(), q.y(), q.z()});
-      }
-      std::vector<int> nn;
-      std::vector<float> d2;
-      NearestDense(model, queries, nn, d2);
+      const std::vector<float> d2 =
+          SquaredDistancesToModel(models[accepted.model], accepted.detection.pose, points);
       PointCloud rest;
       std::vector<int> rest_index;
       for (std::size_t k = 0; k < points.size(); ++k) {
-        if (nn[k] >= 0 && d2[k] <= remove2) continue;
+        if (d2[k] <= remove2) continue;
         rest.points.push_back(objects.points[points[k]]);
         rest_index.push_back(points[k]);
       }
@@ -1555,6 +1545,27 @@ struct Detector::Impl {
     return result;
   }
 
+  /// Squared distance (m²) from each of `points` (indices into `objects`) to
+  /// the nearest point of `model` placed at `pose` (T_CO); +inf where the
+  /// model has none near.
+  std::vector<float> SquaredDistancesToModel(const Model& model, const Eigen::Isometry3d& pose,
+                                             const std::vector<int>& points) const {
+    const Eigen::Isometry3d scene_to_model = pose.inverse();
+    std::vector<float> queries;
+    queries.reserve(3 * points.size());
+    for (int index : points) {
+      const Eigen::Vector3f q =
+          (scene_to_model * objects.points[index].cast<double>()).cast<float>();
+      queries.insert(queries.end(), {q.x(), q.y(), q.z()});
+    }
+    std::vector<int> nn;
+    std::vector<float> d2;
+    NearestDense(model, queries, nn, d2);
+    for (std::size_t k = 0; k < nn.size(); ++k)
+      if (nn[k] < 0) d2[k] = std::numeric_limits<float>::infinity();
+    return d2;
+  }
+
   /// The segments left unexplained (not emptied by a detection) that are
   /// objects of their own, with their shapes estimated; `found` holds the
   /// model of each of result.detections.
@@ -1569,19 +1580,10 @@ struct Detector::Impl {
       // A fragment of a stone just found (its rim beyond the removal band).
       std::vector<bool> explained(points.size(), false);
       for (std::size_t k = 0; k < found.size(); ++k) {
-        const Eigen::Isometry3d scene_to_model = result.detections[k].pose.inverse();
-        std::vector<float> queries;
-        queries.reserve(3 * points.size());
-        for (int index : points) {
-          const Eigen::Vector3f q =
-              (scene_to_model * objects.points[index].cast<double>()).cast<float>();
-          queries.insert(queries.end(), {q.x(), q.y(), q.z()});
-        }
-        std::vector<int> nn;
-        std::vector<float> d2;
-        NearestDense(models[found[k]], queries, nn, d2);
+        const std::vector<float> d2 =
+            SquaredDistancesToModel(models[found[k]], result.detections[k].pose, points);
         for (std::size_t i = 0; i < points.size(); ++i)
-          explained[i] = explained[i] || (nn[i] >= 0 && d2[i] <= explained2);
+          explained[i] = explained[i] || d2[i] <= explained2;
       }
       if (2 * std::count(explained.begin(), explained.end(), true) >
           static_cast<std::ptrdiff_t>(points.size()))
