@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 
 #include "engine/geometry/convex_hull.h"
 #include "engine/geometry/mass_properties.h"
