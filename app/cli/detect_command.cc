@@ -58,10 +58,21 @@ nlohmann::json ReportUnknowns(const DetectArgs& args, const perception::Detectio
                               const perception::Calibration* calibration) {
   std::unique_ptr<stones::StoneLibrary> target;
   if (!args.add_unknown.empty()) {
-    target = std::make_unique<stones::StoneLibrary>(
-        std::filesystem::is_regular_file(std::filesystem::path(args.add_unknown) / "manifest.json")
-            ? stones::StoneLibrary::Load(args.add_unknown)
-            : stones::StoneLibrary::FromStones({}));
+    // A library folder is appended to; a new or empty folder becomes one. A
+    // folder of someone's files is never turned into a library that hides them.
+    const std::filesystem::path folder(args.add_unknown);
+    std::error_code error;
+    if (std::filesystem::is_regular_file(folder / "manifest.json", error)) {
+      target = std::make_unique<stones::StoneLibrary>(stones::StoneLibrary::Load(folder));
+    } else if (!std::filesystem::exists(folder, error) ||
+               (std::filesystem::is_directory(folder, error) &&
+                std::filesystem::is_empty(folder, error))) {
+      target = std::make_unique<stones::StoneLibrary>(stones::StoneLibrary::FromStones({}));
+    } else {
+      throw InputError(args.add_unknown +
+                       ": --add-unknown needs a stone library folder (with manifest.json) or a "
+                       "new or empty folder");
+    }
   }
   nlohmann::json unknowns = nlohmann::json::array();
   int next = 1, added = 0;
@@ -87,14 +98,8 @@ nlohmann::json ReportUnknowns(const DetectArgs& args, const perception::Detectio
     entry["extents_m"] = {shape.extents.x(), shape.extents.y(), shape.extents.z()};
     std::string added_as;
     if (target) {
-      stones::ImportOptions import;
-      import.unit = "m";
-      import.density = args.density;
       const std::string id = UnknownId(*target, args.scene, next);
-      stones::Stone stone = stones::BuildStone(id, args.scene + " (estimated)", shape.mesh, import);
-      stone.estimate = stones::StoneEstimate{perception::kShapeEstimationMethod, shape.volume_low,
-                                             shape.volume_high, args.scene};
-      target->Add(std::move(stone));
+      target->Add(perception::MakeEstimatedStone(id, shape, args.density, args.scene));
       entry["added_as"] = id;
       added_as = "; added as " + id;
       ++added;

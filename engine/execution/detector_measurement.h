@@ -24,10 +24,10 @@
 #include "engine/execution/measurement.h"
 #include "engine/execution/reality_world.h"
 #include "engine/perception/detector.h"
+#include "engine/perception/shape_estimation.h"
 #include "engine/perception/synthetic_scene.h"
 #include "engine/perception/virtual_camera.h"
 #include "engine/stones/stone.h"
-#include "engine/stones/stone_library.h"
 
 namespace cairn::execution {
 
@@ -125,14 +125,9 @@ class DetectorMeasurement : public SceneMeasurement {
     std::vector<EstimatedStone> out;
     for (const auto& [index, seen] : best) {
       if (recognised[static_cast<size_t>(index)]) continue;  // known after all, in another view
-      stones::ImportOptions import;
-      import.unit = "m";
-      auto stone = std::make_shared<stones::Stone>(
-          stones::BuildStone(stones[static_cast<size_t>(index)]->id, "the survey's estimate",
-                             seen.shape.mesh, import));
-      stone->estimate =
-          stones::StoneEstimate{perception::kShapeEstimationMethod, seen.shape.volume_low,
-                                seen.shape.volume_high, "the twin's survey of the table"};
+      auto stone = std::make_shared<stones::Stone>(perception::MakeEstimatedStone(
+          stones[static_cast<size_t>(index)]->id, seen.shape, stones::Stone{}.density,
+          "the twin's survey of the table"));
       estimated_[index] = seen.pose;
       out.push_back(EstimatedStone{index, std::move(stone), seen.pose});
     }

@@ -48,7 +48,9 @@ struct TwinObservers {
 /// from the planner or the sensor ends the run with outcome "error: …"
 /// instead of escaping, so a protocol goes on with the next run.
 /// @throws cairn::InputError when settings are invalid (count < 1 or more
-///   than the stones, bad planner parameters) or a stone is unusable.
+///   than the stones, bad planner parameters) or a stone is unusable, or
+///   when the sensor's survey estimates a stone and `arm` is given (the sim
+///   arm grasps by the library's meshes, not by estimates).
 /// `plan`, when given, is the approved plan the run follows from its first
 /// step (`cairn simulate --plan`), as `cairn execute` does; without one the
 /// tower is planned on the measured table. `arm`, when given, puts the

@@ -7,6 +7,7 @@
 
 #include "engine/geometry/convex_hull.h"
 #include "engine/geometry/mass_properties.h"
+#include "engine/stones/stone_library.h"
 
 namespace cairn::perception {
 namespace {
@@ -153,6 +154,17 @@ ShapeEstimate EstimateShape(const std::vector<Eigen::Vector3f>& points, const Pl
   estimate.pose.translation() = frame.origin + frame.axes * center;
   estimate.valid = true;
   return estimate;
+}
+
+stones::Stone MakeEstimatedStone(const std::string& id, const ShapeEstimate& estimate,
+                                 double density, const std::string& source) {
+  stones::ImportOptions import;
+  import.unit = "m";
+  import.density = density;
+  stones::Stone stone = stones::BuildStone(id, source + " (estimated)", estimate.mesh, import);
+  stone.estimate = stones::StoneEstimate{kShapeEstimationMethod, estimate.volume_low,
+                                         estimate.volume_high, source};
+  return stone;
 }
 
 }  // namespace cairn::perception

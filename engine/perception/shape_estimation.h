@@ -24,6 +24,7 @@
 
 #include "engine/geometry/triangle_mesh.h"
 #include "engine/perception/segmentation.h"
+#include "engine/stones/stone.h"
 
 namespace cairn::perception {
 
@@ -61,5 +62,13 @@ struct ShapeEstimate {
 ShapeEstimate EstimateShape(const std::vector<Eigen::Vector3f>& points, const Plane& table,
                             const Eigen::Vector3d& viewpoint,
                             const ShapeEstimationOptions& options = {});
+
+/// The estimated stone `estimate` describes, in its object frame, of
+/// `density` kg/m³ (stones::BuildStone: simulation and collision meshes,
+/// mass properties), with Stone::estimate set (the method, the volume's
+/// bounds, `source`: where it was seen). Precondition: estimate.valid.
+/// @throws cairn::InputError for a density BuildStone refuses.
+stones::Stone MakeEstimatedStone(const std::string& id, const ShapeEstimate& estimate,
+                                 double density, const std::string& source);
 
 }  // namespace cairn::perception

@@ -54,6 +54,13 @@ set_tests_properties(perception.cli.detect_unknown PROPERTIES LABELS perception
   FIXTURES_REQUIRED perception_cli_scene
   ENVIRONMENT "XDG_CACHE_HOME=${_user_cache}"
   PASS_REGULAR_EXPRESSION "unknown object: [0-9]+ points at .* volume [0-9]+ cm³ \\([0-9]+-[0-9]+\\), mass [0-9.]+ kg .*added as unknown-cli_scene-1.*estimated stones? added to .*unknown-cli_scene-1")
+# A folder of someone's meshes is never turned into a library that hides them.
+add_test(NAME perception.cli.detect_unknown_refuses_a_mesh_folder
+  COMMAND sh -c "if '$<TARGET_FILE:cairn>' detect --scene '${_scene}' --library '${_half_library}' --add-unknown '${_half_library}' 2>&1; then exit 1; fi; test ! -e '${_half_library}/manifest.json' && echo 'no manifest written'")
+set_tests_properties(perception.cli.detect_unknown_refuses_a_mesh_folder PROPERTIES LABELS perception
+  FIXTURES_REQUIRED perception_cli_scene
+  ENVIRONMENT "XDG_CACHE_HOME=${_user_cache}"
+  PASS_REGULAR_EXPRESSION "cli_half_library: --add-unknown needs a stone library folder \\(with manifest.json\\) or a new or empty folder\n.*no manifest written")
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/garbage.pcd "this is not a point cloud\n")
 add_test(NAME perception.cli.detect_garbage_pcd_fails
   COMMAND cairn detect --scene ${CMAKE_CURRENT_BINARY_DIR}/garbage.pcd --library ${CAIRN_SHARED_DIR}/stones/scanned/clean)

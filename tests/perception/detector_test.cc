@@ -217,13 +217,16 @@ TEST(Detector, UnscannedStonesAreUnknownObjectsWithTheirVolume) {
 // (a found stone's rim beyond the removal band is a fragment of it).
 TEST(Detector, ScenesOfKnownStonesLeaveNoUnknownObjects) {
   Detector detector = MakeDetector(SmallLibrary(), KeypointMethod::kVoxel, DescriptorMethod::kFpfh);
+  int checked = 0;  // scenes where every stone was found
   for (std::uint64_t seed : {11, 12, 13}) {
     const SyntheticScene scene = Scene(SmallLibrary(), 4, seed);
     const DetectionResult result = detector.Detect(scene.cloud);
     const SceneScore score = ScoreScene(scene, result.detections, SmallLibrary());
     if (score.found + score.unexpected_found < static_cast<int>(scene.stones.size())) continue;
+    ++checked;
     EXPECT_TRUE(result.unknowns.empty()) << "seed " << seed << ": " << result.unknowns.size();
   }
+  EXPECT_GE(checked, 2);
 }
 
 TEST(Detector, EmptyTableGivesNoDetections) {
