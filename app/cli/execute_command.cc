@@ -394,8 +394,10 @@ int ExecuteSession::Run() {
   // The sim cell lives beside the journal, so that it outlives this process.
   const fs::path cell_file = fs::path(args_.journal).string() + ".cell.json";
   if (!args_.resume) fs::remove(cell_file);
-  robot_ = std::make_unique<execution::SimDriver>(stones_, settings.planner, settings.reality,
-                                                  settings.placement, cell_file);
+  // The sim arm's links are bodies of the cell, saved with it.
+  robot_ = std::make_unique<execution::SimDriver>(
+      stones_, settings.planner, settings.reality, settings.placement, cell_file,
+      cell && !ur ? robot::ArmParts(*cell) : std::vector<execution::RobotPart>{});
   console_ = std::make_unique<OperatorConsole>(args_.approve == "all");
   driver_ = robot_.get();
   if (cell && !ur) {
@@ -441,7 +443,17 @@ int ExecuteSession::Run() {
         execution::ParsePoseNoise(args_.measure_noise));
   } else {
     execution::DetectorMeasurementOptions camera;
-    if (cell) camera.place_camera = robot::WristCamera(*cell, stones_);
+    if (arm_) {  // the sim arm moves the wrist camera to each view
+      robot::SimArmDriver* arm = arm_.get();
+      camera.place_camera = [arm](const Eigen::Isometry3d& wanted,
+                                  const std::vector<Eigen::Isometry3d>& priors) {
+        return arm->LookFrom(wanted, priors);
+      };
+    } else if (cell) {
+      // With ur:// the images are the sim mirror's, from views the arm
+      // reaches: no camera on the real arm is read, so it is not moved there.
+      camera.place_camera = robot::WristCamera(*cell, stones_);
+    }
     camera.model_cache = perception::DefaultModelCache(library);
     auto detector = std::make_unique<execution::DetectorMeasurement>(stones_, camera);
     for (const std::string& warning : detector->preparation().warnings)

@@ -50,9 +50,7 @@ struct DetectorMeasurementOptions {
   /// The eye-in-hand camera: given a wanted view and the stones' believed
   /// poses (index order), the view the arm-mounted camera really gets
   /// (robot::WristCamera). Empty: the camera is wherever it is asked to be.
-  std::function<SensorView(const Eigen::Isometry3d& wanted,
-                           const std::vector<Eigen::Isometry3d>& priors)>
-      place_camera;
+  CameraPlacement place_camera;
 };
 
 class DetectorMeasurement : public SceneMeasurement {
@@ -135,6 +133,10 @@ class DetectorMeasurement : public SceneMeasurement {
   }
 
   std::string name() const override { return "detect"; }
+  CameraPlacement SwapCameraPlacement(CameraPlacement placement) override {
+    std::swap(options_.place_camera, placement);
+    return placement;
+  }
 
   MeasuredScene Measure(const RealityWorld& reality, const std::vector<Eigen::Isometry3d>& priors,
                         std::uint64_t seed) override {

@@ -10,6 +10,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -65,6 +66,12 @@ struct EstimatedStone {
   Eigen::Isometry3d mesh_pose = Eigen::Isometry3d::Identity();
 };
 
+/// How a camera gets to a view (the eye-in-hand hook of an arm-mounted
+/// camera): given the view wanted and the poses believed (one per stone,
+/// index order), the view it really got, or why it got none.
+using CameraPlacement = std::function<SensorView(const Eigen::Isometry3d& wanted,
+                                                 const std::vector<Eigen::Isometry3d>& priors)>;
+
 /// A sensor of the real scene. Implementations must be deterministic in
 /// (reality, priors, seed).
 class SceneMeasurement {
@@ -81,6 +88,14 @@ class SceneMeasurement {
   }
   /// "truth", "detect", …: recorded in the results.
   virtual std::string name() const = 0;
+  /// Sets how the sensor's camera gets to its views (empty: wherever it is
+  /// asked to be) and returns the previous way, so that a robot that moves
+  /// the camera (robot::SimArmDriver::LookFrom) can lend it for one run. A
+  /// sensor without a camera ignores it and returns an empty one.
+  virtual CameraPlacement SwapCameraPlacement(CameraPlacement placement) {
+    (void)placement;
+    return {};
+  }
   /// Measures every stone of `reality`. `priors` (one per stone, index order)
   /// are the poses believed before: a stone the sensor misses keeps its prior.
   /// @throws std::invalid_argument when priors.size() != reality.stone_count().

@@ -63,7 +63,32 @@ struct RealityWorld::Impl {
   std::vector<Eigen::Isometry3d> planner_frames;  // empty: every one the identity
   std::unique_ptr<physics::RigidWorld> world;
   double time_step = 1.0 / 240.0;
-  int held = -1;  // the stone in the gripper
+  int held = -1;                        // the stone in the gripper
+  std::vector<std::string> part_names;  // the robot's parts: bodies stone_count() onwards
+
+  int StoneCount() const { return static_cast<int>(stones.size()); }
+  BodyId PartBody(int part) const {
+    if (part < 0 || part >= static_cast<int>(part_names.size())) {
+      throw std::out_of_range("RealityWorld: robot part " + std::to_string(part));
+    }
+    return StoneCount() + part;
+  }
+  void CheckPartPoses(const std::vector<Eigen::Isometry3d>& poses, const char* what) const {
+    if (poses.size() != part_names.size()) {
+      throw std::invalid_argument(std::string("RealityWorld::") + what + ": " +
+                                  std::to_string(poses.size()) + " poses for " +
+                                  std::to_string(part_names.size()) + " robot parts");
+    }
+  }
+  // Highest collision point of the stones but `skip`, m (0 for none).
+  double StonesTop(BodyId skip = -1) const {
+    double top = 0.0;
+    for (BodyId id = 0; id < StoneCount(); ++id) {
+      if (id == skip) continue;
+      for (const Eigen::Vector3d& p : world->WorldPoints(id)) top = std::max(top, p.z());
+    }
+    return top;
+  }
 
   int Steps(double seconds) const {
     return std::max(0, static_cast<int>(std::ceil(seconds / time_step - 1e-9)));
@@ -235,11 +260,7 @@ Eigen::Vector2d RealityWorld::TableSlot(int index) const {
 }
 
 double RealityWorld::TopHeight() const {
-  double top = 0.0;
-  for (BodyId id = 0; id < impl_->world->body_count(); ++id) {
-    for (const Eigen::Vector3d& p : impl_->world->WorldPoints(id)) top = std::max(top, p.z());
-  }
-  return top;
+  return impl_->StonesTop();
 }
 
 PlacementExecution RealityWorld::Place(int index, const Eigen::Isometry3d& target_mesh_pose,
@@ -280,11 +301,7 @@ PlacementExecution RealityWorld::Carry(int index, const Eigen::Isometry3d& targe
   // above everything else, the stone meets nothing, so only the timing is
   // simulated; the stone is put straight at the start of the descent.
   const Eigen::Isometry3d pick = world.MeshPose(index);
-  double others_top = 0.0;
-  for (BodyId id = 0; id < world.body_count(); ++id) {
-    if (id == index) continue;
-    for (const Eigen::Vector3d& p : world.WorldPoints(id)) others_top = std::max(others_top, p.z());
-  }
+  const double others_top = m.StonesTop(index);
   Eigen::Isometry3d approach = result.commanded;
   approach.translation().z() += settings.approach_height;
   const double transfer_z =
@@ -346,6 +363,10 @@ int RealityWorld::held_stone() const {
   return impl_->held;
 }
 
+double RealityWorld::time_step() const {
+  return impl_->time_step;
+}
+
 long long RealityWorld::steps_taken() const {
   return impl_->world->steps_taken();
 }
@@ -369,6 +390,7 @@ std::vector<int> RealityWorld::Touching(int index) const {
   std::set<int> touching;
   for (const physics::Contact& c : impl_->world->ContactsOf(index)) {
     const int other = c.body_a == index ? c.body_b : c.body_a;
+    if (other >= impl_->StoneCount()) continue;  // a robot part
     touching.insert(other == physics::kPlinth ? physics::kGround : other);
   }
   return {touching.begin(), touching.end()};
@@ -376,6 +398,108 @@ std::vector<int> RealityWorld::Touching(int index) const {
 
 double RealityWorld::KineticEnergy() const {
   return impl_->world->KineticEnergy();
+}
+
+void RealityWorld::AddRobotParts(const std::vector<RobotPart>& parts,
+                                 const std::vector<Eigen::Isometry3d>& poses) {
+  Impl& m = *impl_;
+  if (!m.part_names.empty()) throw std::invalid_argument("RealityWorld: robot parts added twice");
+  if (parts.size() != poses.size()) {
+    throw std::invalid_argument("RealityWorld::AddRobotParts: " + std::to_string(poses.size()) +
+                                " poses for " + std::to_string(parts.size()) + " parts");
+  }
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const RobotPart& part = parts[i];
+    if (part.hull_points.size() < 4) {
+      throw std::invalid_argument("RealityWorld::AddRobotParts: part '" + part.name +
+                                  "' has fewer than 4 hull points");
+    }
+    // A body model needs a mass; an immobile body never uses it (nothing
+    // can push it), so a nominal one about the hull's centroid will do.
+    stones::Stone solid;
+    solid.id = part.name;
+    solid.collision_parts = {stones::ConvexPart{part.hull_points}};
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    for (const Eigen::Vector3d& p : part.hull_points) centroid += p;
+    solid.mass.mass = 1.0;
+    solid.mass.center_of_mass = centroid / static_cast<double>(part.hull_points.size());
+    solid.mass.principal_moments = Eigen::Vector3d::Constant(0.01);
+    solid.mass.principal_axes = Eigen::Matrix3d::Identity();
+    const auto model =
+        physics::StoneBodyModel::FromStone(solid, m.world->options().collision_margin);
+    // Aluminium and steel on stone: no better known than the table's.
+    const BodyId id =
+        m.world->AddStone(model, poses[i], physics::Material{m.world->options().ground.friction});
+    m.world->SetMobile(id, false);
+    m.part_names.push_back(part.name);
+  }
+}
+
+int RealityWorld::robot_part_count() const {
+  return static_cast<int>(impl_->part_names.size());
+}
+
+void RealityWorld::PoseRobotParts(const std::vector<Eigen::Isometry3d>& poses) {
+  Impl& m = *impl_;
+  m.CheckPartPoses(poses, "PoseRobotParts");
+  for (int part = 0; part < robot_part_count(); ++part) {
+    m.world->SetMeshPose(m.PartBody(part), poses[static_cast<size_t>(part)]);
+  }
+}
+
+Eigen::Isometry3d RealityWorld::RobotPartPose(int part) const {
+  return impl_->world->MeshPose(impl_->PartBody(part));
+}
+
+RobotSweep RealityWorld::SweepRobot(const std::vector<RobotStep>& steps, double stop_force) {
+  Impl& m = *impl_;
+  physics::RigidWorld& world = *m.world;
+  RobotSweep sweep;
+  for (const RobotStep& step : steps) {
+    m.CheckPartPoses(step.parts, "SweepRobot");
+    if (step.held && m.held < 0) {
+      throw std::invalid_argument("RealityWorld::SweepRobot: a held pose with no stone held");
+    }
+    for (int part = 0; part < robot_part_count(); ++part) {
+      world.SetMeshPose(m.PartBody(part), step.parts[static_cast<size_t>(part)]);
+    }
+    if (step.held) world.SetMeshPose(m.held, *step.held);
+    world.Step(1);
+    ++sweep.steps;
+    // The force on the robot: every contact of a part, or of the held stone,
+    // with a stone (immobile bodies make no contacts with each other).
+    double force = 0.0;
+    double largest = 0.0;
+    std::string part_name;
+    int pressed = -1;
+    auto feel = [&](BodyId body, const std::string& name) {
+      for (const physics::Contact& c : world.ContactsOf(body)) {
+        const BodyId other = c.body_a == body ? c.body_b : c.body_a;
+        if (other < 0 || other >= m.StoneCount()) continue;
+        const double f = c.impulse / m.time_step;
+        force += f;
+        if (f > largest) {
+          largest = f;
+          part_name = name;
+          pressed = other;
+        }
+      }
+    };
+    for (int part = 0; part < robot_part_count(); ++part) {
+      feel(m.PartBody(part), m.part_names[static_cast<size_t>(part)]);
+    }
+    if (m.held >= 0) feel(m.held, m.stones[static_cast<size_t>(m.held)]->id);
+    if (force > sweep.peak_force) {
+      sweep.peak_force = force;
+      sweep.part = part_name;
+      sweep.stone = pressed;
+    }
+    if (force > stop_force) {
+      sweep.stopped = true;
+      break;
+    }
+  }
+  return sweep;
 }
 
 }  // namespace cairn::execution

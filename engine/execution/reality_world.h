@@ -110,6 +110,31 @@ struct PlacementExecution {
   long long physics_steps = 0;
 };
 
+/// One of the robot's own solids in reality (the arm's links, the gripper).
+struct RobotPart {
+  std::string name;                          ///< "forearm", "finger_left", …
+  std::vector<Eigen::Vector3d> hull_points;  ///< its convex hull, in its own frame, m
+};
+
+/// One physics step of a robot motion through reality: every part's pose
+/// (cell frame, RealityWorld's part order) and, when the stone in the
+/// gripper rides along, its mesh pose.
+struct RobotStep {
+  std::vector<Eigen::Isometry3d> parts;
+  std::optional<Eigen::Isometry3d> held;
+};
+
+/// What a robot motion swept through reality did (RealityWorld::SweepRobot).
+struct RobotSweep {
+  int steps = 0;            ///< physics steps run; the robot stands at the last one's poses
+  double peak_force = 0.0;  ///< N, the largest contact force on the robot in one step
+  /// The contact force passed the stop force: the robot's collision
+  /// detection stopped it (a protective stop) after `steps`.
+  bool stopped = false;
+  std::string part;  ///< the part (or the held stone's id) that felt the peak, and
+  int stone = -1;    ///< the stone it pressed on (-1: none)
+};
+
 /// The real scene: every stone of a run lying on the table, then being moved
 /// to the stack by the simulated robot. Not thread safe.
 class RealityWorld {
@@ -186,6 +211,8 @@ class RealityWorld {
   void Release(int index);
   /// The stone in the gripper, -1 for none.
   int held_stone() const;
+  /// s of simulated time one physics step takes.
+  double time_step() const;
   /// Physics steps taken since the world was made.
   long long steps_taken() const;
   /// Every body bit for bit (physics::World::SaveState) and, on restore,
@@ -197,8 +224,35 @@ class RealityWorld {
   /// Advances the world by `seconds` of simulated time.
   void Simulate(double seconds);
   /// Stones and supports `index` touches after the last step: run indices,
-  /// physics::kGround for the table. Sorted.
+  /// physics::kGround for the table. Sorted. The robot's parts are not listed.
   std::vector<int> Touching(int index) const;
+
+  /// The robot's own solids (issue 17): kinematic bodies — posed by the
+  /// robot, never pushed, pushing every stone they meet — so that an arm
+  /// that sweeps the stack moves it here as it would move a real one. They
+  /// are not stones: stone indices, TopHeight, Touching and the twin's judge
+  /// see only stones (the parts' bodies follow the stones'). SaveState
+  /// includes them: a state saved with parts restores only into a world
+  /// with as many parts.
+  /// Adds `parts` at `poses` (cell frame). @throws std::invalid_argument
+  ///   when parts were added before, the two lists differ in length, or a
+  ///   part's hull has fewer than 4 points.
+  void AddRobotParts(const std::vector<RobotPart>& parts,
+                     const std::vector<Eigen::Isometry3d>& poses);
+  int robot_part_count() const;
+  /// Puts the parts at `poses` at once, nothing simulated: for a motion
+  /// known to touch nothing real. @throws std::invalid_argument for a pose
+  ///   count other than robot_part_count().
+  void PoseRobotParts(const std::vector<Eigen::Isometry3d>& poses);
+  /// Where part `part` is (its frame in the cell). @throws std::out_of_range.
+  Eigen::Isometry3d RobotPartPose(int part) const;
+  /// Moves the parts (and the held stone, where a step gives its pose)
+  /// through `steps`, one physics step each, with the physics running, and
+  /// stops after the first step whose contact force on the robot (the
+  /// parts and the held stone, summed) passes `stop_force` (N): a robot's
+  /// collision detection. @throws std::invalid_argument for a step with
+  ///   another pose count, or a held pose while no stone is held.
+  RobotSweep SweepRobot(const std::vector<RobotStep>& steps, double stop_force);
   /// Total kinetic energy of the stones, J.
   double KineticEnergy() const;
 

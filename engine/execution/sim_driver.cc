@@ -54,7 +54,8 @@ const char* ToString(DriverStatus status) {
 
 SimDriver::SimDriver(const std::vector<const stones::Stone*>& stones,
                      const planning::PlannerParameters& model, const RealityOptions& reality,
-                     const PlacementSettings& placement, std::filesystem::path state_file)
+                     const PlacementSettings& placement, std::filesystem::path state_file,
+                     const std::vector<RobotPart>& robot_parts)
     : stones_(stones),
       settings_(placement),
       error_{model.robust_position_sigma, model.robust_rotation_sigma},
@@ -62,6 +63,10 @@ SimDriver::SimDriver(const std::vector<const stones::Stone*>& stones,
       state_file_(std::move(state_file)),
       random_(0),
       pick_counts_(stones.size(), 0) {
+  if (!robot_parts.empty()) {
+    reality_->AddRobotParts(robot_parts, std::vector<Eigen::Isometry3d>(
+                                             robot_parts.size(), Eigen::Isometry3d::Identity()));
+  }
   if (!state_file_.empty() && std::filesystem::exists(state_file_)) {
     Load();
     restored_ = true;

@@ -40,9 +40,14 @@ class SimDriver : public RobotDriver {
   ///   or written for other stones (the message names the file).
   /// The robot's error is the planner's model of it (`model`'s
   /// robust_position_sigma and robust_rotation_sigma).
+  /// `robot_parts`: the robot's own solids in reality
+  /// (RealityWorld::AddRobotParts; robot::ArmParts for the cell's arm),
+  /// added before the state file is loaded, which must have as many; they
+  /// stand at the cell's origin until the robot poses them.
   SimDriver(const std::vector<const stones::Stone*>& stones,
             const planning::PlannerParameters& model, const RealityOptions& reality,
-            const PlacementSettings& placement, std::filesystem::path state_file = {});
+            const PlacementSettings& placement, std::filesystem::path state_file = {},
+            const std::vector<RobotPart>& robot_parts = {});
   ~SimDriver() override;
 
   std::string name() const override { return "sim"; }
@@ -60,6 +65,8 @@ class SimDriver : public RobotDriver {
   void Stop() override;
   void ClearStop() override;
 
+  /// How the cell places a stone (release height, descent, settling).
+  const PlacementSettings& settings() const { return settings_; }
   /// The reality the sensors look at and the twin's judge reads.
   RealityWorld& reality() { return *reality_; }
   const RealityWorld& reality() const { return *reality_; }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <exception>
 #include <numeric>
+#include <optional>
 
 #include "engine/core/error.h"
 #include "engine/execution/executor.h"
@@ -52,6 +53,23 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
   if (arm != nullptr) arm_driver = std::make_unique<robot::SimArmDriver>(*arm, cell, stones);
   RobotDriver& robot = arm_driver ? static_cast<RobotDriver&>(*arm_driver) : cell;
   robot.Connect();
+  // With the arm, the wrist camera is its own: the arm moves to each view
+  // (and the next motion starts there). Lent for this run only.
+  struct LentCamera {
+    SceneMeasurement& sensor;
+    CameraPlacement previous;
+    ~LentCamera() { sensor.SwapCameraPlacement(std::move(previous)); }
+  };
+  std::optional<LentCamera> lent_camera;
+  if (arm_driver) {
+    robot::SimArmDriver* arm_robot = arm_driver.get();
+    lent_camera.emplace(LentCamera{
+        measurement,
+        measurement.SwapCameraPlacement([arm_robot](const Eigen::Isometry3d& wanted,
+                                                    const std::vector<Eigen::Isometry3d>& priors) {
+          return arm_robot->LookFrom(wanted, priors);
+        })});
+  }
   TruthJudge judge(cell.reality(), settings.tolerance);
   // Stones the sensor cannot recognise are planned by the shapes it
   // estimates of them; the gripper carries the true stone from where the

@@ -216,6 +216,41 @@ Solid Solid::Convex(std::vector<Eigen::Vector3d> points) {
   return solid;
 }
 
+std::vector<Eigen::Vector3d> HullPoints(const Solid& solid, int segments) {
+  if (segments < 3) throw std::invalid_argument("HullPoints: fewer than 3 segments");
+  std::vector<Eigen::Vector3d> points;
+  switch (solid.kind) {
+    case Solid::Kind::kBox:
+      for (int corner = 0; corner < 8; ++corner) {
+        const Eigen::Vector3d sign((corner & 1) ? 1 : -1, (corner & 2) ? 1 : -1,
+                                   (corner & 4) ? 1 : -1);
+        points.push_back(0.5 * solid.box_size.cwiseProduct(sign));
+      }
+      break;
+    case Solid::Kind::kCapsule: {
+      const double half = 0.5 * solid.length;
+      const double r = solid.radius;
+      // The end circles, then each cap's ring at 45° and its pole.
+      for (const double end : {-1.0, 1.0}) {
+        for (const double latitude : {0.0, M_PI / 4}) {
+          const double ring = r * std::cos(latitude);
+          const double z = end * (half + r * std::sin(latitude));
+          for (int k = 0; k < segments; ++k) {
+            const double a = 2.0 * M_PI * k / segments;
+            points.emplace_back(ring * std::cos(a), ring * std::sin(a), z);
+          }
+        }
+        points.emplace_back(0.0, 0.0, end * (half + r));
+      }
+      break;
+    }
+    case Solid::Kind::kConvex:
+      points = solid.points;
+      break;
+  }
+  return points;
+}
+
 // ---- PreparedSolids ----
 
 struct PreparedSolids::Impl {

@@ -37,6 +37,14 @@ struct Solid {
   static Solid Convex(std::vector<Eigen::Vector3d> points);
 };
 
+/// Points whose convex hull is `solid` in its frame, for a physics engine
+/// that takes convex hulls: a box's 8 corners; a capsule's two end circles
+/// and its caps as rings of `segments` points (a hull inside the capsule, its
+/// flats at most r·(1 − cos(π/segments)) in: 3.4 % of the radius at 12); a
+/// convex solid's own points.
+/// @throws std::invalid_argument for segments < 3.
+std::vector<Eigen::Vector3d> HullPoints(const Solid& solid, int segments = 12);
+
 /// A named solid at a pose in the cell frame.
 struct PlacedSolid {
   std::string name;

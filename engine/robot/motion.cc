@@ -226,6 +226,25 @@ Attempt RunPlanner(const ArmSetup& arm, const CollisionScene& scene, const Joint
 
 }  // namespace
 
+std::vector<Joints> DenseJointSamples(const std::vector<Joints>& path, double max_joint_step,
+                                      std::vector<int>* stretches) {
+  if (path.empty()) throw std::invalid_argument("DenseJointSamples: empty path");
+  if (!(max_joint_step > 0) || !std::isfinite(max_joint_step)) {
+    throw std::invalid_argument("DenseJointSamples: max_joint_step must be > 0");
+  }
+  std::vector<Joints> samples = {path[0]};
+  if (stretches != nullptr) *stretches = {0};
+  for (std::size_t s = 1; s < path.size(); ++s) {
+    const int n = std::max(
+        1, static_cast<int>(std::ceil(MaxJointDifference(path[s - 1], path[s]) / max_joint_step)));
+    for (int k = 1; k <= n; ++k) {
+      samples.push_back(Lerp(path[s - 1], path[s], double(k) / n));
+      if (stretches != nullptr) stretches->push_back(static_cast<int>(s));
+    }
+  }
+  return samples;
+}
+
 PathValidation ValidateJointPath(const ArmSetup& arm, const CollisionScene& scene,
                                  const std::vector<Joints>& path, const ClearanceOptions& clearance,
                                  double max_joint_step) {
@@ -240,22 +259,16 @@ PathValidation ValidateJointPath(const ArmSetup& arm, const CollisionScene& scen
   v.nearest.distance = kInfinity;
   v.min_self_distance = kInfinity;
   ArmBody body(arm.model, arm.mount, arm.tool);
-  std::vector<std::pair<int, Joints>> samples;  // (segment, joints)
-  samples.emplace_back(0, path[0]);
-  for (std::size_t s = 1; s < path.size(); ++s) {
-    const int n = std::max(
-        1, static_cast<int>(std::ceil(MaxJointDifference(path[s - 1], path[s]) / max_joint_step)));
-    for (int k = 1; k <= n; ++k) {
-      samples.emplace_back(static_cast<int>(s), Lerp(path[s - 1], path[s], double(k) / n));
-    }
-  }
+  std::vector<int> stretches;
+  const std::vector<Joints> samples = DenseJointSamples(path, max_joint_step, &stretches);
   for (std::size_t i = 0; i < samples.size(); ++i) {
-    const Joints& q = samples[i].second;
+    const Joints& q = samples[i];
     ++v.samples_checked;
     const std::string problem = StateProblem(arm, body, scene, q, clearance);
     if (!problem.empty()) {
       v.reason = "sample " + std::to_string(i) + " of " + std::to_string(samples.size()) +
-                 " (segment " + std::to_string(samples[i].first) + "): " + problem;
+                 " (segment " + std::to_string(stretches[i]) + "): " + problem;
+      v.failed_sample = static_cast<int>(i);
       return v;
     }
     const CollisionHit nearest = body.NearestObstacle(scene);

@@ -59,7 +59,19 @@ struct PathValidation {
   CollisionHit nearest;
   /// The least distance between the arm's non-adjacent parts (m).
   double min_self_distance = 0.0;
+  /// When invalid: the first sample that failed, an index into
+  /// DenseJointSamples(path, max_joint_step) (-1 when valid).
+  int failed_sample = -1;
 };
+
+/// The samples ValidateJointPath checks on `path`: its first waypoint, then
+/// each stretch between waypoints cut into equal pieces of at most
+/// `max_joint_step` rad in every joint, each piece's end (the waypoints
+/// included). `stretches`, when given, gets each sample's stretch (0 for the
+/// first waypoint, s for the samples between waypoints s-1 and s).
+/// @throws std::invalid_argument for an empty path or max_joint_step <= 0.
+std::vector<Joints> DenseJointSamples(const std::vector<Joints>& path, double max_joint_step,
+                                      std::vector<int>* stretches = nullptr);
 
 /// Checks every sample of the piecewise-linear joint path `path`, with at
 /// most `max_joint_step` rad between samples in every joint, the waypoints

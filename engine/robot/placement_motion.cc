@@ -420,6 +420,21 @@ ArmMotion PlacementMotion::Home(const Joints& current, const Joints& home, bool 
   return motion;
 }
 
+ArmMotion PlacementMotion::MoveTo(const Joints& current, const Joints& goal,
+                                  const std::vector<Eigen::Isometry3d>& believed) const {
+  std::vector<PlacedStone> obstacles;
+  for (size_t i = 0; i < believed.size() && i < stones_.size(); ++i) {
+    obstacles.push_back({stones_[i], believed[i]});
+  }
+  const double opening = cell_.gripper.stroke;
+  std::string why;
+  ArmMotion motion;
+  motion.segments = PlanTransit(Arm(opening, false), CellScene(cell_, obstacles), current, goal,
+                                opening, false, true, &why);
+  if (motion.segments.empty()) return Refusal("no collision-free path: " + why);
+  return motion;
+}
+
 std::vector<MotionSegment> PlacementMotion::TransitToPose(
     const ArmSetup& arm, const CollisionScene& scene, const Joints& current,
     const Joints& preferred, const Eigen::Isometry3d& pose, double opening, bool carrying,
@@ -571,6 +586,7 @@ PathValidation PlacementMotion::CheckMotion(const ArmMotion& motion,
     result.min_self_distance = std::min(result.min_self_distance, part.min_self_distance);
     if (!part.valid && result.valid) {
       result.valid = false;
+      result.failed_sample = part.failed_sample;
       const char* kind = segment.kind == MotionSegment::Kind::kLine ? "line" : "joint path";
       result.reason = "segment " + std::to_string(k + 1) + " of " + std::to_string(count) + " (" +
                       kind + "): " + part.reason;

@@ -133,6 +133,11 @@ class PlacementMotion {
   ArmMotion Release(const Joints& current) const;
   /// A joint path to `home` (carrying the stone when one is held).
   ArmMotion Home(const Joints& current, const Joints& home, bool carrying) const;
+  /// A joint path, the gripper open and empty, from `current` to `goal`
+  /// among the stones at `believed` (every stone's mesh pose, the cell's
+  /// index; none left out): the wrist camera's way to a view.
+  ArmMotion MoveTo(const Joints& current, const Joints& goal,
+                   const std::vector<Eigen::Isometry3d>& believed) const;
   /// After the release: no stone in the gripper any more; it stands at the
   /// target, where the next Home keeps clear of it.
   void Released() {

@@ -1,10 +1,15 @@
 #include "engine/robot/sim_arm_driver.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "engine/core/atomic_file.h"
 #include "engine/planning/plan.h"
+#include "engine/robot/arm_geometry.h"
+#include "engine/robot/camera_view.h"
+#include "engine/robot/gripper.h"
 #include "engine/stones/stone.h"
 
 namespace cairn::robot {
@@ -20,13 +25,65 @@ SimArmDriver::SimArmDriver(SimArmOptions options, execution::SimDriver& cell,
     : options_(std::move(options)),
       cell_(cell),
       stones_(std::move(stones)),
-      motion_(options_.cell, stones_, options_.placement) {}
+      motion_(options_.cell, stones_, options_.placement),
+      opening_(options_.cell.gripper.stroke) {
+  const std::vector<execution::RobotPart> parts = ArmParts(options_.cell);
+  execution::RealityWorld& reality = cell_.reality();
+  if (reality.robot_part_count() == 0) {
+    reality.AddRobotParts(parts, PartPoses(joints_, opening_));
+  } else if (reality.robot_part_count() != static_cast<int>(parts.size())) {
+    parts_refusal_ = "the sim cell has " + std::to_string(reality.robot_part_count()) +
+                     " robot parts, the arm " + std::to_string(parts.size());
+  } else {
+    PoseArm();
+  }
+}
+
+std::vector<execution::RobotPart> ArmParts(const Cell& cell) {
+  std::vector<execution::RobotPart> parts;
+  for (const PlacedSolid& solid :
+       ArmSolids(cell.model, cell.mount, SimArmDriver::HomeJoints(),
+                 ToolGeometry{GripperSolids(cell.gripper, cell.gripper.stroke), std::nullopt})) {
+    parts.push_back({solid.name, HullPoints(solid.solid)});
+  }
+  return parts;
+}
+
+std::vector<Eigen::Isometry3d> SimArmDriver::PartPoses(const Joints& q, double opening) const {
+  std::vector<Eigen::Isometry3d> poses;
+  for (const PlacedSolid& solid :
+       ArmSolids(options_.cell.model, options_.cell.mount, q,
+                 ToolGeometry{GripperSolids(options_.cell.gripper,
+                                            std::clamp(opening, 0.0, options_.cell.gripper.stroke)),
+                              std::nullopt})) {
+    poses.push_back(solid.pose);
+  }
+  return poses;
+}
+
+void SimArmDriver::PoseArm() {
+  cell_.reality().PoseRobotParts(PartPoses(joints_, opening_));
+}
+
+std::vector<Eigen::Isometry3d> SimArmDriver::TruthPoses() const {
+  std::vector<Eigen::Isometry3d> truth;
+  for (int i = 0; i < cell_.reality().stone_count(); ++i) {
+    truth.push_back(cell_.reality().TrueMeshPose(i));
+  }
+  return truth;
+}
 
 DriverResult SimArmDriver::Connect() {
+  if (!parts_refusal_.empty()) return DriverResult::Refused(parts_refusal_);
   if (!options_.state_file.empty() && std::filesystem::exists(options_.state_file)) {
     if (const std::string why = Load(); !why.empty()) return DriverResult::Refused(why);
   }
-  return cell_.Connect();
+  DriverResult connected = cell_.Connect();
+  // The cell's saved state has the parts where the arm was when it was
+  // written; the arm's own file, written after it, is the one to trust.
+  opening_ = opening();
+  PoseArm();
+  return connected;
 }
 
 execution::RobotState SimArmDriver::ReadState() const {
@@ -74,32 +131,126 @@ DriverResult SimArmDriver::RunMotion(const std::string& name, const ArmMotion& m
   if (stopped_) return DriverResult::Stopped("stopped by the operator");
   if (!motion.ok()) return DriverResult::Refused(motion.reason);
   last_motion_ = motion;
-  // The truth: where every stone of the sim cell really lies now.
-  std::vector<Eigen::Isometry3d> truth;
-  for (int i = 0; i < cell_.reality().stone_count(); ++i) {
-    truth.push_back(cell_.reality().TrueMeshPose(i));
-  }
-  const PathValidation check = motion_.CheckMotion(motion, truth, options_.truth_clearance);
-  if (check.nearest.distance < placement_record_.nearest.distance) {
-    placement_record_.nearest = check.nearest;
-  }
-  if (!check.valid) {
+  const double seconds = motion.Seconds(options_.cell.model, options_.speed, options_.gripper_time);
+  const int count = static_cast<int>(motion.segments.size());
+  for (int k = 0; k < count; ++k) {
+    const MotionSegment& segment = motion.segments[static_cast<size_t>(k)];
+    if (segment.joints.empty()) continue;  // the gripper: the next segment has its opening
+    ArmMotion one;
+    one.segments = {segment};
+    const PathValidation check = motion_.CheckMotion(one, TruthPoses(), options_.truth_clearance);
+    if (check.nearest.distance < placement_record_.nearest.distance) {
+      placement_record_.nearest = check.nearest;
+    }
+    if (check.valid) {
+      joints_ = segment.joints.back();
+      opening_ = segment.opening;
+      PoseArm();
+      continue;
+    }
     // Only the scene differs from the planned one (limits and self-clearance
     // held when planned): the motion came within truth_clearance of it.
     ++truth_hits_;
     if (options_.truth_clearance < placement_record_.nearest.distance) {
       placement_record_.nearest = {name, check.reason, options_.truth_clearance};
     }
-    return DriverResult::Fault("the arm's " + name + " would hit the real cell (" + check.reason +
-                               "): the motion was planned in the measured cell; a real arm "
-                               "would protective-stop");
+    opening_ = segment.opening;
+    const execution::RobotSweep sweep = SweepSegment(segment, check.failed_sample);
+    placement_record_.robot_time += sweep.steps * cell_.reality().time_step();
+    if (sweep.stopped) {
+      char force[32];
+      std::snprintf(force, sizeof force, "%.0f N", sweep.peak_force);
+      return DriverResult::Fault(
+          "the arm's " + name + " hit the real cell (segment " + std::to_string(k + 1) + " of " +
+          std::to_string(count) + ": " + check.reason + ") and protective-stopped at " + force +
+          " (the " + sweep.part + " against " +
+          (sweep.stone >= 0 ? stones_[static_cast<size_t>(sweep.stone)]->id : std::string("?")) +
+          "): the motion was planned in the measured cell");
+    }
+    // Pushed through below the stop force: a real arm goes on too.
   }
-  for (const MotionSegment& segment : motion.segments) {
-    if (!segment.joints.empty()) joints_ = segment.joints.back();
-  }
-  const double seconds = motion.Seconds(options_.cell.model, options_.speed, options_.gripper_time);
   placement_record_.robot_time += seconds;
   return DriverResult::Ok(seconds);
+}
+
+execution::RobotSweep SimArmDriver::SweepSegment(const MotionSegment& segment, int failed_sample) {
+  const std::vector<Joints> samples =
+      DenseJointSamples(segment.joints, options_.placement.motion.validation_step);
+  ArmMotion one;
+  one.segments = {segment};
+  // The samples are taken as equally spaced in time over the segment's
+  // duration: its profile's ramps are short next to a joint move.
+  const double duration = one.Seconds(options_.cell.model, options_.speed, options_.gripper_time);
+  const int last = static_cast<int>(samples.size()) - 1;
+  const int first = std::clamp(failed_sample - 1, 0, last);
+  const double dt = cell_.reality().time_step();
+  const double per_sample = last > 0 ? duration / last : 0.0;
+  const int steps = std::max(1, static_cast<int>(std::ceil((last - first) * per_sample / dt)));
+  const int held = cell_.reality().held_stone();
+  const bool carrying = segment.carrying && held >= 0 && held_grasp_;
+  std::vector<execution::RobotStep> path;
+  std::vector<Joints> at;
+  for (int s = 1; s <= steps; ++s) {
+    const double position = first + (last - first) * static_cast<double>(s) / steps;
+    const int below = std::min(static_cast<int>(std::floor(position)), std::max(0, last - 1));
+    const int above = std::min(below + 1, last);
+    Joints q;
+    for (size_t j = 0; j < q.size(); ++j) {
+      q[j] = samples[static_cast<size_t>(below)][j] +
+             (position - below) *
+                 (samples[static_cast<size_t>(above)][j] - samples[static_cast<size_t>(below)][j]);
+    }
+    execution::RobotStep step;
+    step.parts = PartPoses(q, opening_);
+    if (carrying) {
+      step.held = TcpPose(options_.cell.model, options_.cell.mount, q) *
+                  held_grasp_->stone_to_tcp.inverse();
+    }
+    path.push_back(std::move(step));
+    at.push_back(q);
+  }
+  joints_ = samples[static_cast<size_t>(first)];
+  PoseArm();
+  const execution::RobotSweep sweep =
+      cell_.reality().SweepRobot(path, options_.protective_stop_force);
+  if (sweep.steps > 0) joints_ = at[static_cast<size_t>(sweep.steps - 1)];
+  return sweep;
+}
+
+execution::SensorView SimArmDriver::LookFrom(const Eigen::Isometry3d& wanted,
+                                             const std::vector<Eigen::Isometry3d>& priors) {
+  execution::SensorView view;
+  view.camera = wanted;
+  if (stopped_) {
+    view.refused = "the wrist camera's view: the arm is stopped";
+    return view;
+  }
+  if (cell_.ReadState().held_stone >= 0) {
+    view.refused = "the wrist camera's view: the arm holds a stone";
+    return view;
+  }
+  std::vector<PlacedStone> placed;
+  for (size_t i = 0; i < stones_.size() && i < priors.size(); ++i) {
+    placed.push_back({stones_[i], priors[i]});
+  }
+  CameraViewOptions reach;
+  reach.home = joints_;
+  const CameraView there =
+      ReachCameraView(options_.cell, wanted, CellScene(options_.cell, placed), reach);
+  if (!there.reached) {
+    view.refused = "the wrist camera's view: " + there.reason;
+    return view;
+  }
+  const DriverResult moved =
+      RunMotion("move to the camera's view", motion_.MoveTo(joints_, there.joints, priors));
+  if (!moved.ok()) {
+    view.refused = "the wrist camera's view: " + moved.reason;
+    return view;
+  }
+  Persist();
+  view.camera = there.camera;
+  view.joints.assign(there.joints.begin(), there.joints.end());
+  return view;
 }
 
 double SimArmDriver::opening() const {
@@ -147,11 +298,32 @@ DriverResult SimArmDriver::Place(const Eigen::Isometry3d& target_mesh_pose) {
   DriverResult moved = RunMotion("descent", motion_.Place(joints_));
   if (!moved.ok()) return moved;
   // The cell's descent runs the physics: the force–torque check may end it
-  // a little above the release pose, where the arm is taken to have stopped.
+  // above the release pose, and the arm stops there with it.
+  const ArmMotion descent = last_motion_;
   DriverResult placed = cell_.Place(target_mesh_pose);
+  StopDescentWhereTheStoneStopped(descent);
   Persist();
   placed.robot_time = moved.robot_time;
   return placed;
+}
+
+void SimArmDriver::StopDescentWhereTheStoneStopped(const ArmMotion& descent) {
+  if (descent.segments.empty() || descent.segments.back().joints.empty()) return;
+  // How far short of the release the stone stopped, m of TCP travel.
+  const execution::PlacementExecution& placed = cell_.placement();
+  const double short_by = placed.stopped_above_commanded - cell_.settings().release_height;
+  const std::vector<Joints> line =
+      DenseJointSamples(descent.segments.back().joints, options_.placement.motion.validation_step);
+  const double end_z =
+      TcpPose(options_.cell.model, options_.cell.mount, line.back()).translation().z();
+  for (const Joints& q : line) {  // from the top down: the first sample at or below the stop
+    if (TcpPose(options_.cell.model, options_.cell.mount, q).translation().z() <=
+        end_z + short_by + 1e-9) {
+      joints_ = q;
+      break;
+    }
+  }
+  PoseArm();
 }
 
 DriverResult SimArmDriver::OpenGripper() {

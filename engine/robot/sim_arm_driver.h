@@ -11,11 +11,21 @@
 // its protective stop: the call ends as kFault naming the part and the stone,
 // and nothing moves.
 //
-// What the check does not do: the arm's links are not bodies in the physics
-// world, so a hit is reported, not simulated (the stone is not pushed), and
-// the stone rides in the gripper at its grasp while the cell carries it with
-// the planner's placement error (reality_world.h) — the two differ by the
-// error, a few millimetres.
+// The arm is in the physics too: its links and gripper are kinematic bodies
+// of the sim cell's reality (RealityWorld::AddRobotParts), posed after every
+// motion. A motion clear of the truth needs no physics; one the check finds
+// touching is swept through the reality from the sample before the contact,
+// one physics step at a time at the arm's speed, so the arm pushes what it
+// meets as a real one would, until the contact force passes the arm's
+// protective-stop force: the call then ends as kFault naming the part, the
+// stone and the force, with the arm where it stopped and the stone where it
+// was pushed. A push too light to trip it goes on, as it would on a real
+// arm (the executor's measurement then finds the stone moved).
+//
+// What it does not do: the stone rides in the gripper at its grasp while
+// the cell carries it with the planner's placement error (reality_world.h),
+// so the two differ by the error, a few millimetres; the links are
+// capsule hulls (collision.h's HullPoints), not UR's meshes.
 //
 // Persistence: with a state file the arm's joints and the grasp of the stone
 // in the gripper are written atomically after each motion, beside the sim
@@ -31,6 +41,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/execution/measurement.h"
 #include "engine/execution/robot_driver.h"
 #include "engine/execution/sim_driver.h"
 #include "engine/robot/cell.h"
@@ -43,6 +54,12 @@ namespace cairn::robot {
 /// largest scanned stones) and three rows along y. RealityWorld refuses
 /// stones whose slots do not fit the tray.
 void LayStonesInTray(const Cell& cell, execution::RealityOptions& reality);
+
+/// The arm of `cell` as the sim cell's robot parts: each link's capsule and
+/// the gripper's solids as convex hulls, in SimArmDriver::PartPoses' order.
+/// A sim cell that persists itself must be made with them
+/// (execution::SimDriver's robot_parts) so that its saved state restores.
+std::vector<execution::RobotPart> ArmParts(const Cell& cell);
 
 /// The schema tag of the sim arm's state file.
 inline constexpr const char* kSimArmSchema = "cairn.sim-arm/1";
@@ -62,6 +79,9 @@ struct SimArmOptions {
   /// from the true cell: 0, contact — the motion planner kept its own
   /// clearance from the measured cell; this is the question "would it hit?".
   double truth_clearance = 0.0;
+  /// N: the contact force at which the arm's collision detection stops it (a
+  /// protective stop): UR's default safety force limit in normal mode.
+  double protective_stop_force = 150.0;
   /// Where the arm persists itself (see above). Empty: not kept.
   std::filesystem::path state_file;
 };
@@ -81,8 +101,10 @@ class SimArmDriver : public execution::RobotDriver {
   using DriverResult = execution::DriverResult;
 
   /// `cell` (not owned) is the sim cell the arm works in; `stones` are its
-  /// stones by the cell's index. A state file that exists is loaded at
-  /// Connect. Throws nothing.
+  /// stones by the cell's index. The arm's links and gripper join the cell's
+  /// reality as its robot parts, unless the cell was made with them
+  /// (ArmParts). A state file that exists is loaded at Connect. Throws
+  /// nothing; a cell with other robot parts is refused at Connect.
   SimArmDriver(SimArmOptions options, execution::SimDriver& cell,
                std::vector<const stones::Stone*> stones);
 
@@ -123,11 +145,37 @@ class SimArmDriver : public execution::RobotDriver {
   /// The opening (m) of the gripper now: the held stone's grasp width, else
   /// fully open.
   double opening() const;
+  /// Each link's and the gripper's pose (cell frame) for joints `q` and the
+  /// gripper open to `opening`: the sim cell's robot parts, in their order.
+  std::vector<Eigen::Isometry3d> PartPoses(const Joints& q, double opening) const;
+
+  /// The eye-in-hand camera as the sim arm has it: the view ReachCameraView
+  /// gives for `wanted` among the believed stones (`priors`, the cell's
+  /// index), and a motion there planned in that believed cell and run as
+  /// every motion is (checked against the truth, swept through it on a hit).
+  /// Refused, with the reason, when the view is out of reach, the way there
+  /// is blocked or hits, the arm holds a stone, or it is stopped. The next
+  /// motion starts from the view.
+  execution::SensorView LookFrom(const Eigen::Isometry3d& wanted,
+                                 const std::vector<Eigen::Isometry3d>& priors);
 
  private:
-  // Checks `motion` against the truth and, when clear, moves the arm to its
-  // end. A refusal (not planned) or a hit returns before anything moves.
+  // Runs `motion` segment by segment: each is checked against the truth;
+  // one clear of it moves the arm to its end; one that touches it is swept
+  // through the reality (SweepSegment). A refusal (not planned) returns
+  // before anything moves.
   DriverResult RunMotion(const std::string& name, const ArmMotion& motion);
+  // Moves the arm along `segment` through the reality from the sample before
+  // `failed_sample` (PathValidation's) to its end, or to where the force
+  // stopped it; joints_ ends there.
+  execution::RobotSweep SweepSegment(const MotionSegment& segment, int failed_sample);
+  // The truth: where every stone of the sim cell really lies now.
+  std::vector<Eigen::Isometry3d> TruthPoses() const;
+  // Poses the sim cell's robot parts at joints_ and opening_.
+  void PoseArm();
+  // After the cell's descent: joints_ to the sample of `descent` (the line
+  // down) where the force–torque check stopped the stone.
+  void StopDescentWhereTheStoneStopped(const ArmMotion& descent);
   void Persist() const;
   std::string Load();
 
@@ -137,6 +185,8 @@ class SimArmDriver : public execution::RobotDriver {
   PlacementMotion motion_;
   Joints joints_ = HomeJoints();
   SimArmPlacement placement_record_;
+  double opening_ = 0.0;                      // m, the gripper's opening now
+  std::string parts_refusal_;                 // the cell's robot parts are not this arm's
   std::optional<GraspCandidate> held_grasp_;  // the stone in the gripper's grasp
   int held_stone_ = -1;
   int truth_hits_ = 0;

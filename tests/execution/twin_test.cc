@@ -133,6 +133,77 @@ TEST(RealityWorld, InMujocoThePlacementAndTheImpactCheckBehaveTheSame) {
   ExpectPlacementSettlesAndImpactStops(physics::Engine::kMujoco);
 }
 
+// A robot part (a 4 cm cube, like a fingertip) swept through the large slab
+// in `engine`: it pushes the slab, is not pushed back, is no stone.
+void ExpectRobotPartsPushStonesAndAreNoStones(physics::Engine engine) {
+  const Slabs slabs;
+  RealityOptions options;
+  options.settle_time = 1.5;
+  options.engine = engine;
+  RealityWorld reality(slabs.all(), planning::PlannerParameters::Default(), options);
+  const double top_before = reality.TopHeight();
+  const Eigen::Isometry3d slab = reality.TrueMeshPose(0);
+  const Eigen::Vector3d start = slab.translation() + Eigen::Vector3d(-0.20, 0.0, 0.0);
+  auto at = [](const Eigen::Vector3d& where) {
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.translation() = where;
+    return pose;
+  };
+  std::vector<Eigen::Vector3d> cube;
+  for (int corner = 0; corner < 8; ++corner) {
+    cube.emplace_back((corner & 1) ? 0.02 : -0.02, (corner & 2) ? 0.02 : -0.02,
+                      (corner & 4) ? 0.02 : -0.02);
+  }
+  EXPECT_THROW(reality.AddRobotParts({{"finger", {cube[0], cube[1]}}}, {at(start)}),
+               std::invalid_argument);
+  // High above the table, the part leaves the stones' top height alone.
+  reality.AddRobotParts({{"finger", cube}}, {at(start + Eigen::Vector3d(0, 0, 1.0))});
+  ASSERT_EQ(reality.robot_part_count(), 1);
+  ASSERT_EQ(reality.stone_count(), static_cast<int>(slabs.all().size()));
+  EXPECT_DOUBLE_EQ(reality.TopHeight(), top_before);
+  EXPECT_THROW(reality.PoseRobotParts({}), std::invalid_argument);
+  EXPECT_THROW(reality.RobotPartPose(1), std::out_of_range);
+
+  // Swept 30 cm along +x at 0.25 m/s through the slab's middle, 1 cm above
+  // the table: the slab is pushed along; with no stop force it goes on.
+  std::vector<RobotStep> sweep;
+  const int steps = static_cast<int>(std::lround(0.30 / 0.25 / reality.time_step()));
+  for (int s = 1; s <= steps; ++s) {
+    sweep.push_back({{at(start + Eigen::Vector3d(0.30 * s / steps, 0.0, 0.0))}, std::nullopt});
+  }
+  const RobotSweep pushed = reality.SweepRobot(sweep, 1e9);
+  EXPECT_EQ(pushed.steps, steps);
+  EXPECT_FALSE(pushed.stopped);
+  EXPECT_GT(pushed.peak_force, 0.0);
+  EXPECT_EQ(pushed.part, "finger");
+  EXPECT_EQ(pushed.stone, 0);
+  EXPECT_GT(reality.TrueMeshPose(0).translation().x() - slab.translation().x(), 0.05);
+  EXPECT_TRUE(reality.RobotPartPose(0).isApprox(sweep.back().parts[0], 1e-9));
+  for (int other : reality.Touching(0)) EXPECT_LT(other, reality.stone_count());  // no finger
+
+  // A stop force it passes ends the sweep at the step that passed it.
+  std::vector<RobotStep> back;
+  for (int s = 1; s <= steps; ++s) {
+    back.push_back(
+        {{at(sweep.back().parts[0].translation() + Eigen::Vector3d(0.30 * s / steps, 0.0, 0.0))},
+         std::nullopt});
+  }
+  const RobotSweep stopped = reality.SweepRobot(back, 1.0);
+  EXPECT_TRUE(stopped.stopped);
+  EXPECT_LT(stopped.steps, steps);
+  EXPECT_GT(stopped.peak_force, 1.0);
+  // The parts are saved with the world.
+  EXPECT_EQ(reality.SaveState().bodies.size(), slabs.all().size() + 1);
+}
+
+TEST(RealityWorld, RobotPartsPushStonesAndAreNoStones) {
+  ExpectRobotPartsPushStonesAndAreNoStones(physics::Engine::kBullet);
+}
+
+TEST(RealityWorld, InMujocoRobotPartsPushStonesToo) {
+  ExpectRobotPartsPushStonesAndAreNoStones(physics::Engine::kMujoco);
+}
+
 TEST(Protocol, SubsetsAlternateAndFollowTheSeed) {
   const auto runs = ProtocolSubsets(6, 4, 11, 5);
   ASSERT_EQ(runs.size(), 11u);

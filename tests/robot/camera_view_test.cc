@@ -12,17 +12,9 @@
 namespace cairn::robot {
 namespace {
 
+using cairn::testing::LookingDown;
 using cairn::testing::ShippedCell;
 
-// The optical frame at `eye` looking straight down (z forward, x right, y down).
-Eigen::Isometry3d LookingDown(const Eigen::Vector3d& eye) {
-  Eigen::Isometry3d view = Eigen::Isometry3d::Identity();
-  view.linear().col(0) = Eigen::Vector3d::UnitX();
-  view.linear().col(1) = -Eigen::Vector3d::UnitY();
-  view.linear().col(2) = -Eigen::Vector3d::UnitZ();
-  view.translation() = eye;
-  return view;
-}
 
 TEST(CameraView, AViewOverTheSiteIsReachedExactlyAndTheCameraIsWhereFkPutsIt) {
   const Cell cell = ShippedCell();

@@ -1,8 +1,9 @@
 // The sim robot with the cell's arm (issue 17): the twin's loop with the arm
-// planning in the measured cell and checked against the true one; a sensor
-// that swapped two stones makes the arm descend onto the wrong one, which
-// the truth check refuses before anything moves; the arm's state survives
-// the process.
+// planning in the measured cell and checked against the true one; the arm's
+// links and gripper are bodies of the reality, so a sensor that swapped two
+// stones makes the arm come down on the wrong one and push it there, until
+// its protective stop trips; the wrist camera is moved to its views; the
+// arm's state survives the process.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -32,6 +33,7 @@ fs::path TempDir() {
   return dir;
 }
 
+using cairn::testing::LookingDown;
 using cairn::testing::ShippedCell;
 
 // The twin's fast settings with the stones in the cell's tray, planned for a
@@ -77,13 +79,14 @@ TEST(SimArm, TheTwinStacksWithTheArmWithinOneOfTheKinematicCarryAndNeverTouchesT
 
 // The sim cell with the slabs in the tray, and the arm on it.
 struct ArmCell {
-  explicit ArmCell(const Slabs& slabs, fs::path folder = {})
+  explicit ArmCell(const Slabs& slabs, fs::path folder = {}, double stop_force = 150.0)
       : settings(ArmSettings(2)),
         stones{&slabs.large, &slabs.small},
         cell(stones, settings.planner, settings.reality, settings.placement,
-             folder.empty() ? fs::path() : folder / "cell.json") {
+             folder.empty() ? fs::path() : folder / "cell.json", ArmParts(ShippedCell())) {
     SimArmOptions options;
     options.cell = ShippedCell();
+    options.protective_stop_force = stop_force;
     if (!folder.empty()) options.state_file = folder / "arm.json";
     arm = std::make_unique<SimArmDriver>(options, cell, stones);
   }
@@ -103,34 +106,119 @@ struct ArmCell {
   std::unique_ptr<SimArmDriver> arm;
 };
 
-TEST(SimArm, ASensorThatSwappedTwoStonesSendsTheArmOntoTheWrongOneAndTheTruthCheckRefuses) {
+// Each slab believed to lie in the other's slot: in the measured cell the
+// pick of the small one is clear; in the true one the large slab lies where
+// the fingers come down.
+std::vector<Eigen::Isometry3d> Swapped(const std::vector<Eigen::Isometry3d>& truth) {
+  std::vector<Eigen::Isometry3d> measured = truth;
+  measured[0].translation().head<2>() = truth[1].translation().head<2>();
+  measured[1].translation().head<2>() = truth[0].translation().head<2>();
+  return measured;
+}
+
+double Moved(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return (a.translation() - b.translation()).norm();
+}
+
+TEST(SimArm, ASensorThatSwappedTwoStonesSendsTheArmOntoTheWrongOneWhichItPushesInTheReality) {
   const Slabs slabs;
   ArmCell c(slabs);
   ASSERT_TRUE(c.arm->Connect().ok());
   const std::vector<Eigen::Isometry3d> truth = c.Truth();
-  // The sensor confused them: each slab is believed to lie in the other's slot.
-  std::vector<Eigen::Isometry3d> measured = truth;
-  measured[0].translation().head<2>() = truth[1].translation().head<2>();
-  measured[1].translation().head<2>() = truth[0].translation().head<2>();
+  const std::vector<Eigen::Isometry3d> measured = Swapped(truth);
   c.arm->BeginPlacement(0, 1);
-  const execution::DriverResult prepared =
-      c.arm->PrepareScene(1, c.SiteTarget(), measured, {false, false});
-  ASSERT_TRUE(prepared.ok()) << prepared.reason;
-  // In the measured cell the pick is clear; in the true one the large slab
-  // lies where the fingers come down for the small one.
+  ASSERT_TRUE(c.arm->PrepareScene(1, c.SiteTarget(), measured, {false, false}).ok());
+  const execution::DriverResult picked = c.arm->Pick(1, measured[1]);
+  // The contact is caught: counted, and the least clearance is a contact.
+  EXPECT_GE(c.arm->truth_hits(), 1);
+  EXPECT_LE(c.arm->current_placement().nearest.distance, 0.0);
+  // The large slab was pushed by the arm's bodies, as a real one would be.
+  EXPECT_GT(Moved(c.cell.reality().TrueMeshPose(0), truth[0]), 0.001) << picked.reason;
+  // The arm's parts stand where its joints put them.
+  const std::vector<Eigen::Isometry3d> parts = c.arm->PartPoses(c.arm->joints(), c.arm->opening());
+  ASSERT_EQ(static_cast<int>(parts.size()), c.cell.reality().robot_part_count());
+  for (int p = 0; p < c.cell.reality().robot_part_count(); ++p) {
+    EXPECT_TRUE(c.cell.reality().RobotPartPose(p).isApprox(parts[static_cast<size_t>(p)], 1e-9))
+        << p;
+  }
+}
+
+TEST(SimArm, AHitThatPassesTheStopForceProtectiveStopsTheArmWhereItIs) {
+  const Slabs slabs;
+  ArmCell c(slabs, {}, 1.0);  // any contact trips the stop
+  ASSERT_TRUE(c.arm->Connect().ok());
+  const std::vector<Eigen::Isometry3d> truth = c.Truth();
+  const std::vector<Eigen::Isometry3d> measured = Swapped(truth);
+  c.arm->BeginPlacement(0, 1);
+  ASSERT_TRUE(c.arm->PrepareScene(1, c.SiteTarget(), measured, {false, false}).ok());
   const execution::DriverResult picked = c.arm->Pick(1, measured[1]);
   EXPECT_EQ(picked.status, DriverStatus::kFault);
-  EXPECT_NE(picked.reason.find("would hit the real cell"), std::string::npos) << picked.reason;
-  EXPECT_NE(picked.reason.find("large"), std::string::npos) << picked.reason;
+  EXPECT_NE(picked.reason.find("hit the real cell"), std::string::npos) << picked.reason;
+  EXPECT_NE(picked.reason.find("protective-stopped at"), std::string::npos) << picked.reason;
+  EXPECT_NE(picked.reason.find("against large"), std::string::npos) << picked.reason;
   EXPECT_EQ(c.arm->truth_hits(), 1);
-  EXPECT_LE(c.arm->current_placement().nearest.distance, 0.0);
-  // Nothing moved: no stone in the gripper, both where they were.
+  // Nothing in the gripper; the arm stopped short of where the pick went
+  // (the last motion's end), and the small slab was never touched (it only
+  // rests through the physics steps of the sweep).
   EXPECT_EQ(c.arm->ReadState().held_stone, -1);
-  for (int i = 0; i < 2; ++i) {
-    EXPECT_TRUE(c.cell.reality().TrueMeshPose(i).isApprox(truth[static_cast<size_t>(i)], 1e-12));
-  }
+  const ArmMotion& pick = c.arm->last_motion();
+  ASSERT_FALSE(pick.segments.empty());
+  EXPECT_NE(c.arm->joints(), pick.Targets().back());
+  EXPECT_LT(Moved(c.cell.reality().TrueMeshPose(1), truth[1]), 0.0005);
+  // Stopped at the first push: the large slab moved less than a centimetre.
+  EXPECT_LT(Moved(c.cell.reality().TrueMeshPose(0), truth[0]), 0.01);
+}
 
-  // Measured right, the same pick is clear of the truth and takes the stone.
+TEST(SimArm, TheWristCameraIsMovedToEachViewAndTheNextMotionStartsThere) {
+  const Slabs slabs;
+  ArmCell c(slabs);
+  ASSERT_TRUE(c.arm->Connect().ok());
+  const std::vector<Eigen::Isometry3d> truth = c.Truth();
+  const Eigen::Isometry3d over_site = LookingDown({0.0, -0.2, 0.6});
+  const execution::SensorView view = c.arm->LookFrom(over_site, truth);
+  ASSERT_TRUE(view.refused.empty()) << view.refused;
+  ASSERT_EQ(view.joints.size(), 6u);
+  EXPECT_EQ(std::vector<double>(c.arm->joints().begin(), c.arm->joints().end()), view.joints);
+  EXPECT_GT(c.arm->current_placement().robot_time, 0.0);  // the move took time
+  const Joints at_view = c.arm->joints();
+  // The pick that follows starts from the view.
+  c.arm->BeginPlacement(0, 1);
+  ASSERT_TRUE(c.arm->PrepareScene(1, c.SiteTarget(), truth, {false, false}).ok());
+  ASSERT_TRUE(c.arm->Pick(1, truth[1]).ok());
+  ASSERT_FALSE(c.arm->last_motion().segments.empty());
+  EXPECT_EQ(c.arm->last_motion().segments.front().joints.front(), at_view);
+  // With a stone in the gripper the camera is not moved.
+  const execution::SensorView holding = c.arm->LookFrom(over_site, truth);
+  EXPECT_EQ(holding.refused, "the wrist camera's view: the arm holds a stone");
+  // A view behind the robot's base is out of reach, and said so.
+  const Eigen::Isometry3d behind = LookingDown({3.0, 0.0, 0.6});
+  ArmCell fresh(slabs);
+  ASSERT_TRUE(fresh.arm->Connect().ok());
+  const execution::SensorView refused = fresh.arm->LookFrom(behind, truth);
+  EXPECT_EQ(refused.refused.rfind("the wrist camera's view: no view within", 0), 0u)
+      << refused.refused;
+  EXPECT_EQ(fresh.arm->joints(), SimArmDriver::HomeJoints());
+}
+
+TEST(SimArm, ARealityWithoutTheArmsPartsIsRefusedAtConnect) {
+  const Slabs slabs;
+  const execution::TwinSettings settings = ArmSettings(2);
+  const std::vector<const stones::Stone*> stones{&slabs.large, &slabs.small};
+  const std::vector<execution::RobotPart> one = {ArmParts(ShippedCell()).front()};
+  execution::SimDriver cell(stones, settings.planner, settings.reality, settings.placement, {},
+                            one);
+  SimArmOptions options;
+  options.cell = ShippedCell();
+  SimArmDriver arm(options, cell, stones);
+  const execution::DriverResult refused = arm.Connect();
+  EXPECT_EQ(refused.status, DriverStatus::kRefused);
+  EXPECT_EQ(refused.reason, "the sim cell has 1 robot parts, the arm " +
+                                std::to_string(ArmParts(ShippedCell()).size()));
+}
+
+TEST(SimArm, MeasuredRightThePickIsClearOfTheTruthAndTakesTheStone) {
+  const Slabs slabs;
+  const std::vector<Eigen::Isometry3d> truth = ArmCell(slabs).Truth();
   ArmCell again(slabs);
   ASSERT_TRUE(again.arm->Connect().ok());
   again.arm->BeginPlacement(0, 1);
