@@ -74,12 +74,15 @@ RunRecord RunTwin(const std::vector<const stones::Stone*>& stones, const TwinSet
   // Stones the sensor cannot recognise are planned by the shapes it
   // estimates of them; the gripper carries the true stone from where the
   // estimate's frame was seen (RealityWorld::SetPlannerFrame).
+  // Not yet with the sim arm (its grasps need a mesh of the true stone): a
+  // stone the detector misses there keeps its prior, as before surveys.
   std::vector<const stones::Stone*> planned = stones;
-  const std::vector<EstimatedStone> estimated = measurement.Survey(
-      cell.reality(), StreamSeed(seed, run, ExecutionStream::kMeasurement, 0xE5));
+  const std::vector<EstimatedStone> estimated =
+      arm_driver ? std::vector<EstimatedStone>{}
+                 : measurement.Survey(cell.reality(),
+                                      StreamSeed(seed, run, ExecutionStream::kMeasurement, 0xE5));
   std::vector<RunRecord::Estimated> estimated_record;
   for (const EstimatedStone& e : estimated) {
-    if (arm_driver) throw InputError("twin: stones without a model cannot go with the sim arm yet");
     planned.at(static_cast<size_t>(e.index)) = e.stone.get();
     cell.reality().SetPlannerFrame(e.index,
                                    e.mesh_pose.inverse() * cell.reality().TrueMeshPose(e.index));

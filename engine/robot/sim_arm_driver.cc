@@ -233,8 +233,16 @@ execution::SensorView SimArmDriver::LookFrom(const Eigen::Isometry3d& wanted,
   for (size_t i = 0; i < stones_.size() && i < priors.size(); ++i) {
     placed.push_back({stones_[i], priors[i]});
   }
+  // The arm leaves the view by a motion planned in the cell as measured from
+  // it: a centimetre beyond the planner's clearance keeps that start valid
+  // when the stones' measured poses shift by a few millimetres (a view 9.5
+  // mm from a tray stone left the next pick without a valid start). The
+  // arm's own geometry does not shift: its self-clearance stays.
+  constexpr double kViewMargin = 0.01;  // m
   CameraViewOptions reach;
   reach.home = joints_;
+  reach.clearance = options_.placement.motion.clearance;
+  reach.clearance.clearance += kViewMargin;
   const CameraView there =
       ReachCameraView(options_.cell, wanted, CellScene(options_.cell, placed), reach);
   if (!there.reached) {
