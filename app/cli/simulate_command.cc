@@ -370,8 +370,9 @@ void RunSimulate(const SimulateArgs& args) {
   std::string pool_text;
   for (const auto* stone : pool) pool_text += (pool_text.empty() ? "" : ", ") + stone->id;
   std::cerr << "cairn simulate: pool " << pool_text << "; measuring by " << args.measure
-            << (cell && args.measure != "truth" ? " (the wrist camera: the arm moves to each view it reaches)"
-                                                : "")
+            << (cell && args.measure != "truth"
+                    ? " (the wrist camera: the arm moves to each view it reaches)"
+                    : "")
             << "\n";
 
   std::unique_ptr<execution::SceneMeasurement> sensor;

@@ -558,6 +558,31 @@ MotionSegment PlacementMotion::Annotated(MotionSegment segment, double opening, 
   return segment;
 }
 
+std::string SegmentLabel(const ArmMotion& motion, int k) {
+  const MotionSegment& segment = motion.segments.at(static_cast<size_t>(k));
+  const char* kind = segment.kind == MotionSegment::Kind::kLine        ? "line"
+                     : segment.kind == MotionSegment::Kind::kJointPath ? "joint path"
+                                                                       : "gripper";
+  return "segment " + std::to_string(k + 1) + " of " + std::to_string(motion.segments.size()) +
+         " (" + kind + ")";
+}
+
+PathValidation PlacementMotion::CheckSegment(const MotionSegment& segment,
+                                             const std::vector<Eigen::Isometry3d>& poses,
+                                             double clearance) const {
+  ClearanceOptions check;
+  check.clearance = clearance;
+  check.self_clearance = 0.0;
+  std::vector<PlacedStone> obstacles;
+  for (size_t i = 0; i < poses.size() && i < stones_.size(); ++i) {
+    const bool ignored = std::find(segment.ignored.begin(), segment.ignored.end(),
+                                   static_cast<int>(i)) != segment.ignored.end();
+    if (!ignored) obstacles.push_back({stones_[i], poses[i]});
+  }
+  return ValidateJointPath(Arm(segment.opening, segment.carrying), CellScene(cell_, obstacles),
+                           segment.joints, check, options_.motion.validation_step);
+}
+
 PathValidation PlacementMotion::CheckMotion(const ArmMotion& motion,
                                             const std::vector<Eigen::Isometry3d>& poses,
                                             double clearance) const {
@@ -565,31 +590,17 @@ PathValidation PlacementMotion::CheckMotion(const ArmMotion& motion,
   result.valid = true;
   result.nearest.distance = std::numeric_limits<double>::infinity();
   result.min_self_distance = std::numeric_limits<double>::infinity();
-  ClearanceOptions check;
-  check.clearance = clearance;
-  check.self_clearance = 0.0;
-  const int count = static_cast<int>(motion.segments.size());
-  for (int k = 0; k < count; ++k) {
+  for (int k = 0; k < static_cast<int>(motion.segments.size()); ++k) {
     const MotionSegment& segment = motion.segments[static_cast<size_t>(k)];
     if (segment.joints.empty()) continue;  // the gripper: the arm holds still
-    std::vector<PlacedStone> obstacles;
-    for (size_t i = 0; i < poses.size() && i < stones_.size(); ++i) {
-      const bool ignored = std::find(segment.ignored.begin(), segment.ignored.end(),
-                                     static_cast<int>(i)) != segment.ignored.end();
-      if (!ignored) obstacles.push_back({stones_[i], poses[i]});
-    }
-    const PathValidation part =
-        ValidateJointPath(Arm(segment.opening, segment.carrying), CellScene(cell_, obstacles),
-                          segment.joints, check, options_.motion.validation_step);
+    const PathValidation part = CheckSegment(segment, poses, clearance);
     result.samples_checked += part.samples_checked;
     if (part.nearest.distance < result.nearest.distance) result.nearest = part.nearest;
     result.min_self_distance = std::min(result.min_self_distance, part.min_self_distance);
     if (!part.valid && result.valid) {
       result.valid = false;
       result.failed_sample = part.failed_sample;
-      const char* kind = segment.kind == MotionSegment::Kind::kLine ? "line" : "joint path";
-      result.reason = "segment " + std::to_string(k + 1) + " of " + std::to_string(count) + " (" +
-                      kind + "): " + part.reason;
+      result.reason = SegmentLabel(motion, k) + ": " + part.reason;
     }
   }
   return result;

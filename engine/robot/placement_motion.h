@@ -91,6 +91,10 @@ struct ArmMotion {
                                        double max_joint_step = 0.05) const;
 };
 
+/// "segment 2 of 4 (line)": how refusals name segment `k` of `motion`.
+/// @throws std::out_of_range for a bad k.
+std::string SegmentLabel(const ArmMotion& motion, int k);
+
 class PlacementMotion {
  public:
   /// `stones` are the cell's (by the executor's index). Throws nothing.
@@ -155,6 +159,11 @@ class PlacementMotion {
   /// over all segments.
   PathValidation CheckMotion(const ArmMotion& motion, const std::vector<Eigen::Isometry3d>& poses,
                              double clearance = 0.0) const;
+  /// CheckMotion for one segment with joints (precondition: not a gripper
+  /// segment); its reason names the sample, not the segment.
+  PathValidation CheckSegment(const MotionSegment& segment,
+                              const std::vector<Eigen::Isometry3d>& poses,
+                              double clearance = 0.0) const;
 
   /// The grasp of the prepared placement (stone frame -> TCP).
   const std::optional<GraspCandidate>& grasp() const { return grasp_; }

@@ -131,56 +131,62 @@ DriverResult SimArmDriver::RunMotion(const std::string& name, const ArmMotion& m
   if (stopped_) return DriverResult::Stopped("stopped by the operator");
   if (!motion.ok()) return DriverResult::Refused(motion.reason);
   last_motion_ = motion;
-  const double seconds = motion.Seconds(options_.cell.model, options_.speed, options_.gripper_time);
-  const int count = static_cast<int>(motion.segments.size());
-  for (int k = 0; k < count; ++k) {
+  double elapsed = 0.0;  // s of the motion run so far
+  for (int k = 0; k < static_cast<int>(motion.segments.size()); ++k) {
     const MotionSegment& segment = motion.segments[static_cast<size_t>(k)];
-    if (segment.joints.empty()) continue;  // the gripper: the next segment has its opening
     ArmMotion one;
     one.segments = {segment};
-    const PathValidation check = motion_.CheckMotion(one, TruthPoses(), options_.truth_clearance);
+    const double seconds = one.Seconds(options_.cell.model, options_.speed, options_.gripper_time);
+    if (segment.joints.empty()) {  // the gripper: the next segment has its opening
+      elapsed += seconds;
+      continue;
+    }
+    const PathValidation check =
+        motion_.CheckSegment(segment, TruthPoses(), options_.truth_clearance);
     if (check.nearest.distance < placement_record_.nearest.distance) {
       placement_record_.nearest = check.nearest;
     }
+    opening_ = segment.opening;
     if (check.valid) {
       joints_ = segment.joints.back();
-      opening_ = segment.opening;
       PoseArm();
+      elapsed += seconds;
       continue;
     }
     // Only the scene differs from the planned one (limits and self-clearance
     // held when planned): the motion came within truth_clearance of it.
+    const std::string where = SegmentLabel(motion, k) + ": " + check.reason;
     ++truth_hits_;
     if (options_.truth_clearance < placement_record_.nearest.distance) {
-      placement_record_.nearest = {name, check.reason, options_.truth_clearance};
+      placement_record_.nearest = {name, where, options_.truth_clearance};
     }
-    opening_ = segment.opening;
-    const execution::RobotSweep sweep = SweepSegment(segment, check.failed_sample);
-    placement_record_.robot_time += sweep.steps * cell_.reality().time_step();
+    double swept = 0.0;
+    const execution::RobotSweep sweep = SweepSegment(segment, check.failed_sample, seconds, swept);
+    elapsed += swept;
     if (sweep.stopped) {
+      placement_record_.robot_time += elapsed;
       char force[32];
       std::snprintf(force, sizeof force, "%.0f N", sweep.peak_force);
-      return DriverResult::Fault(
-          "the arm's " + name + " hit the real cell (segment " + std::to_string(k + 1) + " of " +
-          std::to_string(count) + ": " + check.reason + ") and protective-stopped at " + force +
-          " (the " + sweep.part + " against " +
+      DriverResult stopped = DriverResult::Fault(
+          "the arm's " + name + " hit the real cell (" + where + ") and protective-stopped at " +
+          force + " (the " + sweep.part + " against " +
           (sweep.stone >= 0 ? stones_[static_cast<size_t>(sweep.stone)]->id : std::string("?")) +
           "): the motion was planned in the measured cell");
+      stopped.robot_time = elapsed;
+      return stopped;
     }
     // Pushed through below the stop force: a real arm goes on too.
   }
-  placement_record_.robot_time += seconds;
-  return DriverResult::Ok(seconds);
+  placement_record_.robot_time += elapsed;
+  return DriverResult::Ok(elapsed);
 }
 
-execution::RobotSweep SimArmDriver::SweepSegment(const MotionSegment& segment, int failed_sample) {
+execution::RobotSweep SimArmDriver::SweepSegment(const MotionSegment& segment, int failed_sample,
+                                                 double duration, double& seconds) {
   const std::vector<Joints> samples =
       DenseJointSamples(segment.joints, options_.placement.motion.validation_step);
-  ArmMotion one;
-  one.segments = {segment};
   // The samples are taken as equally spaced in time over the segment's
   // duration: its profile's ramps are short next to a joint move.
-  const double duration = one.Seconds(options_.cell.model, options_.speed, options_.gripper_time);
   const int last = static_cast<int>(samples.size()) - 1;
   const int first = std::clamp(failed_sample - 1, 0, last);
   const double dt = cell_.reality().time_step();
@@ -214,6 +220,7 @@ execution::RobotSweep SimArmDriver::SweepSegment(const MotionSegment& segment, i
   const execution::RobotSweep sweep =
       cell_.reality().SweepRobot(path, options_.protective_stop_force);
   if (sweep.steps > 0) joints_ = at[static_cast<size_t>(sweep.steps - 1)];
+  seconds = first * per_sample + sweep.steps * dt;
   return sweep;
 }
 

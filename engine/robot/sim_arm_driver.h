@@ -165,10 +165,12 @@ class SimArmDriver : public execution::RobotDriver {
   // through the reality (SweepSegment). A refusal (not planned) returns
   // before anything moves.
   DriverResult RunMotion(const std::string& name, const ArmMotion& motion);
-  // Moves the arm along `segment` through the reality from the sample before
-  // `failed_sample` (PathValidation's) to its end, or to where the force
-  // stopped it; joints_ ends there.
-  execution::RobotSweep SweepSegment(const MotionSegment& segment, int failed_sample);
+  // Moves the arm along `segment` (`duration` s long) through the reality
+  // from the sample before `failed_sample` (PathValidation's) to its end, or
+  // to where the force stopped it; joints_ ends there, and `seconds` is the
+  // time into the segment it took to get there.
+  execution::RobotSweep SweepSegment(const MotionSegment& segment, int failed_sample,
+                                     double duration, double& seconds);
   // The truth: where every stone of the sim cell really lies now.
   std::vector<Eigen::Isometry3d> TruthPoses() const;
   // Poses the sim cell's robot parts at joints_ and opening_.

@@ -15,7 +15,6 @@ namespace {
 using cairn::testing::LookingDown;
 using cairn::testing::ShippedCell;
 
-
 TEST(CameraView, AViewOverTheSiteIsReachedExactlyAndTheCameraIsWhereFkPutsIt) {
   const Cell cell = ShippedCell();
   const Eigen::Isometry3d wanted = LookingDown({0.0, -0.2, 0.6});
