@@ -56,6 +56,7 @@ struct SimulateArgs {
   std::string pool_select = "stackable";
   int stones = 4;
   int runs = 11;
+  int only_run = 0;  // 1..runs: only this run of the protocol, as it runs in the whole one
   unsigned long long seed = 1;
   std::string noise = "pos=2mm,rot=1deg";
   std::string measure = "detect";
@@ -228,22 +229,24 @@ ProtocolResult RunProtocol(const SimulateArgs& args, const TwinSettings& setting
       args.runs, args.seed);
   ProtocolResult result;
   std::vector<std::string> render_problems;
-  writer.WriteResults(result.runs, std::nullopt, settings.count, args.runs);
+  const int total_runs = args.only_run > 0 ? 1 : args.runs;
+  writer.WriteResults(result.runs, std::nullopt, settings.count, total_runs);
   if (print) {
     std::cout << "run  stacked  costs of the placements (F: failed)        time    outcome\n";
   }
   for (int r = 0; r < args.runs; ++r) {
+    if (args.only_run > 0 && r != args.only_run - 1) continue;
     std::vector<const stones::Stone*> run_stones;
     for (int index : subsets[static_cast<size_t>(r)])
       run_stones.push_back(pool[static_cast<size_t>(index)]);
     execution::TwinObservers observers;
     observers.progress = [&](const RunRecord& partial) {
-      writer.WriteResults(result.runs, partial, settings.count, args.runs);
+      writer.WriteResults(result.runs, partial, settings.count, total_runs);
     };
     RunRecord run =
         execution::RunTwin(run_stones, settings, sensor, r, args.seed, observers, plan, arm);
     result.runs.push_back(run);
-    writer.WriteResults(result.runs, std::nullopt, settings.count, args.runs);
+    writer.WriteResults(result.runs, std::nullopt, settings.count, total_runs);
 
     // The run's tower as a plan and as a picture.
     char name[32];
@@ -287,6 +290,14 @@ void RunSimulate(const SimulateArgs& args) {
   if (args.library.empty()) throw InputError("--library DIR is required");
   if (args.output.empty()) throw InputError("-o OUTDIR is required");
   if (args.runs < 1) throw InputError("--runs " + std::to_string(args.runs) + ": must be >= 1");
+  if (args.only_run != 0 && (args.only_run < 1 || args.only_run > args.runs)) {
+    throw InputError("--run " + std::to_string(args.only_run) + ": must be in 1..--runs " +
+                     std::to_string(args.runs));
+  }
+  if (args.only_run != 0 && args.sweep) {
+    throw InputError("--run " + std::to_string(args.only_run) +
+                     " with --sweep: a sweep runs every run of each cell");
+  }
   std::optional<planning::Plan> plan;
   if (!args.plan.empty()) plan = execution::ReadPlanOrProject(args.plan);
   if (plan && plan->placements.empty())
@@ -512,6 +523,9 @@ const CommandRegistration kSimulateCommand(50, [](CLI::App& root) {
   cmd->add_option("--stones", args->stones, "stones per run (a subset of the pool)")
       ->capture_default_str();
   cmd->add_option("--runs", args->runs, "runs of the protocol")->capture_default_str();
+  cmd->add_option("--run", args->only_run,
+                  "only the K-th run of the protocol (1..--runs), with the stones and seed it has "
+                  "in the whole protocol: to reproduce one run");
   cmd->add_option("--seed", args->seed, "seed of everything random")->capture_default_str();
   cmd->add_option("--noise", args->noise,
                   "the robot's placement error, e.g. pos=2mm,rot=1deg: the sim robot's, and the "

@@ -122,7 +122,7 @@ Eigen::Isometry3d PlacementMotion::ReleaseTcp() const {
 
 std::string PlacementMotion::Prepare(int stone, const Eigen::Isometry3d& target,
                                      const std::vector<Eigen::Isometry3d>& measured,
-                                     const std::vector<bool>& on_stack, const Joints& current) {
+                                     const std::vector<bool>& on_stack) {
   if (stone < 0 || stone >= static_cast<int>(stones_.size()) ||
       stone >= static_cast<int>(measured.size())) {
     return "no stone " + std::to_string(stone) + " in the cell";
@@ -168,7 +168,7 @@ std::string PlacementMotion::Prepare(int stone, const Eigen::Isometry3d& target,
     }
     ++reachable;
     grasp_ = set.candidates[i];
-    const std::string miss = ChooseBranches(measured[static_cast<size_t>(stone)], current);
+    const std::string miss = ChooseBranches(measured[static_cast<size_t>(stone)]);
     if (miss.empty()) return "";
     if (first_miss.empty()) first_miss = miss;
   }
@@ -179,10 +179,9 @@ std::string PlacementMotion::Prepare(int stone, const Eigen::Isometry3d& target,
 
 std::string PlacementMotion::CanPlace(int stone, const Eigen::Isometry3d& target,
                                       const std::vector<Eigen::Isometry3d>& measured,
-                                      const std::vector<bool>& on_stack, const Joints& current,
-                                      int held) {
+                                      const std::vector<bool>& on_stack, int held) {
   if (held >= 0 && held == stone) return "";
-  return Prepare(stone, target, measured, on_stack, current);
+  return Prepare(stone, target, measured, on_stack);
 }
 
 std::string PlacementMotion::PrepareHeld(int stone, const GraspCandidate& grasp,
@@ -214,7 +213,7 @@ std::string PlacementMotion::PrepareHeld(int stone, const GraspCandidate& grasp,
 // grasp, above the target, at the release — each an IK branch whose links,
 // gripper and (when carrying) stone clear the cell. Empty when found (in
 // reach_); else the first reason.
-std::string PlacementMotion::ChooseBranches(const Eigen::Isometry3d& pose, const Joints& current) {
+std::string PlacementMotion::ChooseBranches(const Eigen::Isometry3d& pose) {
   const double back = options_.reach.approach_distance;
   const CollisionScene everything = SceneWithout(-1, false);
   const CollisionScene around = SceneWithout(stone_, false);
@@ -242,7 +241,12 @@ std::string PlacementMotion::ChooseBranches(const Eigen::Isometry3d& pose, const
     why = std::string(where) + ": " + (ik.solutions.empty() ? ik.reason : first);
     return std::optional<Joints>();
   };
-  const auto above = branch(tcp_grasp * Eigen::Translation3d(0, 0, -back), current,
+  // Nearest home, not nearest wherever the arm stands: the camera's views
+  // leave it in whichever branch reached them, and a pick branch chosen next
+  // to a view's sat in a pocket no path from the view, nor from home, reached
+  // (run 5 of the arm protocol, seed 1). Home is the hub every transit can
+  // fall back on (PlanTransit).
+  const auto above = branch(tcp_grasp * Eigen::Translation3d(0, 0, -back), options_.reach.home,
                             Arm(Opening(), false), everything, away, "above the stone");
   if (!above) return why;
   const auto at_grasp =

@@ -107,18 +107,20 @@ class PlacementMotion {
   /// Chooses the grasp of `stone` for moving it from its measured pose to
   /// `target`: the best-scored candidate that works at both ends (grasp.h)
   /// and has IK branches whose links clear the cell above the stone, at the
-  /// grasp, above the target and at the release. Empty when found; else the
+  /// grasp, above the target and at the release, each the branch nearest
+  /// `options().reach.home` that clears (wherever the arm stands: the same
+  /// measured cell gives the same placement). Empty when found; else the
   /// reason ("no grasp of stone_004: ...", "no grasp of stone_004 leaves
   /// the arm clear: above the target: forearm hits stone_002 (...)").
   std::string Prepare(int stone, const Eigen::Isometry3d& target,
                       const std::vector<Eigen::Isometry3d>& measured,
-                      const std::vector<bool>& on_stack, const Joints& current);
+                      const std::vector<bool>& on_stack);
   /// A driver's answer to RobotDriver::CanPlace: "" when `stone` is the one
   /// already in the gripper (`held`, the cell's; it keeps the grasp it was
   /// picked with, which PrepareHeld plans), else Prepare's answer.
   std::string CanPlace(int stone, const Eigen::Isometry3d& target,
                        const std::vector<Eigen::Isometry3d>& measured,
-                       const std::vector<bool>& on_stack, const Joints& current, int held);
+                       const std::vector<bool>& on_stack, int held);
   /// The same for a stone already in the gripper with `grasp` (a placement
   /// interrupted after its pick): only the tower end is planned.
   std::string PrepareHeld(int stone, const GraspCandidate& grasp, const Eigen::Isometry3d& target,
@@ -178,7 +180,7 @@ class PlacementMotion {
   // prepared stone at its target or without it.
   MotionSegment Annotated(MotionSegment segment, double opening, bool carrying,
                           bool target_in_scene) const;
-  std::string ChooseBranches(const Eigen::Isometry3d& pose, const Joints& current);
+  std::string ChooseBranches(const Eigen::Isometry3d& pose);
   // A joint path from `current` to `goal`, as motion segments planned with
   // `opening`; when the sampler finds none, the TCP first rises straight up
   // by transfer_lift and the path starts there (next to a stone the gripper

@@ -102,7 +102,7 @@ void SimArmDriver::BeginPlacement(int step, std::uint64_t error_seed) {
 std::string SimArmDriver::CanPlace(int stone, const Eigen::Isometry3d& target,
                                    const std::vector<Eigen::Isometry3d>& measured,
                                    const std::vector<bool>& on_stack) {
-  return motion_.CanPlace(stone, target, measured, on_stack, joints_, cell_.ReadState().held_stone);
+  return motion_.CanPlace(stone, target, measured, on_stack, cell_.ReadState().held_stone);
 }
 
 DriverResult SimArmDriver::PrepareScene(int stone, const Eigen::Isometry3d& target,
@@ -123,7 +123,7 @@ DriverResult SimArmDriver::PrepareScene(int stone, const Eigen::Isometry3d& targ
     const std::string why = motion_.PrepareHeld(stone, *held_grasp_, target, measured, joints_);
     return why.empty() ? DriverResult::Ok() : DriverResult::Refused(why);
   }
-  const std::string why = motion_.Prepare(stone, target, measured, on_stack, joints_);
+  const std::string why = motion_.Prepare(stone, target, measured, on_stack);
   return why.empty() ? DriverResult::Ok() : DriverResult::Refused(why);
 }
 

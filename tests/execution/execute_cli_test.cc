@@ -237,6 +237,46 @@ TEST_F(ExecuteCli, BuildsTheSameTowerAsTheMatchingSimulateRun) {
   }
 }
 
+TEST_F(ExecuteCli, SimulateRunKIsTheKthRunOfTheWholeProtocol) {
+  const auto simulate = [&](const std::string& name, std::vector<std::string> more) {
+    std::vector<std::string> args{"simulate",
+                                  "--plan",
+                                  (dir_ / "plan.json").string(),
+                                  "--library",
+                                  kLibrary.string(),
+                                  "--seed",
+                                  "5",
+                                  "--measure",
+                                  "truth",
+                                  "--threads",
+                                  "1",
+                                  "--no-render",
+                                  "-o",
+                                  (dir_ / name).string()};
+    args.insert(args.end(), more.begin(), more.end());
+    return RunCairn(args, dir_ / (name + ".log"));
+  };
+  const Outcome whole = simulate("whole", {"--runs", "2"});
+  ASSERT_EQ(whole.code, 0) << whole.output;
+  const Outcome second = simulate("second", {"--runs", "2", "--run", "2"});
+  ASSERT_EQ(second.code, 0) << second.output;
+  const json all = json::parse(Read(dir_ / "whole" / "results.json")).at("runs");
+  const json one = json::parse(Read(dir_ / "second" / "results.json"));
+  ASSERT_EQ(one.at("runs").size(), 1u);
+  EXPECT_TRUE(one.at("finished").get<bool>());
+  const json& run = one.at("runs").at(0);
+  EXPECT_EQ(run.at("run"), all.at(1).at("run"));
+  ASSERT_EQ(run.at("steps").size(), all.at(1).at("steps").size());
+  for (size_t k = 0; k < run.at("steps").size(); ++k) {
+    EXPECT_EQ(run.at("steps").at(k).at("true_pose"), all.at(1).at("steps").at(k).at("true_pose"))
+        << "step " << k;
+  }
+  const Outcome beyond = simulate("beyond", {"--runs", "2", "--run", "3"});
+  EXPECT_NE(beyond.code, 0);
+  EXPECT_NE(beyond.output.find("--run 3: must be in 1..--runs 2"), std::string::npos)
+      << beyond.output;
+}
+
 TEST_F(ExecuteCli, AJournalCutMidLineResumesWithAWarning) {
   const pid_t pid = Spawn(Execute("cut"), dir_ / "cut.log");
   WaitForLines(dir_ / "cut.jsonl", 12, pid);  // the first placement under way

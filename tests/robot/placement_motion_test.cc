@@ -44,7 +44,7 @@ struct SlabInTheWay {
     // small one, prepared, is out of the scene), whatever it answers.
     Eigen::Isometry3d elsewhere = Eigen::Isometry3d::Identity();
     elsewhere.translation() = Eigen::Vector3d(0.9, -1.0, 0.02);
-    motion.Prepare(1, elsewhere, {slab_pose, elsewhere}, {false, false}, start);
+    motion.Prepare(1, elsewhere, {slab_pose, elsewhere}, {false, false});
     return motion;
   }
 };

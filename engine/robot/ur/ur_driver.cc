@@ -203,8 +203,7 @@ execution::RobotState UrDriver::ReadState() const {
 std::string UrDriver::CanPlace(int stone, const Eigen::Isometry3d& target,
                                const std::vector<Eigen::Isometry3d>& measured,
                                const std::vector<bool>& on_stack) {
-  return placement_.CanPlace(stone, target, measured, on_stack, CurrentJoints(),
-                             twin_.ReadState().held_stone);
+  return placement_.CanPlace(stone, target, measured, on_stack, twin_.ReadState().held_stone);
 }
 
 DriverResult UrDriver::PrepareScene(int stone, const Eigen::Isometry3d& target,
@@ -231,7 +230,7 @@ DriverResult UrDriver::PrepareScene(int stone, const Eigen::Isometry3d& target,
         "the gripper is closed but holds no stone Cairn knows of: open it and check the cell by "
         "hand");
   }
-  const std::string why = placement_.Prepare(stone, target, measured, on_stack, CurrentJoints());
+  const std::string why = placement_.Prepare(stone, target, measured, on_stack);
   return why.empty() ? DriverResult::Ok() : DriverResult::Refused(why);
 }
 
