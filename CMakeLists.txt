@@ -34,6 +34,18 @@ if(CAIRN_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# The libFuzzer build (`make fuzz`, tests/fuzz): every library instrumented
+# for coverage and built with ASan + UBSan; undefined behaviour aborts, so
+# that the fuzzer keeps the input.
+option(CAIRN_FUZZ "Build the libFuzzer targets (clang; ASan + UBSan)" OFF)
+if(CAIRN_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "CAIRN_FUZZ needs clang (libFuzzer): configure with CC=clang CXX=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # ---- third-party dependencies (all from Debian 12 packages; see .ci/setup) ----
 find_package(PkgConfig REQUIRED)

@@ -8,7 +8,7 @@ CMAKE_FLAGS ?=
 export CCACHE_BASEDIR := $(CURDIR)
 export CCACHE_NOHASHDIR := true
 
-.PHONY: setup configure build run test bench clean format
+.PHONY: setup configure build run test bench clean format fuzz
 
 setup:
 	@.ci/setup
@@ -26,6 +26,19 @@ run: build
 
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
+
+# Every fuzz target (tests/fuzz) for FUZZ_SECONDS each, from its seeds, with
+# ASan + UBSan, in its own clang build folder; prints the table of
+# docs/reliability.md and fails on any crash, hang or leak.
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 60
+FUZZ_TARGETS ?=
+export FUZZ_SEED ?= 1
+fuzz: setup
+	@test -f $(FUZZ_BUILD)/build.ninja || CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -G Ninja \
+	  -DCAIRN_FUZZ=ON $(CMAKE_FLAGS)
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target cairn_fuzz_all
+	tests/fuzz/run_fuzz $(FUZZ_BUILD) $(FUZZ_SECONDS) $(FUZZ_TARGETS)
 
 clean:
 	rm -rf $(BUILD)

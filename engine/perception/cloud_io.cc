@@ -14,12 +14,14 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
 #include <system_error>
 
 #include "engine/core/error.h"
+#include "engine/core/text.h"
 #include "engine/perception/point_cloud.h"
 
 namespace cairn::perception {
@@ -215,7 +217,7 @@ void CheckPcdHeader(const std::filesystem::path& path, std::uintmax_t file_size)
   }
 }
 
-void CheckPlyHeader(const std::filesystem::path& path) {
+void CheckPlyHeader(const std::filesystem::path& path, std::uintmax_t file_size) {
   const std::string name = path.string();
   std::ifstream in(path, std::ios::binary);
   std::string line;
@@ -223,7 +225,24 @@ void CheckPlyHeader(const std::filesystem::path& path) {
     throw InputError(name + ": not a readable PLY file (no 'ply' magic)");
   bool vertex = false;
   for (int lines = 0; lines < 256 && std::getline(in, line); ++lines) {
-    if (line.rfind("element vertex", 0) == 0) vertex = true;
+    if (line.rfind("element ", 0) == 0) {
+      // PCL's parser reads the count unchecked: "-87" became 2^64 - 87
+      // instances and a read loop that never ended (found by fuzzing). Every
+      // instance takes at least one byte in any PLY encoding.
+      std::istringstream fields(line);
+      std::string keyword, element, count_text, rest;
+      fields >> keyword >> element >> count_text;
+      const std::optional<long long> count = ParseInteger(count_text);
+      if (!count || *count < 0 || (fields >> rest)) {
+        throw InputError(name + ": not a readable PLY file ('" + line.substr(0, 80) +
+                         "': the count must be a whole number >= 0)");
+      }
+      if (static_cast<std::uintmax_t>(*count) > file_size) {
+        throw InputError(name + ": truncated (" + element + " declares " + count_text +
+                         " instances in a file of " + std::to_string(file_size) + " bytes)");
+      }
+      if (element == "vertex") vertex = true;
+    }
     if (line.rfind("end_header", 0) == 0) {
       if (!vertex) throw InputError(name + ": not a readable PLY file (no vertex element)");
       return;
@@ -248,7 +267,7 @@ PointCloud ReadPointCloud(const std::filesystem::path& path) {
   if (ext == ".pcd")
     CheckPcdHeader(path, std::filesystem::file_size(path, ec));
   else
-    CheckPlyHeader(path);
+    CheckPlyHeader(path, std::filesystem::file_size(path, ec));
   // PCL prints its own diagnostics to the console; we report one line instead.
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   pcl::PCLPointCloud2 blob;

@@ -4,6 +4,7 @@
 
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
+#include "engine/core/json_text.h"
 
 namespace cairn::perception {
 
@@ -44,12 +45,7 @@ Eigen::Isometry3d PoseFromJson(const nlohmann::json& json, const std::string& wh
 Calibration LoadCalibration(const std::filesystem::path& path) {
   const std::string name = path.string();
   const std::string text = ReadFile(path);
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& error) {
-    throw InputError(name + ": not valid JSON (" + std::string(error.what()) + ")");
-  }
+  const nlohmann::json json = ParseJson(text, name);
   if (!json.is_object()) throw InputError(name + ": expected a JSON object");
   for (const char* key : {"camera_to_tool", "tool_pose"}) {
     if (!json.contains(key)) throw InputError(name + ": missing '" + key + "'");

@@ -7,6 +7,7 @@
 
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
+#include "engine/core/json_text.h"
 
 // stb_image, compiled here with static linkage: the render layer compiles
 // its own copy for RGBA PNGs, and perception must not depend on it.
@@ -35,12 +36,7 @@ double Number(const nlohmann::json& json, const char* key, const std::string& wh
 
 DepthIntrinsics ReadDepthIntrinsics(const std::filesystem::path& path) {
   const std::string where = path.string();
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(ReadFile(path));
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(where + ": not valid JSON (" + std::string(e.what()) + ")");
-  }
+  const nlohmann::json json = ParseJson(ReadFile(path), where);
   if (!json.is_object()) throw InputError(where + ": not a JSON object");
   DepthIntrinsics out;
   const double width = Number(json, "width", where), height = Number(json, "height", where);

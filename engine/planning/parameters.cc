@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "engine/core/error.h"
+#include "engine/core/json_text.h"
 
 namespace cairn::planning {
 
@@ -289,17 +290,7 @@ PlannerParameters ReadParametersFile(const std::string& path, const PlannerParam
   if (!in) throw InputError(path + ": cannot read parameter file");
   std::stringstream text;
   text << in.rdbuf();
-  nlohmann::json object;
-  try {
-    object = nlohmann::json::parse(text.str());
-  } catch (const nlohmann::json::parse_error& error) {
-    std::string what = error.what();
-    // nlohmann's message is one line; keep only the part after the id.
-    const auto colon = what.find("parse error");
-    throw InputError(path + ": malformed JSON (" +
-                     (colon == std::string::npos ? what : what.substr(colon)) + ")");
-  }
-  return ParametersFromJson(object, base, path);
+  return ParametersFromJson(ParseJson(text.str(), path), base, path);
 }
 
 std::vector<std::string> ParameterNames() {

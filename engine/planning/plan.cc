@@ -10,6 +10,7 @@
 
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
+#include "engine/core/json_text.h"
 
 namespace cairn::planning {
 
@@ -494,16 +495,7 @@ Plan ReadPlan(const std::filesystem::path& path) {
   if (!in) throw InputError(source + ": cannot read plan file");
   std::stringstream text;
   text << in.rdbuf();
-  json j;
-  try {
-    j = json::parse(text.str());
-  } catch (const json::parse_error& error) {
-    const std::string what = error.what();
-    const auto at = what.find("parse error");
-    throw InputError(source + ": not valid JSON (" +
-                     (at == std::string::npos ? what : what.substr(at)) + ")");
-  }
-  return PlanFromJson(j, source);
+  return PlanFromJson(ParseJson(text.str(), source), source);
 }
 
 void WritePlan(const Plan& plan, const std::filesystem::path& path) {

@@ -6,6 +6,7 @@
 
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
+#include "engine/core/json_text.h"
 
 namespace cairn::project {
 
@@ -160,14 +161,7 @@ Project ProjectFromJson(const json& j, const std::string& source) {
 }
 
 Project ReadProject(const std::filesystem::path& path) {
-  const std::string text = ReadFile(path);
-  json document;
-  try {
-    document = json::parse(text);
-  } catch (const json::parse_error& error) {
-    throw InputError(path.string() + ": not valid JSON (" + error.what() + ")");
-  }
-  return ProjectFromJson(document, path.string());
+  return ProjectFromJson(ParseJson(ReadFile(path), path.string()), path.string());
 }
 
 void WriteProject(const Project& project, const std::filesystem::path& path) {

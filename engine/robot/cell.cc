@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "engine/core/error.h"
+#include "engine/core/json_text.h"
 
 namespace cairn::robot {
 namespace {
@@ -120,12 +121,7 @@ Cell ReadCell(const std::filesystem::path& path) {
   if (!in) reader.Fail("cannot open (" + path.string() + ")");
   std::stringstream text;
   text << in.rdbuf();
-  Json root;
-  try {
-    root = Json::parse(text.str());
-  } catch (const Json::parse_error& error) {
-    reader.Fail(std::string("not JSON (") + error.what() + ")");
-  }
+  const Json root = ParseJson(text.str(), path.filename().string());
   if (!root.is_object()) reader.Fail("must be a JSON object");
 
   Cell cell;

@@ -9,6 +9,7 @@
 #include "engine/core/atomic_file.h"
 #include "engine/core/content_hash.h"
 #include "engine/core/error.h"
+#include "engine/core/json_text.h"
 
 namespace cairn::robot {
 namespace {
@@ -155,10 +156,9 @@ LibraryGrasps LoadOrComputeGrasps(const stones::StoneLibrary& library, const Gri
     Json root;
     bool ok = true;
     try {
-      root = Json::parse(ReadFile(cache));
-    } catch (const Json::parse_error& e) {
-      result.warnings.push_back("grasp cache '" + cache.string() + "' is not valid JSON (" +
-                                std::string(e.what()) + "); rebuilding it");
+      root = ParseJson(ReadFile(cache), "grasp cache '" + cache.string() + "'");
+    } catch (const InputError& e) {
+      result.warnings.push_back(std::string(e.what()) + "; rebuilding it");
       ok = false;
     }
     if (ok && !(root.is_object() && root.value("schema", Json()) == kSchema &&

@@ -17,6 +17,7 @@
 #include "engine/core/atomic_file.h"
 #include "engine/core/content_hash.h"
 #include "engine/core/error.h"
+#include "engine/core/json_text.h"
 #include "engine/geometry/convex_hull.h"
 #include "engine/geometry/mass_properties.h"
 #include "engine/geometry/mesh_io.h"
@@ -773,14 +774,7 @@ StoneLibrary StoneLibrary::Load(const fs::path& dir) {
   if (!fs::is_directory(dir, error))
     throw InputError(dir.string() + ": not a stone library folder");
   if (!fs::is_regular_file(manifest_path, error)) throw InputError(where + ": no such file");
-  Json manifest;
-  try {
-    manifest = Json::parse(ReadFile(manifest_path));
-  } catch (const Json::parse_error& parse_error) {
-    std::string message = parse_error.what();
-    std::replace(message.begin(), message.end(), '\n', ' ');
-    throw InputError(where + ": not valid JSON: " + message);
-  }
+  const Json manifest = ParseJson(ReadFile(manifest_path), where);
   if (!manifest.is_object()) throw InputError(where + ": the manifest must be a JSON object");
   const std::string schema = Field<std::string>(manifest, "schema", "", where);
   if (schema != kSchema) {

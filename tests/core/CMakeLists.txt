@@ -1,1 +1,1 @@
-cairn_add_test(core_test SOURCES atomic_file_test.cc LIBS cairn_engine LABELS core)
+cairn_add_test(core_test SOURCES atomic_file_test.cc json_text_test.cc LIBS cairn_engine LABELS core)

@@ -123,6 +123,19 @@ TEST(CloudIo, BadFilesGiveOneLineErrorsNamingTheFile) {
          "WIDTH 10\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 10\nDATA ascii\n0 0 1\n0 0 2\n";
   ExpectOneLineError(short_ascii, "");
 
+  // A PLY whose element count is negative or more than the file could hold
+  // (PCL's parser looped on "-87" for as long as the fuzzer let it).
+  const auto negative = TempPath("negative.ply");
+  std::ofstream(negative) << "ply\nformat binary_little_endian 1.0\nelement vertex -87\n"
+                             "property float z\nend_header\n0 0 0c";
+  ExpectOneLineError(negative,
+                     "not a readable PLY file ('element vertex -87': the count must be "
+                     "a whole number >= 0)");
+  const auto huge = TempPath("huge.ply");
+  std::ofstream(huge) << "ply\nformat ascii 1.0\nelement vertex 1000000\nproperty float x\n"
+                         "property float y\nproperty float z\nend_header\n0 0 0\n";
+  ExpectOneLineError(huge, "truncated (vertex declares 1000000 instances in a file of ");
+
   ExpectOneLineError(TempPath("missing.pcd"), "no such file");
   const auto wrong_ext = TempPath("cloud.xyz");
   std::ofstream(wrong_ext) << "1 2 3\n";

@@ -54,7 +54,7 @@ TEST(CairnPlan, MalformedParameterFileIsOneLineAndExitOne) {
   const CliRun run = Cairn("plan --library " + kClean + " --pool stone_000 --count 1 --params " +
                            params.string() + " -o " + Temp("never.json").string());
   EXPECT_EQ(run.code, 1);
-  EXPECT_EQ(run.output.rfind("cairn: " + params.string() + ": malformed JSON (", 0), 0u)
+  EXPECT_EQ(run.output.rfind("cairn: " + params.string() + ": not valid JSON (", 0), 0u)
       << run.output;
   EXPECT_EQ(run.output.find('\n'), run.output.size() - 1) << run.output;
 }

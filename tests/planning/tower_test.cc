@@ -282,7 +282,7 @@ TEST(PlannerParameters, JsonRoundTripsAndBadFilesAreOneLineErrors) {
     FAIL();
   } catch (const InputError& e) {
     const std::string what = e.what();
-    EXPECT_EQ(what.rfind(bad.string() + ": malformed JSON (", 0), 0u) << what;
+    EXPECT_EQ(what.rfind(bad.string() + ": not valid JSON (", 0), 0u) << what;
     EXPECT_EQ(what.find('\n'), std::string::npos) << what;
   }
   const fs::path unknown = TempDir() / "unknown_params.json";

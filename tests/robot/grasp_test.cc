@@ -331,7 +331,7 @@ TEST(GraspCache, CorruptOrForeignFileIsRebuiltWithAWarning) {
   const LibraryGrasps corrupt = LoadOrComputeGrasps(library, Parallel(), Quick(), cache);
   ASSERT_EQ(corrupt.warnings.size(), 1u);
   const std::string& warning = corrupt.warnings[0];
-  const std::string prefix = "grasp cache '" + cache.string() + "' is not valid JSON (";
+  const std::string prefix = "grasp cache '" + cache.string() + "': not valid JSON (";
   EXPECT_EQ(warning.rfind(prefix, 0), 0u) << warning;
   const std::string suffix = "); rebuilding it";
   EXPECT_EQ(warning.substr(warning.size() - suffix.size()), suffix);

@@ -292,7 +292,7 @@ TEST(Cell, InvertedWorkspaceBox) {
 
 TEST(Cell, NotJson) {
   const std::string message = ErrorOf("{", "");
-  EXPECT_EQ(message.rfind("cell.json: not JSON (", 0), 0u) << message;
+  EXPECT_EQ(message.rfind("cell.json: not valid JSON (", 0), 0u) << message;
   EXPECT_EQ(message.find('\n'), std::string::npos);
 }
 

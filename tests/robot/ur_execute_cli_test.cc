@@ -346,7 +346,7 @@ TEST(UrExecuteInput, BadInputIsOneLine) {
   };
   testing::CliRun r = run("--robot ur://127.0.0.1 --cell " + (dir / "bad.json").string());
   EXPECT_EQ(r.code, 1);
-  EXPECT_EQ(last_line(r.output).rfind("cairn: bad.json: not JSON (", 0), 0u) << r.output;
+  EXPECT_EQ(last_line(r.output).rfind("cairn: bad.json: not valid JSON (", 0), 0u) << r.output;
   r = run("--robot ur://127.0.0.1");
   EXPECT_EQ(last_line(r.output),
             "cairn: --robot ur://127.0.0.1: needs --cell FILE (the robot cell, e.g. "

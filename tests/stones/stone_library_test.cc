@@ -304,7 +304,7 @@ TEST(StoneLibrary, LoadErrorsNameThePath) {
   EXPECT_EQ(ErrorOf([&] { StoneLibrary::Load(dir.path()); }), manifest + ": no such file");
   WriteText(dir / "manifest.json", "{\"schema\": ");
   EXPECT_EQ(
-      ErrorOf([&] { StoneLibrary::Load(dir.path()); }).rfind(manifest + ": not valid JSON: ", 0),
+      ErrorOf([&] { StoneLibrary::Load(dir.path()); }).rfind(manifest + ": not valid JSON (", 0),
       0u);
   WriteText(dir / "manifest.json", R"({"schema": "cairn.stones/9", "stones": []})");
   EXPECT_EQ(ErrorOf([&] { StoneLibrary::Load(dir.path()); }),

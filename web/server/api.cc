@@ -8,6 +8,7 @@
 
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
+#include "engine/core/json_text.h"
 #include "engine/core/text.h"
 #include "engine/core/version.h"
 #include "engine/execution/executor.h"
@@ -33,7 +34,7 @@ struct HttpError {
 Response JsonResponse(const json& body, int status = 200) {
   Response response;
   response.status = status;
-  response.body = body.dump();
+  response.body = DumpJson(body);
   return response;
 }
 

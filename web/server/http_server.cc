@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "engine/core/error.h"
+#include "engine/core/json_text.h"
 #include "engine/core/version.h"
 
 namespace cairn::web {
@@ -90,7 +91,7 @@ std::once_flag library_initialised;
 Response JsonError(int status, const std::string& message) {
   Response response;
   response.status = status;
-  response.body = nlohmann::json{{"error", message}, {"status", status}}.dump();
+  response.body = DumpJson(nlohmann::json{{"error", message}, {"status", status}});
   return response;
 }
 
@@ -146,7 +147,7 @@ struct Server::Impl {
     }
     Response response;
     response.body =
-        nlohmann::json{{"status", "ok"}, {"service", "cairn"}, {"version", Version()}}.dump();
+        DumpJson(nlohmann::json{{"status", "ok"}, {"service", "cairn"}, {"version", Version()}});
     Send(connection, response);
     return 200;
   }

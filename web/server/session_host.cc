@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "engine/core/error.h"
+#include "engine/core/json_text.h"
 #include "engine/execution/execution_record.h"
 #include "engine/stones/stone_library.h"
 
@@ -316,7 +317,7 @@ void SessionHost::Publish() {
     published_plan_ = PlanStateJson(*session_);
     published_revision_ = session_->revision();
     published_drop_revision_ = drop_revision;
-    messages.push_back(json{{"type", "plan"}, {"plan", published_plan_}}.dump());
+    messages.push_back(DumpJson(json{{"type", "plan"}, {"plan", published_plan_}}));
   }
   if (!session_->job().running() && !job_id_.empty()) {
     job_id_.clear();
@@ -326,12 +327,12 @@ void SessionHost::Publish() {
   json job = JobStateJson(*session_, job_id_);
   if (job != published_job_) {
     published_job_ = job;
-    messages.push_back(json{{"type", "job"}, {"job", job}}.dump());
+    messages.push_back(DumpJson(json{{"type", "job"}, {"job", job}}));
   }
   json execution = ExecutionStateJson(*session_);
   if (execution != published_execution_) {
     published_execution_ = execution;
-    messages.push_back(json{{"type", "execution"}, {"execution", execution}}.dump());
+    messages.push_back(DumpJson(json{{"type", "execution"}, {"execution", execution}}));
   }
   json simulation = SimulationStateJson(*session_);
   if (simulation != published_simulation_) {
@@ -344,9 +345,9 @@ void SessionHost::Publish() {
         poses.push_back(planning::PoseToJson(session_->DisplayPose(i)));
       }
       messages.push_back(
-          json{{"type", "frame"}, {"simulation", simulation}, {"poses", poses}}.dump());
+          DumpJson(json{{"type", "frame"}, {"simulation", simulation}, {"poses", poses}}));
     } else {
-      messages.push_back(json{{"type", "simulation"}, {"simulation", simulation}}.dump());
+      messages.push_back(DumpJson(json{{"type", "simulation"}, {"simulation", simulation}}));
     }
   }
   const auto& log = session_->log();
@@ -362,7 +363,7 @@ void SessionHost::Publish() {
     }
     published_log_ = log.size();
     published_log_last_ = log_last;
-    messages.push_back(json{{"type", "log"}, {"entries", entries}}.dump());
+    messages.push_back(DumpJson(json{{"type", "log"}, {"entries", entries}}));
   }
   if (messages.empty()) return;
 
@@ -370,13 +371,13 @@ void SessionHost::Publish() {
   for (size_t i = log.size() > 20 ? log.size() - 20 : 0; i < log.size(); ++i) {
     tail.push_back({{"level", LevelName(log[i].level)}, {"text", log[i].text}});
   }
-  auto state = std::make_shared<const std::string>(json{
-      {"type", "state"},
-      {"plan", published_plan_},
-      {"job", published_job_},
-      {"execution", published_execution_},
-      {"simulation", published_simulation_},
-      {"log", tail}}.dump());
+  auto state =
+      std::make_shared<const std::string>(DumpJson(json{{"type", "state"},
+                                                        {"plan", published_plan_},
+                                                        {"job", published_job_},
+                                                        {"execution", published_execution_},
+                                                        {"simulation", published_simulation_},
+                                                        {"log", tail}}));
   std::function<void(const std::string&)> publisher;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
