@@ -7,6 +7,9 @@ CMAKE_FLAGS ?=
 # Let ccache hit across clones in other folders (CI builds a fresh clone).
 export CCACHE_BASEDIR := $(CURDIR)
 export CCACHE_NOHASHDIR := true
+# The release build and the fuzz build (`make fuzz`) together take about 6 GB
+# of cache: at ccache's default 5 GB they evicted each other.
+export CCACHE_MAXSIZE ?= 12G
 
 .PHONY: setup configure build run test bench clean format fuzz
 
@@ -27,7 +30,8 @@ run: build
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 
-# Every fuzz target (tests/fuzz) for FUZZ_SECONDS each, from its seeds, with
+# Every fuzz target (tests/fuzz) for FUZZ_SECONDS each (or N executions:
+# FUZZ_SECONDS=2000x), from its seeds, with
 # ASan + UBSan, in its own clang build folder; prints the table of
 # docs/reliability.md and fails on any crash, hang or leak.
 FUZZ_BUILD ?= build-fuzz

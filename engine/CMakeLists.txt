@@ -41,6 +41,14 @@ add_library(cairn_perception STATIC ${CAIRN_PERCEPTION_SOURCES})
 target_link_libraries(cairn_perception PUBLIC cairn_engine PRIVATE cairn_warnings ${PCL_LIBRARIES})
 target_include_directories(cairn_perception SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${STB_INCLUDE_DIR})
 target_compile_definitions(cairn_perception PRIVATE ${PCL_DEFINITIONS})
+if(CAIRN_SANITIZE OR CAIRN_FUZZ)
+  # Debian's stb_image calls memcpy(NULL, src, 0) for a zero-length PNG
+  # chunk (stbi__getn): undefined by the letter of C, harmless in practice,
+  # and third-party: the one UBSan check left out, for the file that
+  # compiles stb_image (docs/reliability.md).
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/perception/rgbd_io.cc
+                              PROPERTIES COMPILE_OPTIONS -fno-sanitize=nonnull-attribute)
+endif()
 find_package(OpenMP COMPONENTS CXX)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(cairn_perception PRIVATE OpenMP::OpenMP_CXX)

@@ -93,6 +93,11 @@ JournalHeader HeaderFromJson(const json& j, const std::string& source) {
     h.library_hash = j.at("library_hash").get<std::string>();
     h.robot = j.at("robot").get<std::string>();
     h.measurement = j.at("measurement").get<std::string>();
+    // nlohmann converts a float to an integer type unchecked (undefined
+    // behaviour past its range: found by fuzzing); the seed must be one.
+    if (!j.at("seed").is_number_unsigned()) {
+      throw InputError(source + ": malformed journal header: 'seed' must be a whole number >= 0");
+    }
     h.seed = j.at("seed").get<unsigned long long>();
     h.approval_mode = j.at("approval_mode").get<std::string>();
     return h;

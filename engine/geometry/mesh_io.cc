@@ -18,6 +18,7 @@
 
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
+#include "engine/geometry/ply_header.h"
 
 namespace cairn::geometry {
 
@@ -289,6 +290,7 @@ TriangleMesh ImportMeshWithReport(const std::filesystem::path& file, double unit
     throw InputError(Name(file) + ": empty file");
   }
   const std::string ext = LowerExtension(file);
+  if (ext == ".ply") CheckPlyHeader(bytes, bytes.size(), Name(file));
   long obj_vertices = -1;
   if (ext == ".obj") {
     if (bytes.find('\0') != std::string::npos) {
@@ -305,7 +307,12 @@ TriangleMesh ImportMeshWithReport(const std::filesystem::path& file, double unit
   // Keep assimp from building normals, UVs or materials Cairn never uses.
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
                               aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const unsigned flags = aiProcess_Triangulate | aiProcess_SortByPType;
+  // ValidateDataStructure runs first: assimp 5.2.4's importers pass face
+  // indices through unchecked. Its Triangulate step is not used: on
+  // malformed PLY files it read past the vertices, and failed an assert
+  // that aborts the process (both found by fuzzing); polygons are split
+  // below.
+  const unsigned flags = aiProcess_ValidateDataStructure | aiProcess_SortByPType;
   // From the path, not from memory: the OBJ importer looks for its .mtl beside it.
   const aiScene* scene = importer.ReadFile(file.string(), flags);
   t_assimp_messages = nullptr;
@@ -313,7 +320,9 @@ TriangleMesh ImportMeshWithReport(const std::filesystem::path& file, double unit
     std::string why = importer.GetErrorString();
     if (why.empty()) why = "not a mesh file assimp can read";
     // assimp drops point and line "meshes"; what is left is nothing.
-    if (why == "No meshes remaining") throw InputError(Name(file) + ": no triangle faces");
+    if (why == "No meshes remaining" || why.find("contains no faces") != std::string::npos) {
+      throw InputError(Name(file) + ": no triangle faces");
+    }
     // assimp's messages can span lines; the user gets one.
     std::replace(why.begin(), why.end(), '\n', ' ');
     throw InputError(Name(file) + ": cannot read mesh: " + why);
@@ -326,7 +335,9 @@ TriangleMesh ImportMeshWithReport(const std::filesystem::path& file, double unit
   std::vector<int> color_count;
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
     const aiMesh* part = scene->mMeshes[m];
-    if ((part->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) == 0) continue;
+    if ((part->mPrimitiveTypes & (aiPrimitiveType_TRIANGLE | aiPrimitiveType_POLYGON)) == 0) {
+      continue;
+    }
     const bool has_color = part->HasVertexColors(0);
     std::vector<int> remap(part->mNumVertices);
     for (unsigned i = 0; i < part->mNumVertices; ++i) {
@@ -355,16 +366,20 @@ TriangleMesh ImportMeshWithReport(const std::filesystem::path& file, double unit
     }
     for (unsigned f = 0; f < part->mNumFaces; ++f) {
       const aiFace& face = part->mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      Eigen::Vector3i triangle;
-      for (int k = 0; k < 3; ++k) {
+      if (face.mNumIndices < 3) continue;  // a point or a line
+      for (unsigned k = 0; k < face.mNumIndices; ++k) {
         if (face.mIndices[k] >= part->mNumVertices) {
           throw InputError(Name(file) + ": face " + std::to_string(f + 1) +
                            " indexes a missing vertex");
         }
-        triangle[k] = remap[face.mIndices[k]];
       }
-      mesh.faces.push_back(triangle);
+      // A polygon as a fan from its first corner: scans store triangles and
+      // quads, which it splits exactly; a polygon it splits badly shows as
+      // a defect that validation and repair deal with.
+      for (unsigned k = 1; k + 1 < face.mNumIndices; ++k) {
+        mesh.faces.push_back(Eigen::Vector3i(remap[face.mIndices[0]], remap[face.mIndices[k]],
+                                             remap[face.mIndices[k + 1]]));
+      }
     }
   }
   if (mesh.faces.empty()) throw InputError(Name(file) + ": no triangle faces");

@@ -14,14 +14,13 @@
 #include <cstring>
 #include <fstream>
 #include <map>
-#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
 #include <system_error>
 
 #include "engine/core/error.h"
-#include "engine/core/text.h"
+#include "engine/geometry/ply_header.h"
 #include "engine/perception/point_cloud.h"
 
 namespace cairn::perception {
@@ -163,6 +162,32 @@ void CheckPcdHeader(const std::filesystem::path& path, std::uintmax_t file_size)
     }
   }
   if (!data) throw bad("no DATA line in the header");
+  // PCL 1.13's readHeader does not stop at DATA: it goes on reading lines
+  // while they are empty, comments or start like a header keyword, and
+  // applies the keywords (pcd_io.cpp, `continue` after DATA). Binary data whose
+  // bytes begin a line with "COUNT" or "POINTS" then rewrote the header:
+  // an allocation of terabytes, or every field dropped and a crash
+  // (found by fuzzing). Such a file is refused here.
+  const std::streampos data_start = in.tellg();
+  for (std::string after; std::getline(in, after);) {
+    if (after.empty()) continue;
+    std::istringstream words(after);
+    std::string first;
+    words >> first;
+    if (first.rfind('#', 0) == 0) continue;  // a "comment": PCL skips it too
+    static const char* kPclKeys[] = {"VERSION", "FIELDS",    "COLUMNS", "SIZE",   "TYPE", "COUNT",
+                                     "WIDTH",   "VIEWPOINT", "HEIGHT",  "POINTS", "DATA"};
+    const bool header_like = std::any_of(std::begin(kPclKeys), std::end(kPclKeys),
+                                         [&](const char* key) { return first.rfind(key, 0) == 0; });
+    if (!header_like) break;
+    std::string shown = first.substr(0, 20);
+    for (char& c : shown) {
+      if (c < 0x20 || c > 0x7e) c = '?';  // binary bytes, printed as one line
+    }
+    throw bad("the data after DATA begins a line PCL reads as a header line ('" + shown + "')");
+  }
+  in.clear();
+  in.seekg(data_start);
   for (const char* key : {"FIELDS", "SIZE", "TYPE", "WIDTH", "HEIGHT", "DATA"}) {
     if (!header.count(key) || header[key].empty()) throw bad(std::string("header lacks ") + key);
   }
@@ -217,40 +242,6 @@ void CheckPcdHeader(const std::filesystem::path& path, std::uintmax_t file_size)
   }
 }
 
-void CheckPlyHeader(const std::filesystem::path& path, std::uintmax_t file_size) {
-  const std::string name = path.string();
-  std::ifstream in(path, std::ios::binary);
-  std::string line;
-  if (!std::getline(in, line) || line.rfind("ply", 0) != 0)
-    throw InputError(name + ": not a readable PLY file (no 'ply' magic)");
-  bool vertex = false;
-  for (int lines = 0; lines < 256 && std::getline(in, line); ++lines) {
-    if (line.rfind("element ", 0) == 0) {
-      // PCL's parser reads the count unchecked: "-87" became 2^64 - 87
-      // instances and a read loop that never ended (found by fuzzing). Every
-      // instance takes at least one byte in any PLY encoding.
-      std::istringstream fields(line);
-      std::string keyword, element, count_text, rest;
-      fields >> keyword >> element >> count_text;
-      const std::optional<long long> count = ParseInteger(count_text);
-      if (!count || *count < 0 || (fields >> rest)) {
-        throw InputError(name + ": not a readable PLY file ('" + line.substr(0, 80) +
-                         "': the count must be a whole number >= 0)");
-      }
-      if (static_cast<std::uintmax_t>(*count) > file_size) {
-        throw InputError(name + ": truncated (" + element + " declares " + count_text +
-                         " instances in a file of " + std::to_string(file_size) + " bytes)");
-      }
-      if (element == "vertex") vertex = true;
-    }
-    if (line.rfind("end_header", 0) == 0) {
-      if (!vertex) throw InputError(name + ": not a readable PLY file (no vertex element)");
-      return;
-    }
-  }
-  throw InputError(name + ": not a readable PLY file (no end_header)");
-}
-
 }  // namespace
 
 PointCloud ReadPointCloud(const std::filesystem::path& path) {
@@ -266,8 +257,13 @@ PointCloud ReadPointCloud(const std::filesystem::path& path) {
 
   if (ext == ".pcd")
     CheckPcdHeader(path, std::filesystem::file_size(path, ec));
-  else
-    CheckPlyHeader(path, std::filesystem::file_size(path, ec));
+  else {
+    std::ifstream in(path, std::ios::binary);
+    std::string head(geometry::kPlyHeaderLimit + 16, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    head.resize(static_cast<size_t>(in.gcount()));
+    geometry::CheckPlyHeader(head, std::filesystem::file_size(path, ec), name);
+  }
   // PCL prints its own diagnostics to the console; we report one line instead.
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   pcl::PCLPointCloud2 blob;

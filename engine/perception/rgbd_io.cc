@@ -1,6 +1,7 @@
 #include "engine/perception/rgbd_io.h"
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -23,6 +24,27 @@
 
 namespace cairn::perception {
 namespace {
+
+// stb_image trusts each PNG chunk's declared length: a chunk claiming 2 GiB
+// in a file of 300 bytes made it reallocate 2 GiB (found by fuzzing). The
+// chunks are walked here first: each must fit in what is left of the file.
+void CheckPngChunks(const std::string& bytes, const std::string& name) {
+  size_t at = 8;  // after the signature, which stbi_info checked
+  while (at + 12 <= bytes.size()) {
+    const auto byte = [&](size_t k) {
+      return static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[at + k]));
+    };
+    const std::uint32_t length = byte(0) << 24 | byte(1) << 16 | byte(2) << 8 | byte(3);
+    const std::string type = bytes.substr(at + 4, 4);
+    if (length > bytes.size() - at - 12) {
+      throw InputError(name + ": truncated (a PNG chunk declares " + std::to_string(length) +
+                       " bytes; " + std::to_string(bytes.size() - at - 12) + " are left)");
+    }
+    if (type == "IEND") return;
+    at += 12 + length;
+  }
+  throw InputError(name + ": truncated (the PNG has no IEND chunk)");
+}
 
 double Number(const nlohmann::json& json, const char* key, const std::string& where) {
   if (!json.contains(key)) throw InputError(where + ": no field '" + key + "'");
@@ -80,6 +102,7 @@ PointCloud ReadDepthImage(const std::filesystem::path& depth_png, const DepthInt
   int width = 0, height = 0, channels = 0;
   if (!stbi_info_from_memory(data, size, &width, &height, &channels))
     throw InputError(name + ": not a readable PNG (" + stbi_failure_reason() + ")");
+  CheckPngChunks(bytes, name);
   if (!stbi_is_16_bit_from_memory(data, size))
     throw InputError(name + ": an 8-bit PNG; a depth image is 16-bit (raw depth units)");
   if (channels != 1)

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <type_traits>
 
 #include "engine/core/atomic_file.h"
 #include "engine/core/content_hash.h"
@@ -392,6 +393,13 @@ Json StoneJson(const Stone& stone, const std::string& cache_key) {
 template <typename T>
 T Field(const Json& object, const char* key, const T& fallback, const std::string& where) {
   if (!object.contains(key)) return fallback;
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    // nlohmann converts a float to an integer type unchecked (undefined
+    // behaviour past its range: a fuzzed simulation_faces of 5e113).
+    if (!object.at(key).is_number_integer()) {
+      throw InputError(where + ": field '" + key + "' must be a whole number");
+    }
+  }
   try {
     return object.at(key).get<T>();
   } catch (const Json::exception&) {
@@ -703,7 +711,13 @@ Stone BuildStone(const std::string& id, const std::string& source, TriangleMesh 
   }
   mesh.colors.clear();
   stone.mesh = std::move(mesh);
-  stone.mass = ComputeStoneMass(stone);
+  try {
+    stone.mass = ComputeStoneMass(stone);
+  } catch (const std::invalid_argument& error) {
+    // A surface that passed the checks above can still enclose no volume
+    // the mass properties accept (a fuzzed STL did): refused, not thrown.
+    return Refuse(stone, source + ": " + error.what());
+  }
 
   try {
     stone.simulation_mesh = geometry::SimplifyMesh(stone.mesh, options.simulation_faces);

@@ -27,10 +27,13 @@ void ImportMesh(const std::uint8_t* data, std::size_t size, const char* name) {
   (void)stones::ImportStone(fuzz::ScratchFile(data, size, name), options);
 }
 
+// The input written as the file `name` and read by `read` (a path in, the
+// document out); refusals are InputErrors, one line naming the input.
 template <typename Read>
-void ReadRefusingWithInputError(Read read) {
+void ReadAsFile(const std::uint8_t* data, std::size_t size, const char* name, Read read) {
+  const std::filesystem::path path = fuzz::ScratchFile(data, size, name);
   try {
-    read();
+    (void)read(path);
   } catch (const InputError&) {
     // Documented: one line naming the input.
   }
@@ -59,26 +62,22 @@ CAIRN_FUZZ_TARGET(library_manifest) {
   const std::filesystem::path folder = fuzz::ScratchFolder("library");
   fuzz::ScratchFile(reinterpret_cast<const std::uint8_t*>(kTetrahedron.data()), kTetrahedron.size(),
                     "library/a.obj");
-  fuzz::ScratchFile(data, size, "library/manifest.json");
-  ReadRefusingWithInputError([&] { (void)stones::StoneLibrary::Load(folder); });
+  ReadAsFile(data, size, "library/manifest.json",
+             [&](const std::filesystem::path&) { return stones::StoneLibrary::Load(folder); });
 }
 
 CAIRN_FUZZ_TARGET(cloud_pcd) {
-  const auto path = fuzz::ScratchFile(data, size, "scene.pcd");
-  ReadRefusingWithInputError([&] { (void)perception::ReadPointCloud(path); });
+  ReadAsFile(data, size, "scene.pcd", perception::ReadPointCloud);
 }
 CAIRN_FUZZ_TARGET(cloud_ply) {
-  const auto path = fuzz::ScratchFile(data, size, "scene.ply");
-  ReadRefusingWithInputError([&] { (void)perception::ReadPointCloud(path); });
+  ReadAsFile(data, size, "scene.ply", perception::ReadPointCloud);
 }
 
 CAIRN_FUZZ_TARGET(rgbd_intrinsics) {
-  const auto path = fuzz::ScratchFile(data, size, "intrinsics.json");
-  ReadRefusingWithInputError([&] { (void)perception::ReadDepthIntrinsics(path); });
+  ReadAsFile(data, size, "intrinsics.json", perception::ReadDepthIntrinsics);
 }
 // A depth PNG read with a fixed, valid 64 × 48 camera.
 CAIRN_FUZZ_TARGET(rgbd_depth_png) {
-  const auto path = fuzz::ScratchFile(data, size, "depth.png");
   perception::DepthIntrinsics intrinsics;
   intrinsics.camera.width = 64;
   intrinsics.camera.height = 48;
@@ -86,22 +85,20 @@ CAIRN_FUZZ_TARGET(rgbd_depth_png) {
   intrinsics.camera.cx = 32.0;
   intrinsics.camera.cy = 24.0;
   intrinsics.depth_scale = 1000.0;
-  ReadRefusingWithInputError([&] { (void)perception::ReadDepthImage(path, intrinsics); });
+  ReadAsFile(data, size, "depth.png", [&](const std::filesystem::path& path) {
+    return perception::ReadDepthImage(path, intrinsics);
+  });
 }
 
 CAIRN_FUZZ_TARGET(plan) {
-  const auto path = fuzz::ScratchFile(data, size, "tower.plan.json");
-  ReadRefusingWithInputError([&] { (void)planning::ReadPlan(path); });
+  ReadAsFile(data, size, "tower.plan.json", planning::ReadPlan);
 }
 CAIRN_FUZZ_TARGET(project) {
-  const auto path = fuzz::ScratchFile(data, size, "design.cairn");
-  ReadRefusingWithInputError([&] { (void)project::ReadProject(path); });
+  ReadAsFile(data, size, "design.cairn", project::ReadProject);
 }
 CAIRN_FUZZ_TARGET(cell) {
-  const auto path = fuzz::ScratchFile(data, size, "cell.json");
-  ReadRefusingWithInputError([&] { (void)robot::ReadCell(path); });
+  ReadAsFile(data, size, "cell.json", robot::ReadCell);
 }
 CAIRN_FUZZ_TARGET(journal) {
-  const auto path = fuzz::ScratchFile(data, size, "execution.journal");
-  ReadRefusingWithInputError([&] { (void)execution::ReadJournal(path); });
+  ReadAsFile(data, size, "execution.journal", execution::ReadJournal);
 }

@@ -129,12 +129,24 @@ TEST(CloudIo, BadFilesGiveOneLineErrorsNamingTheFile) {
   std::ofstream(negative) << "ply\nformat binary_little_endian 1.0\nelement vertex -87\n"
                              "property float z\nend_header\n0 0 0c";
   ExpectOneLineError(negative,
-                     "not a readable PLY file ('element vertex -87': the count must be "
-                     "a whole number >= 0)");
+                     "not a readable PLY file (line 3: 'element vertex -87': an element is "
+                     "'element NAME COUNT', the count a whole number >= 0)");
   const auto huge = TempPath("huge.ply");
   std::ofstream(huge) << "ply\nformat ascii 1.0\nelement vertex 1000000\nproperty float x\n"
                          "property float y\nproperty float z\nend_header\n0 0 0\n";
   ExpectOneLineError(huge, "truncated (vertex declares 1000000 instances in a file of ");
+
+  // Binary data whose first bytes read as "COUNT …": PCL 1.13 goes on
+  // parsing header lines after DATA and applied it (a crash found by fuzzing).
+  const auto header_in_data = TempPath("header_in_data.pcd");
+  {
+    std::ofstream out(header_in_data, std::ios::binary);
+    out << "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n"
+           "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA binary\nCOUNT\xff\xff\xff\xff\xff\xff\xff"
+           "\xff\xff\xff\xff\xff\xff\xff\xff\xff\xff\xff\xff";
+  }
+  ExpectOneLineError(header_in_data,
+                     "the data after DATA begins a line PCL reads as a header line ('COUNT");
 
   ExpectOneLineError(TempPath("missing.pcd"), "no such file");
   const auto wrong_ext = TempPath("cloud.xyz");

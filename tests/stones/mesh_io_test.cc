@@ -108,9 +108,15 @@ TEST(StoneMeshIo, BadFilesGiveOneLineErrorsNamingTheFile) {
             name("garbage.obj") + ": not a text OBJ file (binary data)");
   WriteText(dir / "garbage.ply", garbage);
   EXPECT_EQ(ImportError(dir / "garbage.ply"),
-            name("garbage.ply") +
-                ": cannot read mesh: Invalid .ply file: Incorrect magic number (expected 'ply' or "
-                "'PLY').");
+            name("garbage.ply") + ": not a readable PLY file (no end_header in its first 64 KiB)");
+  // A header assimp's PLY reader looped on for as long as the fuzzer let it.
+  WriteText(dir / "no_type.ply",
+            "ply\nformat binary_little_endian 1.0\nelement vertex 8\nproperty float x\n"
+            "property floaply\nend_header\n");
+  EXPECT_EQ(ImportError(dir / "no_type.ply"),
+            name("no_type.ply") +
+                ": not a readable PLY file (line 5: 'property floaply': a property is 'property "
+                "TYPE NAME' or 'property list COUNT_TYPE ITEM_TYPE NAME')");
 
   WriteText(dir / "truncated.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2");
   EXPECT_EQ(ImportError(dir / "truncated.obj"),
@@ -136,9 +142,18 @@ TEST(StoneMeshIo, BadFilesGiveOneLineErrorsNamingTheFile) {
   EXPECT_EQ(ImportError(dir / "badindex.obj"),
             name("badindex.obj") + ": cannot read mesh: OBJ: vertex index out of range");
   EXPECT_EQ(ImportError(dir / "missing.obj"), name("missing.obj") + ": no such file");
+  // assimp's PLY importer passes such an index on unchecked, and its own
+  // triangulation then read past the vertices (a crash found by fuzzing).
+  WriteText(dir / "badindex.ply",
+            "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+            "property float z\nelement face 2\nproperty list uchar int vertex_indices\n"
+            "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n4 0 1 2 900000\n");
+  EXPECT_EQ(
+      ImportError(dir / "badindex.ply").rfind(name("badindex.ply") + ": cannot read mesh: ", 0), 0u)
+      << ImportError(dir / "badindex.ply");
 
   for (const char* file : {"empty.obj", "garbage.obj", "garbage.ply", "truncated.obj", "nan.obj",
-                           "nofaces.obj", "badindex.obj", "missing.obj"}) {
+                           "nofaces.obj", "badindex.obj", "missing.obj", "badindex.ply"}) {
     EXPECT_EQ(ImportError(dir / file).find('\n'), std::string::npos) << file;
   }
 }
