@@ -22,7 +22,7 @@ std::string ErrorOf(const std::string& text) {
 
 TEST(ParseJson, ASyntaxErrorNamesTheSourceLineAndColumn) {
   EXPECT_EQ(ErrorOf("{\"a\": 1,\n"),
-            "doc.json: not valid JSON (parse error at line 2, column 0: syntax error while parsing "
+            "doc.json: not valid JSON (parse error at line 2, column 1: syntax error while parsing "
             "object key - unexpected end of input; expected string literal)");
 }
 
