@@ -348,7 +348,13 @@ TEST(WebApi, FortyMalformedRequestsGetTheirFourHundredsAndChangeNothing) {
       {"GET", "/api/stones/nope/mesh.glb", "", {}, 404, "no stone 'nope'"},
       // A byte that is not UTF-8 in the named stone: the answer names it as
       // U+FFFD (before, dumping the error threw and ended the server).
-      {"GET", "/api/stones/a%85b", "", {}, 404, "no stone 'a\xEF\xBF\xBD" "b'"},
+      {"GET",
+       "/api/stones/a%85b",
+       "",
+       {},
+       404,
+       "no stone 'a\xEF\xBF\xBD"
+       "b'"},
       {"GET", "/api/stones/nope/thumbnail.png", "", {}, 501, "no renderer"},
       {"GET", "/api/render.png", "", {}, 501, "no renderer"},
       {"GET", "/api/export.fbx", "", {}, 404, "no such route"},
