@@ -30,4 +30,16 @@ inline std::optional<long long> ParseInteger(const std::string& text) {
   return value;
 }
 
+/// The whole of `text` as a decimal number ("-1.5e-3", "+2", "7"), or
+/// nullopt when it is empty or has anything else in it.
+inline std::optional<double> ParseNumber(const std::string& text) {
+  const char* begin = text.data();
+  const char* end = text.data() + text.size();
+  if (begin != end && *begin == '+') ++begin;  // from_chars takes no '+'
+  double value = 0.0;
+  const auto [at, error] = std::from_chars(begin, end, value);
+  if (begin == end || error != std::errc() || at != end) return std::nullopt;
+  return value;
+}
+
 }  // namespace cairn

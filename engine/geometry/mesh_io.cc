@@ -290,7 +290,8 @@ TriangleMesh ImportMeshWithReport(const std::filesystem::path& file, double unit
     throw InputError(Name(file) + ": empty file");
   }
   const std::string ext = LowerExtension(file);
-  if (ext == ".ply") CheckPlyHeader(bytes, bytes.size(), Name(file));
+  if (ext == ".ply")
+    CheckPlyMeshBody(bytes, CheckPlyHeader(bytes, bytes.size(), Name(file)), Name(file));
   long obj_vertices = -1;
   if (ext == ".obj") {
     if (bytes.find('\0') != std::string::npos) {

@@ -144,16 +144,35 @@ TEST(StoneMeshIo, BadFilesGiveOneLineErrorsNamingTheFile) {
   EXPECT_EQ(ImportError(dir / "missing.obj"), name("missing.obj") + ": no such file");
   // assimp's PLY importer passes such an index on unchecked, and its own
   // triangulation then read past the vertices (a crash found by fuzzing).
-  WriteText(dir / "badindex.ply",
-            "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-            "property float z\nelement face 2\nproperty list uchar int vertex_indices\n"
-            "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n4 0 1 2 900000\n");
+  const std::string ply_head =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n";
+  WriteText(dir / "badindex.ply", ply_head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n4 0 1 2 900000\n");
+  EXPECT_EQ(ImportError(dir / "badindex.ply"),
+            name("badindex.ply") + ": not a readable PLY mesh (face 2: vertex 900000 of 3)");
+  // A face of no corners, and a vertex line one number short: assimp's
+  // post-processing crashed on both (fuzzing).
+  std::string binary =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n";
+  binary += std::string(36, '\0') + std::string(1, '\0');  // 3 vertices, a face of 0
+  WriteText(dir / "zero.ply", binary);
   EXPECT_EQ(
-      ImportError(dir / "badindex.ply").rfind(name("badindex.ply") + ": cannot read mesh: ", 0), 0u)
-      << ImportError(dir / "badindex.ply");
+      ImportError(dir / "zero.ply"),
+      name("zero.ply") + ": not a readable PLY mesh (face 1: 0 corners; a face has 3 to 1024)");
+  WriteText(dir / "short.ply", ply_head + "0 0 0\n1 0\n0 1 0\n3 0 1 2\n3 0 2 1\n");
+  EXPECT_EQ(ImportError(dir / "short.ply"),
+            name("short.ply") +
+                ": not a readable PLY mesh (vertex 2: 2 numbers on its line, fewer than its "
+                "properties need)");
+  WriteText(dir / "cut.ply", ply_head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  EXPECT_EQ(ImportError(dir / "cut.ply"),
+            name("cut.ply") + ": truncated (the data ends in face 2 of 2)");
 
-  for (const char* file : {"empty.obj", "garbage.obj", "garbage.ply", "truncated.obj", "nan.obj",
-                           "nofaces.obj", "badindex.obj", "missing.obj", "badindex.ply"}) {
+  for (const char* file :
+       {"empty.obj", "garbage.obj", "garbage.ply", "truncated.obj", "nan.obj", "nofaces.obj",
+        "badindex.obj", "missing.obj", "badindex.ply", "zero.ply", "short.ply", "cut.ply"}) {
     EXPECT_EQ(ImportError(dir / file).find('\n'), std::string::npos) << file;
   }
 }
