@@ -1,5 +1,7 @@
 #include "engine/core/atomic_file.h"
 
+#include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -12,6 +14,29 @@
 #include "engine/core/error.h"
 
 namespace cairn {
+namespace {
+
+// A writer killed mid-write leaves its temporary "<name>.tmp-<pid>" (never a
+// damaged <name>): the next write of the same file removes those whose
+// process is gone, so that a crash does not litter the user's folder.
+void RemoveStaleTemporaries(const std::filesystem::path& path) {
+  const std::string prefix = path.filename().string() + ".tmp-";
+  std::error_code error;
+  const std::filesystem::path folder = path.parent_path().empty() ? "." : path.parent_path();
+  for (const auto& entry : std::filesystem::directory_iterator(folder, error)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(prefix, 0) != 0) continue;
+    const std::string digits = name.substr(prefix.size());
+    if (digits.empty() || digits.size() > 9 ||
+        digits.find_first_not_of("0123456789") != std::string::npos) {
+      continue;
+    }
+    const pid_t pid = static_cast<pid_t>(std::stol(digits));
+    if (::kill(pid, 0) != 0 && errno == ESRCH) std::filesystem::remove(entry.path(), error);
+  }
+}
+
+}  // namespace
 
 void WriteFileAtomically(const std::filesystem::path& path, std::string_view content) {
   const std::filesystem::path temporary =
@@ -34,6 +59,14 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view con
     std::remove(temporary.c_str());
     throw InputError(path.string() + ": cannot write (" + error.message() + ")");
   }
+  // The rename must survive a power loss too: flush the folder's entry.
+  const std::filesystem::path folder = path.parent_path().empty() ? "." : path.parent_path();
+  const int dir = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir >= 0) {
+    ::fsync(dir);
+    ::close(dir);
+  }
+  RemoveStaleTemporaries(path);
 }
 
 std::string ReadFile(const std::filesystem::path& path) {

@@ -1,5 +1,7 @@
 #include "engine/core/json_text.h"
 
+#include <limits>
+
 #include "engine/core/error.h"
 
 namespace cairn {
@@ -26,6 +28,24 @@ nlohmann::json ParseJson(const std::string& text, const std::string& source) {
 
 std::string DumpJson(const nlohmann::json& value, int indent) {
   return value.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+int WholeNumber(const nlohmann::json& value) {
+  if (value.is_number_unsigned()) {
+    if (value.get<unsigned long long>() <= std::numeric_limits<int>::max()) {
+      return static_cast<int>(value.get<unsigned long long>());
+    }
+  } else if (value.is_number_integer()) {
+    const long long whole = value.get<long long>();
+    if (whole >= std::numeric_limits<int>::min() && whole <= std::numeric_limits<int>::max()) {
+      return static_cast<int>(whole);
+    }
+  } else {
+    throw nlohmann::json::type_error::create(302, "expected a whole number, not " + value.dump(),
+                                             &value);
+  }
+  throw nlohmann::json::type_error::create(302, "whole number out of range: " + value.dump(),
+                                           &value);
 }
 
 }  // namespace cairn

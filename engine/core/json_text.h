@@ -20,4 +20,10 @@ nlohmann::json ParseJson(const std::string& text, const std::string& source);
 /// them into a message). Never throws for content.
 std::string DumpJson(const nlohmann::json& value, int indent = -1);
 
+/// `value` as a whole number: nlohmann's get<int>() of a float is a plain
+/// cast, undefined behaviour when it does not fit (found by fuzzing).
+/// @throws nlohmann::json::type_error (as get<>() would) when `value` is
+///   not an integer in the JSON or does not fit an int.
+int WholeNumber(const nlohmann::json& value);
+
 }  // namespace cairn

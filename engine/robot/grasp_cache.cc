@@ -69,7 +69,7 @@ Json SetJson(const GraspSet& set, const std::string& stone_key) {
 GraspSet SetFromJson(const Json& entry) {
   GraspSet set;
   set.reason = entry.at("reason").get<std::string>();
-  set.evaluated = entry.at("evaluated").get<int>();
+  set.evaluated = WholeNumber(entry.at("evaluated"));
   set.seconds = entry.at("seconds").get<double>();
   for (const Json& c : entry.at("candidates")) {
     GraspCandidate candidate;
