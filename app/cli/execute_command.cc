@@ -23,6 +23,7 @@
 #include "engine/core/text.h"
 #include "engine/execution/detector_measurement.h"
 #include "engine/execution/executor.h"
+#include "engine/execution/fault_injection.h"
 #include "engine/execution/journal.h"
 #include "engine/execution/measurement.h"
 #include "engine/execution/plan_cell.h"
@@ -75,6 +76,7 @@ struct ExecuteArgs {
   std::string cell;    // ur://: the robot cell file
   double speed = 0.1;  // ur://: fraction of the arm's limits
   bool dry_run = false;
+  std::vector<std::string> inject;  // sim: faults to inject (fault_injection.h)
 };
 
 std::string DefaultOperator() {
@@ -160,6 +162,24 @@ void ExecuteSession::CheckArgs() const {
   }
   if (args_.measure != "detect" && args_.measure != "truth") {
     throw InputError("--measure '" + args_.measure + "': must be detect or truth");
+  }
+  if (!args_.inject.empty()) {
+    if (args_.robot != "sim") {
+      throw InputError(
+          "--inject: for the sim robot only; the UR emulator injects its own faults "
+          "(cairn robot emulate --inject)");
+    }
+    if (args_.resume) {
+      throw InputError("--inject: a resumed execution's fault has passed; inject into a new one");
+    }
+    for (const std::string& text : args_.inject) {
+      const execution::FaultInjection fault = execution::ParseFaultInjection(text, args_.seed);
+      if (!execution::IsSensorFault(fault.kind) && !args_.cell.empty()) {
+        throw InputError("--inject '" + text +
+                         "': robot faults are injected by the sim robot without an arm (no "
+                         "--cell); sensor faults work with both");
+      }
+    }
   }
 }
 
@@ -460,6 +480,13 @@ int ExecuteSession::Run() {
       std::fprintf(stderr, "cairn: warning: %s\n", warning.c_str());
     sensor = std::move(detector);
   }
+  if (!args_.inject.empty()) {
+    std::vector<execution::FaultInjection> faults;
+    for (const std::string& text : args_.inject)
+      faults.push_back(execution::ParseFaultInjection(text, args_.seed));
+    robot_->InjectFaults(faults);
+    sensor = std::make_unique<execution::FaultySensor>(std::move(sensor), faults);
+  }
   execution::MeasuredJudge judge(stones_, settings.tolerance);
   execution::ExecutorObservers observers;
   observers.transition = [](const execution::StepRecord& s) {
@@ -468,7 +495,7 @@ int ExecuteSession::Run() {
         (s.state == execution::PlacementState::kStopped && !s.failure.empty())) {
       std::cout << "  step " << s.step << " " << s.stone_id << ": " << execution::ToString(s.state)
                 << (s.failure.empty() ? "" : " (" + s.failure + ")")
-                << (s.reconciled ? " (found done after the crash)" : "") << "\n";
+                << (s.reconciled ? " (found done when measured afresh)" : "") << "\n";
     }
   };
   const execution::MeasureCell measure = [&](const std::vector<Eigen::Isometry3d>& priors,
@@ -561,6 +588,10 @@ const CommandRegistration kExecuteCommand(55, [](CLI::App& root) {
       ->capture_default_str();
   cmd->add_flag("--dry-run", args->dry_run,
                 "--robot ur://: send nothing; print the URScript each placement would send");
+  cmd->add_option("--inject", args->inject,
+                  "--robot sim: inject a fault, KIND@PLACEMENT[xMEASUREMENTS] (repeatable): "
+                  "slip, grasp-fails, protective-stop, connection-drop, no-frame, hole, "
+                  "detector-empty, measurement-far (docs/reliability.md)");
   cmd->callback([args] {
     if (args->journal.empty()) {
       fs::path journal = args->input;

@@ -107,6 +107,15 @@ struct ExecutionSettings {
   /// tower, the arm clear), and choose only such a one. Needs
   /// verify_placements. A robot without an arm model answers yes.
   bool check_reach = true;
+  /// A measurement that cannot be used — no frame from the camera, or (for
+  /// a judge that decides by the measurement) the placed stone not seen;
+  /// after a resume, a stone of the stack or the one in flight not seen —
+  /// is taken again up to this many more times
+  /// before the execution stops for the operator (resumable). Two: a
+  /// camera's dropped frame or a detection lost to a reflection does not
+  /// repeat three times in a row, while a camera that is off or covered
+  /// does, and then waiting longer helps nobody.
+  int measurement_retries = 2;
 };
 
 /// Wall time of one step by phase, as Table II of the paper, seconds.

@@ -7,6 +7,7 @@
 #include <exception>
 
 #include "engine/core/error.h"
+#include "engine/core/json_text.h"
 #include "engine/execution/pose_noise.h"
 #include "engine/execution/reality_world.h"
 #include "engine/planning/random.h"
@@ -262,6 +263,7 @@ struct Executor::Impl {
   std::optional<Interrupted> interrupted;  // to reconcile at the next measurement
   int remeasures = 0;                      // measurements of the cell outside a placement
   bool journal_replayed = false;
+  bool reconnect = false;  // resumed: reconnect a robot that lost its connection
   std::atomic<bool> stop_requested{false};
 
   int step() const { return record.stacked; }
@@ -324,9 +326,53 @@ struct Executor::Impl {
     Journal(json{{"event", "finished"}, {"outcome", record.outcome}, {"stacked", record.stacked}});
   }
 
+  // Why `scene` cannot be used: it has no frame, or misses a stone of
+  // `must_see`. Empty when it can.
+  std::string Unusable(const MeasuredScene& scene, const std::vector<int>& must_see) const {
+    if (!scene.failure.empty()) return scene.failure;
+    std::string unseen;
+    for (int index : must_see) {
+      if (scene.stones.at(static_cast<size_t>(index)).found) continue;
+      unseen += (unseen.empty() ? "" : ", ") + stones[static_cast<size_t>(index)]->id;
+    }
+    return unseen.empty() ? "" : unseen + " not seen";
+  }
+  struct UsableScene {
+    MeasuredScene scene;  // the last measurement taken
+    std::string refused;  // why it cannot be used; empty: it can
+    double time_s = 0.0;  // all the attempts together
+  };
+  // Measures the cell until a measurement can be used, at most
+  // 1 + measurement_retries times (attempt a with seed_of(a)); each refused
+  // one is journalled.
+  UsableScene MeasureUsable(const std::vector<int>& must_see,
+                            const std::function<std::uint64_t(int)>& seed_of, int step_of) {
+    UsableScene usable;
+    const int attempts = 1 + std::max(0, settings.measurement_retries);
+    for (int attempt = 0; attempt < attempts; ++attempt) {
+      usable.scene = measure(belief, seed_of(attempt));
+      usable.time_s += usable.scene.time_s;
+      usable.refused = Unusable(usable.scene, must_see);
+      if (usable.refused.empty()) break;
+      Journal(json{{"event", "measurement_refused"},
+                   {"step", step_of},
+                   {"attempt", attempt + 1},
+                   {"of", attempts},
+                   {"reason", usable.refused}});
+    }
+    return usable;
+  }
+  // The sensor could not judge: the execution stops for the operator.
+  std::string SensorStop(const UsableScene& usable) const {
+    return "the sensor: " + usable.refused + " (" +
+           std::to_string(1 + std::max(0, settings.measurement_retries)) +
+           " measurements); check the camera and the cell, then resume";
+  }
+
   bool Choose();
   void AskApproval();
   void Execute();
+  bool MeasureAndJudge(int stone, const std::vector<int>& stack_before);
   void Reconcile(const MeasuredScene& scene);
 };
 
@@ -536,6 +582,73 @@ void Executor::Impl::AskApproval() {
                   {"state_hash", r.state_hash}});
 }
 
+// Measures the placement just released and judges it into `current`: the
+// placed stone joins the believed stack at its measured pose. False when
+// the execution stopped instead, because no measurement could judge it.
+bool Executor::Impl::MeasureAndJudge(int stone, const std::vector<int>& stack_before) {
+  StepRecord& s = current;
+  // Measure again: the new stone's measured pose is the base of the next
+  // step. A judge that decides by the measurement must see the stone placed
+  // (a stone of the stack hidden behind it is judged by what is seen, as
+  // before); a measurement that cannot be used is taken again, and the
+  // execution stops when none could (resumable: the fresh measurement then
+  // reconciles the placement, never repeats it).
+  belief[static_cast<size_t>(stone)] = chosen.mesh_pose;  // the prior if the sensor misses it
+  std::vector<int> must_see;
+  if (judge.JudgesByMeasurement()) must_see.push_back(stone);
+  const int retries = std::max(0, settings.measurement_retries);
+  const auto seed_of = [&](int attempt) {
+    return attempt == 0 ? StreamSeed(seed, run, ExecutionStream::kMeasurement, s.step + 1)
+                        : StreamSeed(seed, run, ExecutionStream::kMeasurement,
+                                     0x20000 + 64 * (s.step + 1) + attempt);
+  };
+  UsableScene usable = MeasureUsable(must_see, seed_of, s.step);
+  if (!usable.refused.empty()) {
+    phase = Phase::kStopped;
+    s.failure = SensorStop(usable);
+    Transition(PlacementState::kStopped, json{{"reason", s.failure}, {"during", "measure"}});
+    return false;
+  }
+  s.times.detection = usable.time_s;
+  const auto bookkeeping_started = Clock::now();
+  placed[static_cast<size_t>(stone)] = true;
+  stack.push_back(BelievedStackStone{stone, chosen.mesh_pose, chosen.mesh_pose, chosen.support});
+  // What the judge reads of the placed stone: as measured (the prior where
+  // the sensor missed it).
+  const auto absorb = [&](const MeasuredScene& scene) {
+    Absorb(scene);
+    s.measured_found = scene.stones.at(static_cast<size_t>(stone)).found;
+    s.measured_pose = belief[static_cast<size_t>(stone)];
+  };
+  absorb(usable.scene);
+  StepRecord judged = s;
+  judge.Judge(stone, stack_before, usable.scene, judged);
+  // A failure read from one measurement is confirmed by a second before it
+  // counts: an outlier (a detection snapped to the wrong place) must not
+  // end an execution whose stone stands where it should.
+  double confirming = 0.0;  // s the confirming measurement took
+  if (!judged.success && judge.JudgesByMeasurement()) {
+    const std::string first = judged.failure;
+    UsableScene second = MeasureUsable(
+        must_see, [&](int attempt) { return seed_of(retries + 1 + attempt); }, s.step);
+    confirming = second.time_s;
+    if (second.refused.empty()) {
+      absorb(second.scene);
+      judged = s;
+      judge.Judge(stone, stack_before, second.scene, judged);
+      if (judged.success) {
+        Journal(json{{"event", "measurement_refused"},
+                     {"step", s.step},
+                     {"reason", first + ", not confirmed by a second measurement"}});
+      }
+    }
+  }
+  s = judged;
+  s.times.detection += confirming;
+  s.times.other = Seconds(bookkeeping_started) - confirming;
+  return true;
+}
+
 // Runs the approved placement: picking → moving → placing → releasing →
 // measuring → placed or failed, or stopped where a driver call was.
 void Executor::Impl::Execute() {
@@ -555,8 +668,8 @@ void Executor::Impl::Execute() {
       return false;
     }
     s.failure = std::string("robot: ") + what + ": " + result.reason;
-    record.steps.push_back(s);
     Transition(PlacementState::kFailed, json{{"reason", s.failure}});
+    record.steps.push_back(s);
     Finish("placement failed at step " + std::to_string(s.step) + ": " + s.failure);
     return false;
   };
@@ -588,21 +701,10 @@ void Executor::Impl::Execute() {
   if (!check(driver.WaitForCompletion(settings.tolerance.hold_time), "hold")) return;
   s.times.manipulation = Seconds(manipulation_started);
 
-  // Measure again: the new stone's measured pose is the base of the next step.
-  placed[static_cast<size_t>(stone)] = true;
-  belief[static_cast<size_t>(stone)] = chosen.mesh_pose;  // the prior if the sensor misses it
-  stack.push_back(BelievedStackStone{stone, chosen.mesh_pose, chosen.mesh_pose, chosen.support});
-  const MeasuredScene after =
-      measure(belief, StreamSeed(seed, run, ExecutionStream::kMeasurement, s.step + 1));
-  s.times.detection = after.time_s;
-  const auto bookkeeping_started = Clock::now();
-  Absorb(after);
-  const MeasuredStone& seen = after.stones.at(static_cast<size_t>(stone));
-  s.measured_found = seen.found;
-  s.measured_pose = belief[static_cast<size_t>(stone)];
-  judge.Judge(stone, stack_before, after, s);
+  if (!MeasureAndJudge(stone, stack_before)) return;  // stopped: no measurement could judge
+  const auto judged_at = Clock::now();
   if (observers.judged) observers.judged(s);
-  s.times.other = Seconds(bookkeeping_started);
+  s.times.other += Seconds(judged_at);
   skipped.clear();
   json measured{{"measured_pose", planning::PoseToJson(s.measured_pose)},
                 {"measured_found", s.measured_found},
@@ -660,6 +762,15 @@ void Executor::Impl::Reconcile(const MeasuredScene& scene) {
       seen.found && !held && off <= settings.tolerance.placed_displacement &&
       RotationDifference(seen.mesh_pose, in.target) <= settings.tolerance.placed_rotation;
   json note{{"event", "reconciled"}, {"step", in.step}, {"stone", stone.id}};
+  if (!seen.found && !held) {
+    // Placed or not, no one can tell: asking again could place it twice.
+    note["finding"] =
+        "undecided: " + stone.id + " was not seen; check the cell and the camera, then resume";
+    Journal(note);
+    interrupted = in;
+    phase = Phase::kStopped;
+    return;
+  }
   if (at_target) {
     // It happened: mark it placed, never repeat it.
     StepRecord s;
@@ -743,26 +854,26 @@ void Executor::Replay(const JournalReplay& journal, const std::string& source) {
       const std::string event = e.at("event").get<std::string>();
       if (event == "plan") {
         m.tower = planning::PlanFromJson(e.at("plan"), source + ": plan");
-        m.tower_base = e.at("base_step").get<int>();
+        m.tower_base = WholeNumber(e.at("base_step"));
         m.plan_revision = e.at("revision").get<std::string>();
       } else if (event == "excluded") {
-        m.excluded.insert(e.at("stone_index").get<int>());
+        m.excluded.insert(WholeNumber(e.at("stone_index")));
       } else if (event == "transition") {
         const PlacementState state =
             PlacementStateFromString(e.at("state").get<std::string>(), source);
-        const int stone = e.at("stone_index").get<int>();
+        const int stone = WholeNumber(e.at("stone_index"));
         if (stone < 0 || stone >= m.n) {
           throw InputError(source + ": entry " + std::to_string(e.value("seq", 0)) +
                            " names stone index " + std::to_string(stone));
         }
         last_state = state;
         if (state == PlacementState::kAwaitingApproval) {
-          last = Interrupted{e.at("step").get<int>(), stone,
+          last = Interrupted{WholeNumber(e.at("step")), stone,
                              planning::PoseFromJson(e.at("target"), source)};
         }
         if (state == PlacementState::kPlaced) {
           StepRecord s;
-          s.step = e.at("step").get<int>();
+          s.step = WholeNumber(e.at("step"));
           s.planned = true;
           s.success = true;
           s.state = state;
@@ -829,9 +940,42 @@ ExecutorStatus Executor::Advance() {
                     : StreamSeed(m.seed, m.run, ExecutionStream::kMeasurement,
                                  0x10000 + m.remeasures);
           ++m.remeasures;
-          const MeasuredScene table = m.measure(m.belief, measure_seed);
+          if (m.reconnect) {
+            m.reconnect = false;
+            if (!m.driver.ReadState().connected) {
+              const DriverResult connected = m.driver.Connect();
+              m.Journal(json{{"event", "reconnected"},
+                             {"status", ToString(connected.status)},
+                             {"reason", connected.reason}});
+              if (!connected.ok()) {
+                m.phase = Impl::Phase::kStopped;
+                m.Journal(json{{"event", "stopped"},
+                               {"reason", "the robot does not reconnect: " + connected.reason}});
+                return ExecutorStatus::kStopped;
+              }
+            }
+          }
+          // After a resume the stack and the placement in flight must be
+          // seen to be reconciled.
+          std::vector<int> must_see = m.StackIndices();
+          if (m.interrupted) must_see.push_back(m.interrupted->stone);
+          const int remeasure = m.remeasures;
+          const Impl::UsableScene usable = m.MeasureUsable(
+              must_see,
+              [&](int attempt) {
+                return attempt == 0 ? measure_seed
+                                    : StreamSeed(m.seed, m.run, ExecutionStream::kMeasurement,
+                                                 0x30000 + 64 * remeasure + attempt);
+              },
+              m.step());
+          const MeasuredScene& table = usable.scene;
+          if (!table.failure.empty()) {
+            m.phase = Impl::Phase::kStopped;
+            m.Journal(json{{"event", "stopped"}, {"reason", m.SensorStop(usable)}});
+            return ExecutorStatus::kStopped;
+          }
           if (first) {
-            m.record.table_detection_time = table.time_s;
+            m.record.table_detection_time = usable.time_s;
             m.record.table_missed = table.missed;
             m.record.outcome = "complete";
           }
@@ -846,7 +990,7 @@ ExecutorStatus Executor::Advance() {
           }
           m.Journal(measured);
           m.Reconcile(table);
-          if (m.phase == Impl::Phase::kFinished) break;
+          if (m.phase == Impl::Phase::kFinished || m.phase == Impl::Phase::kStopped) break;
           m.phase = Impl::Phase::kChoose;
           break;
         }
@@ -952,6 +1096,7 @@ void Executor::Resume() {
     m.interrupted = Interrupted{m.current.step, m.chosen.stone_index, m.chosen.mesh_pose};
   m.stop_requested.store(false);
   m.driver.ClearStop();
+  m.reconnect = true;
   m.Journal(json{{"event", "resumed"}, {"placed", m.record.stacked}});
   m.phase = Impl::Phase::kMeasureTable;  // measure afresh, then ask again
 }

@@ -112,6 +112,11 @@ class PlacementJudge {
   /// Fills `step`'s success, failure and the motion measures.
   virtual void Judge(int stone, const std::vector<int>& stack, const MeasuredScene& after,
                      StepRecord& step) = 0;
+  /// Whether Judge decides by `after` (a real cell's judge): the executor
+  /// then hands it only measurements that see the placed stone, and
+  /// confirms a failure with a second measurement before it counts. A judge
+  /// that reads the truth needs neither.
+  virtual bool JudgesByMeasurement() const { return true; }
 };
 
 /// The judge of a real cell: by the measured stack only. The placed stone's
@@ -142,6 +147,7 @@ class TruthJudge : public PlacementJudge {
   void AfterRelease(int stone) override;
   void Judge(int stone, const std::vector<int>& stack, const MeasuredScene& after,
              StepRecord& step) override;
+  bool JudgesByMeasurement() const override { return false; }
 
  private:
   const RealityWorld& reality_;

@@ -54,6 +54,9 @@ struct MeasuredScene {
   std::vector<SensorView> views;
   double time_s = 0.0;  ///< wall time the measurement took
   int missed = 0;       ///< stones not found
+  /// Non-empty: the sensor measured nothing at all, and why ("the camera
+  /// returned no frame"); every stone is then missed and keeps its prior.
+  std::string failure;
 };
 
 /// A stone the sensor has no model of (never scanned), as it estimated it

@@ -351,6 +351,29 @@ bool RealityWorld::Descend(int index, const PlacementSettings& settings, Placeme
   return completed;
 }
 
+double RealityWorld::Slip(int index, const Eigen::Isometry3d& target_mesh_pose, double fraction,
+                          const PlacementSettings& settings) {
+  Impl& m = *impl_;
+  m.Check(index);
+  physics::RigidWorld& world = *m.world;
+  // The transfer as Carry makes it (without the placement error, which does
+  // not matter for where a stone falls): lift, then across at transfer_z.
+  const Eigen::Isometry3d pick = world.MeshPose(index);
+  const Eigen::Isometry3d target = target_mesh_pose * PlannerFrame(index);
+  const double transfer_z =
+      std::max(m.StonesTop(index), target.translation().z() + settings.approach_height) +
+      settings.transfer_clearance;
+  const double lift = std::max(0.0, transfer_z - pick.translation().z());
+  const Eigen::Vector2d across = target.translation().head<2>() - pick.translation().head<2>();
+  Eigen::Isometry3d slipped = pick;
+  slipped.translation().head<2>() += fraction * across;
+  slipped.translation().z() += lift;
+  world.SetMeshPose(index, slipped);
+  Release(index);
+  Simulate(settings.settle_time);
+  return settings.grasp_time + (lift + fraction * across.norm()) / settings.transfer_speed;
+}
+
 void RealityWorld::Release(int index) {
   impl_->Check(index);
   // The gripper opens; the stone falls free from rest.

@@ -209,6 +209,13 @@ class RealityWorld {
                const std::atomic<bool>* stop = nullptr);
   /// The gripper opens: the stone is mobile again, at rest.
   void Release(int index);
+  /// A fault (fault_injection.h): the held stone slips out of the gripper
+  /// `fraction` (0–1) of the way across the transfer towards
+  /// `target_mesh_pose` (the planner's frame), at the transfer's height, and
+  /// falls; the world then settles for settings.settle_time. Returns the
+  /// robot time up to the slip, s.
+  double Slip(int index, const Eigen::Isometry3d& target_mesh_pose, double fraction,
+              const PlacementSettings& settings);
   /// The stone in the gripper, -1 for none.
   int held_stone() const;
   /// s of simulated time one physics step takes.

@@ -1,11 +1,10 @@
 #include "engine/execution/sim_driver.h"
 
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
+#include "engine/core/json_text.h"
 #include "engine/planning/plan.h"
 #include "engine/stones/stone.h"
 
@@ -93,19 +92,26 @@ RobotState SimDriver::ReadState() const {
   state.gripper_closed = state.held_stone >= 0;
   if (state.held_stone >= 0) state.tool_pose = reality_->TrueMeshPose(state.held_stone);
   state.stopped = stop_.load();
+  if (protective_stop_) state.faults.push_back("protective stop");
   return state;
 }
 
 DriverResult SimDriver::Pick(int stone, const Eigen::Isometry3d& measured_mesh_pose) {
   (void)measured_mesh_pose;  // the sim gripper finds the stone where it truly lies
-  if (!connected_) return DriverResult::Refused("the sim robot is not connected");
   if (stop_.load()) return DriverResult::Stopped("stopped by the operator");
+  if (!connected_) return DriverResult::Refused("the sim robot is not connected");
+  if (protective_stop_) return DriverResult::Stopped("the robot is in a protective stop");
   if (stone < 0 || stone >= reality_->stone_count()) {
     return DriverResult::Refused("no stone " + std::to_string(stone) + " in the cell");
   }
   if (reality_->held_stone() >= 0) {
     return DriverResult::Refused("the gripper already holds " +
                                  reality_->stone(reality_->held_stone()).id);
+  }
+  if (DriverResult stopped = InjectedStop(0); !stopped.ok()) return stopped;
+  if (DueFault(CellFault::kGraspFails, 0) != nullptr) {
+    return DriverResult::Fault("the gripper closed empty on " + reality_->stone(stone).id +
+                               ": no object detected");
   }
   steps_at_pick_ = reality_->steps_taken();
   reality_->Grasp(stone);
@@ -119,8 +125,22 @@ DriverResult SimDriver::Pick(int stone, const Eigen::Isometry3d& measured_mesh_p
 
 DriverResult SimDriver::Carry(const Eigen::Isometry3d& target_mesh_pose) {
   if (stop_.load()) return DriverResult::Stopped("stopped by the operator");
+  if (!connected_) return DriverResult::Refused("the sim robot is not connected");
+  if (protective_stop_) return DriverResult::Stopped("the robot is in a protective stop");
   const int held = reality_->held_stone();
   if (held < 0) return DriverResult::Refused("the gripper holds no stone to carry");
+  if (DriverResult stopped = InjectedStop(1); !stopped.ok()) return stopped;
+  if (const FaultInjection* slip = DueFault(CellFault::kSlip, 1)) {
+    planning::CandidateRandom where = planning::CandidateRandom::FromKeys({slip->seed, 0x5119ULL});
+    const double robot_time =
+        reality_->Slip(held, target_mesh_pose, where.Uniform(0.15, 0.35), settings_);
+    Persist();
+    DriverResult result = DriverResult::Fault(
+        "the stone slipped out of the gripper during the carry: " + reality_->stone(held).id +
+        " fell");
+    result.robot_time = robot_time;
+    return result;
+  }
   placement_ = reality_->Carry(held, target_mesh_pose, settings_, error_, random_);
   Persist();
   return DriverResult::Ok(placement_.robot_time);
@@ -129,8 +149,11 @@ DriverResult SimDriver::Carry(const Eigen::Isometry3d& target_mesh_pose) {
 DriverResult SimDriver::Place(const Eigen::Isometry3d& target_mesh_pose) {
   (void)target_mesh_pose;  // Carry fixed the commanded pose (target + error)
   if (stop_.load()) return DriverResult::Stopped("stopped by the operator");
+  if (!connected_) return DriverResult::Refused("the sim robot is not connected");
+  if (protective_stop_) return DriverResult::Stopped("the robot is in a protective stop");
   const int held = reality_->held_stone();
   if (held < 0) return DriverResult::Refused("the gripper holds no stone to place");
+  if (DriverResult stopped = InjectedStop(2); !stopped.ok()) return stopped;
   const double time_before = placement_.robot_time;
   const bool completed = reality_->Descend(held, settings_, placement_, &stop_);
   Persist();
@@ -173,10 +196,54 @@ void SimDriver::Stop() {
 
 void SimDriver::ClearStop() {
   stop_.store(false);
+  protective_stop_ = false;  // the operator's resume is the unlock
 }
 
-void SimDriver::BeginPlacement(int, std::uint64_t error_seed) {
+void SimDriver::BeginPlacement(int step, std::uint64_t error_seed) {
+  step_ = step;
   random_ = planning::CandidateRandom(error_seed);
+}
+
+void SimDriver::InjectFaults(std::vector<FaultInjection> faults) {
+  faults_.clear();
+  for (const FaultInjection& f : faults) {
+    if (!IsSensorFault(f.kind)) faults_.push_back(f);
+  }
+  fault_fired_.assign(faults_.size(), false);
+}
+
+// The injected fault of `kind` due now, at motion call `call` (0 pick, 1
+// carry, 2 place) of the current placement, marked as happened; or null.
+// Stops and drops hit the call drawn from their seed; the others hit their
+// own call.
+const FaultInjection* SimDriver::DueFault(CellFault kind, int call) {
+  for (size_t i = 0; i < faults_.size(); ++i) {
+    const FaultInjection& f = faults_[i];
+    if (fault_fired_[i] || f.kind != kind || f.placement != step_) continue;
+    if (kind == CellFault::kProtectiveStop || kind == CellFault::kConnectionDrop) {
+      const int drawn =
+          static_cast<int>(planning::CandidateRandom::FromKeys({f.seed, 0x570BULL}).NextBits() % 3);
+      if (drawn != call) continue;
+    }
+    fault_fired_[i] = true;
+    return &f;
+  }
+  return nullptr;
+}
+
+DriverResult SimDriver::InjectedStop(int call) {
+  static const char* const kCalls[] = {"pick", "carry", "place"};
+  if (DueFault(CellFault::kProtectiveStop, call) != nullptr) {
+    protective_stop_ = true;
+    return DriverResult::Stopped(std::string("protective stop before the ") + kCalls[call] +
+                                 ": the robot's safety stopped it; inspect the cell, then resume");
+  }
+  if (DueFault(CellFault::kConnectionDrop, call) != nullptr) {
+    connected_ = false;
+    return DriverResult::Stopped(std::string("connection lost before the ") + kCalls[call] +
+                                 ": the robot holds still; resume reconnects");
+  }
+  return DriverResult::Ok();
 }
 
 void SimDriver::Persist() const {
@@ -200,14 +267,7 @@ void SimDriver::Persist() const {
 
 void SimDriver::Load() {
   const std::string source = state_file_.string();
-  std::ifstream in(state_file_);
-  if (!in) throw InputError(source + ": cannot read the sim cell's state");
-  json document;
-  try {
-    document = json::parse(in);
-  } catch (const json::exception&) {
-    throw InputError(source + ": the sim cell's state is not valid JSON");
-  }
+  const json document = ParseJson(ReadFile(state_file_), source);
   try {
     if (document.value("schema", "") != kSimCellSchema) {
       throw InputError(source + ": not a sim cell state (schema " + kSimCellSchema + ")");
@@ -225,10 +285,14 @@ void SimDriver::Load() {
     }
     physics::WorldState state;
     for (const json& b : document.at("bodies")) state.bodies.push_back(BodyFromJson(b));
-    reality_->RestoreState(state, document.at("held_stone").get<int>());
-    pick_counts_ = document.at("pick_counts").get<std::vector<int>>();
+    reality_->RestoreState(state, WholeNumber(document.at("held_stone")));
+    pick_counts_.clear();
+    for (const json& count : document.at("pick_counts")) pick_counts_.push_back(WholeNumber(count));
+    if (!document.at("steps_at_pick").is_number_integer()) {
+      throw InputError(source + ": malformed sim cell state: steps_at_pick is not a whole number");
+    }
     steps_at_pick_ = document.at("steps_at_pick").get<long long>();
-    picked_ = document.at("picked").get<int>();
+    picked_ = WholeNumber(document.at("picked"));
     placement_.commanded = planning::PoseFromJson(document.at("placement_commanded"), source);
     if (pick_counts_.size() != stones_.size()) {
       throw InputError(source + ": pick_counts has " + std::to_string(pick_counts_.size()) +

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/execution/fault_injection.h"
 #include "engine/execution/reality_world.h"
 #include "engine/execution/robot_driver.h"
 #include "engine/planning/random.h"
@@ -65,6 +66,20 @@ class SimDriver : public RobotDriver {
   void Stop() override;
   void ClearStop() override;
 
+  /// Robot faults to inject (fault_injection.h; sensor faults are ignored
+  /// here), each once, at the placement BeginPlacement names:
+  ///   grasp-fails      Pick fails: "the gripper closed empty on <stone> …";
+  ///                    nothing moved.
+  ///   slip             Carry fails: the stone slips out 15–35 % of the way
+  ///                    across the transfer, falls, and the cell settles.
+  ///   protective-stop  Pick, Carry or Place (drawn from the fault's seed)
+  ///                    is stopped before it moves; every motion is stopped
+  ///                    until ClearStop() (the operator's unlock).
+  ///   connection-drop  the same call ends "connection lost"; every motion is
+  ///                    refused until Connect().
+  /// Not persisted: a new process is a cell whose fault has passed.
+  void InjectFaults(std::vector<FaultInjection> faults);
+
   /// How the cell places a stone (release height, descent, settling).
   const PlacementSettings& settings() const { return settings_; }
   /// The reality the sensors look at and the twin's judge reads.
@@ -97,6 +112,13 @@ class SimDriver : public RobotDriver {
   bool connected_ = false;
   bool restored_ = false;
   std::atomic<bool> stop_{false};
+  // Injected faults (InjectFaults) and which of them already happened.
+  const FaultInjection* DueFault(CellFault kind, int call);
+  DriverResult InjectedStop(int call);
+  std::vector<FaultInjection> faults_;
+  std::vector<bool> fault_fired_;
+  int step_ = -1;                 // the placement BeginPlacement named
+  bool protective_stop_ = false;  // injected; cleared by ClearStop()
 };
 
 }  // namespace cairn::execution

@@ -19,3 +19,7 @@ cairn_add_test(execution_executor_test SOURCES executor_test.cc LIBS cairn_engin
 # `cairn execute` as a process: SIGKILL at 30 moments and --resume; bad input.
 cairn_add_test(execution_execute_cli_test SOURCES execute_cli_test.cc LIBS cairn_engine LABELS execution)
 add_dependencies(execution_execute_cli_test cairn)
+
+# Every injected cell fault at every placement of a 4-stone execution
+# (docs/reliability.md): its documented end state, nothing lost or made twice.
+cairn_add_test(execution_fault_matrix_test SOURCES fault_matrix_test.cc LIBS cairn_engine LABELS execution)

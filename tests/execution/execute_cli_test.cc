@@ -373,5 +373,42 @@ TEST_F(ExecuteCli, BadInputIsOneLineAndNothingMoves) {
             "--approve each");
 }
 
+// An injected fault through the command line (docs/reliability.md): the
+// camera gives no frame after the second placement, the execution stops
+// (exit 3) naming why, and --resume finds that placement done and finishes
+// without placing a stone twice; the plan is only read.
+TEST_F(ExecuteCli, AnInjectedFaultStopsAndTheResumeFinishesWithoutRepeating) {
+  const std::string plan_before = Read(dir_ / "plan.json");
+  std::vector<std::string> faulty = Execute("fault");
+  faulty.insert(faulty.end(), {"--inject", "no-frame@1x3"});
+  const Outcome stopped = RunCairn(faulty, dir_ / "fault.log");
+  ASSERT_EQ(stopped.code, 3) << stopped.output;
+  EXPECT_NE(stopped.output.find("step 1 " + PlannedStones().at(1) +
+                                ": stopped (the sensor: the camera returned no frame (3 "
+                                "measurements); check the camera and the cell, then resume)"),
+            std::string::npos)
+      << stopped.output;
+  const Outcome resumed = RunCairn(Execute("fault", true), dir_ / "fault-resume.log");
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("(found done when measured afresh)"), std::string::npos)
+      << resumed.output;
+  const json report = Report("fault");
+  EXPECT_EQ(report.at("placed"), 4);
+  EXPECT_EQ(Read(dir_ / "plan.json"), plan_before);
+
+  std::vector<std::string> unknown = Execute("melt");
+  unknown.insert(unknown.end(), {"--inject", "melt@1"});
+  const Outcome refused = RunCairn(unknown, dir_ / "melt.log");
+  EXPECT_NE(refused.code, 0);
+  EXPECT_EQ(LastLine(refused.output),
+            "cairn: --inject 'melt@1': unknown fault 'melt' (known: slip, grasp-fails, "
+            "protective-stop, connection-drop, no-frame, hole, detector-empty, measurement-far)");
+  EXPECT_FALSE(fs::exists(dir_ / "melt.jsonl"));
+  std::vector<std::string> again = Execute("fault", true);
+  again.insert(again.end(), {"--inject", "slip@1"});
+  EXPECT_EQ(LastLine(RunCairn(again, dir_ / "again.log").output),
+            "cairn: --inject: a resumed execution's fault has passed; inject into a new one");
+}
+
 }  // namespace
 }  // namespace cairn::execution

@@ -198,23 +198,11 @@ TEST(Executor, StopAfterApprovalMovesNothingAndIsResumable) {
 }
 
 fs::path Scratch(const std::string& name) {
-  const fs::path dir = fs::path(CAIRN_BINARY_DIR) / "executor-test" / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return testing::ScratchFolder("executor-test", name);
 }
 
 JournalHeader Header() {
-  JournalHeader h;
-  h.plan_file = "plan.json";
-  h.plan_hash = "00000000000000aa";
-  h.library = "lib";
-  h.library_hash = "00000000000000bb";
-  h.robot = "sim";
-  h.measurement = "truth";
-  h.seed = 7;
-  h.approval_mode = "each";
-  return h;
+  return testing::TestJournalHeader(7);
 }
 
 TEST(Journal, EveryTransitionIsALineAndACutLastLineIsDroppedWithAWarning) {
