@@ -248,6 +248,19 @@ std::pair<double, double> Slope(const std::vector<std::pair<double, double>>& sa
 }
 
 void RunBenchResources(const BenchResourcesArgs& args) {
+  for (const std::string& job : args.only) {
+    if (job != "detect" && job != "detect-cached" && job != "simulate" && job != "studio" &&
+        job != "serve") {
+      throw InputError("--only " + job +
+                       ": not one of detect, detect-cached, simulate, studio, serve");
+    }
+  }
+  if (args.clients < 1 || !(args.limit_mib > 0) || !(args.serve_seconds > 0) ||
+      args.soak_seconds < 0 || !(args.plan_every > 0) || !(args.soak_plan_every > 0)) {
+    throw InputError(
+        "--clients must be >= 1; --limit-mib, --serve-seconds and the plan intervals > 0; "
+        "--soak >= 0");
+  }
   const fs::path program = fs::read_symlink("/proc/self/exe");
   const fs::path studio = program.parent_path() / "cairn-studio";
   const fs::path folder =

@@ -23,3 +23,7 @@ add_test(NAME web_bench_resources_holds_the_limit
          COMMAND sh -c "\"$0\" bench resources --only serve --serve-seconds 2 | grep -q 'every job within its limit' && { \"$0\" bench resources --only serve --serve-seconds 2 --limit-mib 1 > \"$1\" 2>&1; test $? -eq 2; } && grep -q 'OVER THE LIMIT' \"$1\" && grep -q 'LIMIT MISSED' \"$1\""
                  $<TARGET_FILE:cairn> ${CMAKE_CURRENT_BINARY_DIR}/bench-resources-over.log)
 set_tests_properties(web_bench_resources_holds_the_limit PROPERTIES LABELS web TIMEOUT 120)
+add_test(NAME web_bench_resources_refuses_an_unknown_job
+         COMMAND sh -c "out=$(\"$0\" bench resources --only servers 2>&1); test $? -ne 0 && test \"$out\" = 'cairn: --only servers: not one of detect, detect-cached, simulate, studio, serve'"
+                 $<TARGET_FILE:cairn>)
+set_tests_properties(web_bench_resources_refuses_an_unknown_job PROPERTIES LABELS web TIMEOUT 30)
