@@ -90,6 +90,12 @@ struct RealityWorld::Impl {
     return top;
   }
 
+  // The height the transfer of stone `index` runs at, m: `clearance` above
+  // the other stones and the start of the descent (`approach_z`).
+  double TransferHeight(BodyId index, double approach_z, double clearance) const {
+    return std::max(StonesTop(index), approach_z) + clearance;
+  }
+
   int Steps(double seconds) const {
     return std::max(0, static_cast<int>(std::ceil(seconds / time_step - 1e-9)));
   }
@@ -301,11 +307,10 @@ PlacementExecution RealityWorld::Carry(int index, const Eigen::Isometry3d& targe
   // above everything else, the stone meets nothing, so only the timing is
   // simulated; the stone is put straight at the start of the descent.
   const Eigen::Isometry3d pick = world.MeshPose(index);
-  const double others_top = m.StonesTop(index);
   Eigen::Isometry3d approach = result.commanded;
   approach.translation().z() += settings.approach_height;
   const double transfer_z =
-      std::max(others_top, approach.translation().z()) + settings.transfer_clearance;
+      m.TransferHeight(index, approach.translation().z(), settings.transfer_clearance);
   const double lift = std::max(0.0, transfer_z - pick.translation().z());
   const double across = (approach.translation().head<2>() - pick.translation().head<2>()).norm();
   const double lower = std::max(0.0, transfer_z - approach.translation().z());
@@ -360,9 +365,8 @@ double RealityWorld::Slip(int index, const Eigen::Isometry3d& target_mesh_pose, 
   // not matter for where a stone falls): lift, then across at transfer_z.
   const Eigen::Isometry3d pick = world.MeshPose(index);
   const Eigen::Isometry3d target = target_mesh_pose * PlannerFrame(index);
-  const double transfer_z =
-      std::max(m.StonesTop(index), target.translation().z() + settings.approach_height) +
-      settings.transfer_clearance;
+  const double transfer_z = m.TransferHeight(
+      index, target.translation().z() + settings.approach_height, settings.transfer_clearance);
   const double lift = std::max(0.0, transfer_z - pick.translation().z());
   const Eigen::Vector2d across = target.translation().head<2>() - pick.translation().head<2>();
   Eigen::Isometry3d slipped = pick;
