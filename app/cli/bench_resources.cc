@@ -9,7 +9,6 @@
 // The limit is 1 GiB for each: what a designer's laptop gives one tool
 // beside a browser and a CAD program. A job over it fails the command
 // (exit 2), so the figure is held, not only printed.
-#include <fcntl.h>
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -29,6 +28,7 @@
 #include <thread>
 #include <vector>
 
+#include "app/cli/child_process.h"
 #include "app/cli/commands.h"
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
@@ -53,36 +53,6 @@ struct BenchResourcesArgs {
   double soak_plan_every = 60.0;  // and while it soaks (an hour of planning is not the point)
   int clients = 4;
 };
-
-// A child process of this benchmark: its arguments, its log, and how it ended.
-struct Child {
-  pid_t pid = -1;
-  fs::path log;
-};
-
-Child Spawn(const fs::path& program, const std::vector<std::string>& args, const fs::path& log,
-            const std::vector<std::pair<std::string, std::string>>& environment = {}) {
-  Child child;
-  child.log = log;
-  child.pid = fork();
-  if (child.pid < 0) throw EnvironmentError("bench resources: fork failed");
-  if (child.pid == 0) {
-    const int out = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int in = open("/dev/null", O_RDONLY);
-    dup2(in, 0);
-    dup2(out, 1);
-    dup2(out, 2);
-    for (const auto& [name, value] : environment) setenv(name.c_str(), value.c_str(), 1);
-    std::vector<std::string> copy = args;
-    std::string name = program.string();
-    std::vector<char*> argv{name.data()};
-    for (std::string& a : copy) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(name.c_str(), argv.data());
-    _exit(127);
-  }
-  return child;
-}
 
 struct Ended {
   int code = 0;           // exit code, or 128 + signal
@@ -261,7 +231,7 @@ void RunBenchResources(const BenchResourcesArgs& args) {
         "--clients must be >= 1; --limit-mib, --serve-seconds and the plan intervals > 0; "
         "--soak >= 0");
   }
-  const fs::path program = fs::read_symlink("/proc/self/exe");
+  const fs::path program = SelfExecutable();
   const fs::path studio = program.parent_path() / "cairn-studio";
   const fs::path folder =
       fs::temp_directory_path() / ("cairn-bench-resources-" + std::to_string(::getpid()));

@@ -17,7 +17,6 @@
 #include <vector>
 
 #include "app/cli/commands.h"
-#include "app/cli/simulate_figures.h"
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
 #include "engine/core/text.h"
@@ -37,6 +36,7 @@
 #include "engine/robot/ur/ur_clients.h"
 #include "engine/robot/ur/ur_driver.h"
 #include "engine/stones/stone_library.h"
+#include "ui/render/figures.h"
 
 namespace cairn::cli {
 namespace {
@@ -130,7 +130,7 @@ class ExecuteSession {
   std::unique_ptr<robot::ur::UrDriver> ur_;      // --robot ur://: the arm
   std::unique_ptr<robot::SimArmDriver> arm_;     // --robot sim --cell: the cell's arm, simulated
   execution::RobotDriver* driver_ = nullptr;     // what the executor drives
-  std::unique_ptr<TowerRenderer> renderer_;
+  std::unique_ptr<render::TowerRenderer> renderer_;
   std::string render_problem_;
   std::string operator_;
   std::unique_ptr<OperatorConsole> console_;
@@ -232,7 +232,7 @@ void ExecuteSession::Preview(const execution::ApprovalRequest& request) {
       request.state_hash.substr(0, 8);
   std::cout << row << "\n";
   if (args_.no_render || !render_problem_.empty()) return;
-  CellPicture picture;
+  render::CellPicture picture;
   picture.stones = stones_;
   const execution::RealityWorld& reality = robot_->reality();
   for (int i = 0; i < reality.stone_count(); ++i) picture.poses.push_back(reality.TrueMeshPose(i));
@@ -248,7 +248,7 @@ void ExecuteSession::Preview(const execution::ApprovalRequest& request) {
                   std::to_string(request.robust_trials);
   const fs::path path = output_ / ("preview-step-" + std::to_string(request.step) + ".png");
   try {
-    if (!renderer_) renderer_ = std::make_unique<TowerRenderer>();
+    if (!renderer_) renderer_ = std::make_unique<render::TowerRenderer>();
     renderer_->RenderCell(picture, path.string());
     std::cout << "  preview " << path.string() << "\n";
   } catch (const EnvironmentError& error) {
@@ -340,7 +340,7 @@ void ExecuteSession::WriteReport(const execution::Executor& executor) {
   if (args_.no_render || !render_problem_.empty()) return;
   // As built (where the stones really are) beside the plan (ghosts, 0.35 m
   // along +x).
-  CellPicture picture;
+  render::CellPicture picture;
   picture.stones = stones_;
   const execution::RealityWorld& reality = robot_->reality();
   for (int i = 0; i < reality.stone_count(); ++i) picture.poses.push_back(reality.TrueMeshPose(i));
@@ -358,7 +358,7 @@ void ExecuteSession::WriteReport(const execution::Executor& executor) {
   picture.label = "as built (" + std::to_string(record.stacked) + " of " +
                   std::to_string(record.requested) + ") beside the plan (blue) - " + record.outcome;
   try {
-    if (!renderer_) renderer_ = std::make_unique<TowerRenderer>();
+    if (!renderer_) renderer_ = std::make_unique<render::TowerRenderer>();
     renderer_->RenderCell(picture, (output_ / "as-built.png").string());
   } catch (const EnvironmentError& error) {
     std::cerr << "cairn execute: no as-built render: " << error.what() << "\n";

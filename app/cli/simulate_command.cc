@@ -17,7 +17,6 @@
 #include <vector>
 
 #include "app/cli/commands.h"
-#include "app/cli/simulate_figures.h"
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
 #include "engine/core/text.h"
@@ -38,6 +37,7 @@
 #include "engine/robot/grasp.h"
 #include "engine/robot/sim_arm_driver.h"
 #include "engine/stones/stone_library.h"
+#include "ui/render/figures.h"
 
 namespace cairn::cli {
 namespace {
@@ -220,7 +220,7 @@ class ProtocolWriter {
 ProtocolResult RunProtocol(const SimulateArgs& args, const TwinSettings& settings,
                            const std::vector<const stones::Stone*>& pool,
                            execution::SceneMeasurement& sensor, const fs::path& folder,
-                           const json& header, TowerRenderer* towers, bool print,
+                           const json& header, render::TowerRenderer* towers, bool print,
                            const planning::Plan* plan, const robot::SimArmOptions* arm) {
   fs::create_directories(folder);
   const ProtocolWriter writer(folder, header);
@@ -264,11 +264,11 @@ ProtocolResult RunProtocol(const SimulateArgs& args, const TwinSettings& setting
       }
     }
     result.summary = execution::Summarize(result.runs, settings.count);
-    render::WritePng(
-        DrawCostPlot(result.runs, settings.count,
-                     "COST OF EACH SELECTED POSE PER LEVEL, " + std::to_string(result.runs.size()) +
-                         " RUNS, NOISE " + execution::FormatPoseNoise(settings.RobotError())),
-        (folder / "fig7-costs.png").string());
+    render::WritePng(render::DrawCostPlot(result.runs, settings.count,
+                                          "Cost of each selected pose per level, " +
+                                              std::to_string(result.runs.size()) + " runs, noise " +
+                                              execution::FormatPoseNoise(settings.RobotError())),
+                     (folder / "fig7-costs.png").string());
     const std::string tables = execution::FormatRunTable(result.runs, settings.count) + "\n" +
                                execution::FormatSummary(result.summary, settings.count) + "\n" +
                                execution::FormatTimingTable(result.summary);
@@ -418,8 +418,8 @@ void RunSimulate(const SimulateArgs& args) {
       std::fprintf(stderr, "cairn: warning: %s\n", warning.c_str());
     sensor = std::move(detector);
   }
-  std::unique_ptr<TowerRenderer> towers;
-  if (!args.no_render) towers = std::make_unique<TowerRenderer>();
+  std::unique_ptr<render::TowerRenderer> towers;
+  if (!args.no_render) towers = std::make_unique<render::TowerRenderer>();
 
   json header{{"schema", execution::kTwinResultsSchema},
               {"library", args.library},

@@ -1,7 +1,7 @@
 # The renderer: camera and image maths without OpenGL, then real frames
 # through EGL headless (Mesa's surfaceless llvmpipe on CPU machines; no
 # DISPLAY needed), compared with the references in tests/golden/.
-cairn_add_test(render_unit_test SOURCES camera_test.cc image_compare_test.cc
+cairn_add_test(render_unit_test SOURCES camera_test.cc image_compare_test.cc canvas_test.cc
                LIBS cairn_render LABELS render)
 cairn_add_test(render_gl_test
                SOURCES golden_test.cc renderer_test.cc render_test_support.cc

@@ -1,4 +1,4 @@
-#include "app/cli/simulate_figures.h"
+#include "ui/render/figures.h"
 
 #include <algorithm>
 #include <array>
@@ -12,131 +12,15 @@
 #include "engine/stones/stone.h"
 #include "ui/render/backend.h"
 #include "ui/render/camera.h"
+#include "ui/render/canvas.h"
 #include "ui/render/renderer.h"
 #include "ui/render/scene.h"
 
-namespace cairn::cli {
+namespace cairn::render {
 namespace {
-
-using Rgb = std::array<std::uint8_t, 3>;
-
-// A 5×7 bitmap font (rows top to bottom, bit 4 leftmost) for the plot's
-// labels: digits, capitals (lower case is drawn as upper case) and a few signs.
-const std::map<char, std::array<std::uint8_t, 7>>& Glyphs() {
-  static const std::map<char, std::array<std::uint8_t, 7>> glyphs = {
-      {'0', {0x0E, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0E}},
-      {'1', {0x04, 0x0C, 0x04, 0x04, 0x04, 0x04, 0x0E}},
-      {'2', {0x0E, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1F}},
-      {'3', {0x1F, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0E}},
-      {'4', {0x02, 0x06, 0x0A, 0x12, 0x1F, 0x02, 0x02}},
-      {'5', {0x1F, 0x10, 0x1E, 0x01, 0x01, 0x11, 0x0E}},
-      {'6', {0x06, 0x08, 0x10, 0x1E, 0x11, 0x11, 0x0E}},
-      {'7', {0x1F, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08}},
-      {'8', {0x0E, 0x11, 0x11, 0x0E, 0x11, 0x11, 0x0E}},
-      {'9', {0x0E, 0x11, 0x11, 0x0F, 0x01, 0x02, 0x0C}},
-      {'.', {0, 0, 0, 0, 0, 0x0C, 0x0C}},
-      {'-', {0, 0, 0, 0x1F, 0, 0, 0}},
-      {':', {0, 0x0C, 0x0C, 0, 0x0C, 0x0C, 0}},
-      {'(', {0x02, 0x04, 0x08, 0x08, 0x08, 0x04, 0x02}},
-      {')', {0x08, 0x04, 0x02, 0x02, 0x02, 0x04, 0x08}},
-      {'/', {0, 0x01, 0x02, 0x04, 0x08, 0x10, 0}},
-      {',', {0, 0, 0, 0, 0x0C, 0x04, 0x08}},
-      {'=', {0, 0, 0x1F, 0, 0x1F, 0, 0}},
-      {'+', {0, 0x04, 0x04, 0x1F, 0x04, 0x04, 0}},
-      {'%', {0x18, 0x19, 0x02, 0x04, 0x08, 0x13, 0x03}},
-      {'A', {0x0E, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11}},
-      {'B', {0x1E, 0x11, 0x11, 0x1E, 0x11, 0x11, 0x1E}},
-      {'C', {0x0E, 0x11, 0x10, 0x10, 0x10, 0x11, 0x0E}},
-      {'D', {0x1C, 0x12, 0x11, 0x11, 0x11, 0x12, 0x1C}},
-      {'E', {0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x1F}},
-      {'F', {0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x10}},
-      {'G', {0x0E, 0x11, 0x10, 0x17, 0x11, 0x11, 0x0F}},
-      {'H', {0x11, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11}},
-      {'I', {0x0E, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0E}},
-      {'J', {0x07, 0x02, 0x02, 0x02, 0x02, 0x12, 0x0C}},
-      {'K', {0x11, 0x12, 0x14, 0x18, 0x14, 0x12, 0x11}},
-      {'L', {0x10, 0x10, 0x10, 0x10, 0x10, 0x10, 0x1F}},
-      {'M', {0x11, 0x1B, 0x15, 0x15, 0x11, 0x11, 0x11}},
-      {'N', {0x11, 0x11, 0x19, 0x15, 0x13, 0x11, 0x11}},
-      {'O', {0x0E, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E}},
-      {'P', {0x1E, 0x11, 0x11, 0x1E, 0x10, 0x10, 0x10}},
-      {'Q', {0x0E, 0x11, 0x11, 0x11, 0x15, 0x12, 0x0D}},
-      {'R', {0x1E, 0x11, 0x11, 0x1E, 0x14, 0x12, 0x11}},
-      {'S', {0x0F, 0x10, 0x10, 0x0E, 0x01, 0x01, 0x1E}},
-      {'T', {0x1F, 0x04, 0x04, 0x04, 0x04, 0x04, 0x04}},
-      {'U', {0x11, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E}},
-      {'V', {0x11, 0x11, 0x11, 0x11, 0x11, 0x0A, 0x04}},
-      {'W', {0x11, 0x11, 0x11, 0x15, 0x15, 0x15, 0x0A}},
-      {'X', {0x11, 0x11, 0x0A, 0x04, 0x0A, 0x11, 0x11}},
-      {'Y', {0x11, 0x11, 0x11, 0x0A, 0x04, 0x04, 0x04}},
-      {'Z', {0x1F, 0x01, 0x02, 0x04, 0x08, 0x10, 0x1F}},
-  };
-  return glyphs;
-}
-
-// A small CPU canvas: pixels, discs, thick lines, text.
-class Canvas {
- public:
-  Canvas(int width, int height) {
-    image_.width = width;
-    image_.height = height;
-    image_.rgba.assign(static_cast<size_t>(width) * static_cast<size_t>(height) * 4, 255);
-  }
-  void Set(int x, int y, const Rgb& c) {
-    if (x < 0 || y < 0 || x >= image_.width || y >= image_.height) return;
-    std::uint8_t* p = &image_.rgba[(static_cast<size_t>(y) * image_.width + x) * 4];
-    p[0] = c[0], p[1] = c[1], p[2] = c[2], p[3] = 255;
-  }
-  void Disc(double cx, double cy, double r, const Rgb& c) {
-    for (int y = static_cast<int>(std::floor(cy - r)); y <= static_cast<int>(std::ceil(cy + r));
-         ++y) {
-      for (int x = static_cast<int>(std::floor(cx - r)); x <= static_cast<int>(std::ceil(cx + r));
-           ++x) {
-        if ((x - cx) * (x - cx) + (y - cy) * (y - cy) <= r * r) Set(x, y, c);
-      }
-    }
-  }
-  void Line(double x0, double y0, double x1, double y1, double width, const Rgb& c,
-            double dash = 0.0) {
-    const double length = std::hypot(x1 - x0, y1 - y0);
-    const int samples = std::max(1, static_cast<int>(length * 2.0));
-    for (int i = 0; i <= samples; ++i) {
-      const double t = static_cast<double>(i) / samples;
-      if (dash > 0.0 && std::fmod(t * length, 2.0 * dash) > dash) continue;
-      Disc(x0 + t * (x1 - x0), y0 + t * (y1 - y0), 0.5 * width, c);
-    }
-  }
-  void Rect(int x0, int y0, int x1, int y1, const Rgb& c) {
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) Set(x, y, c);
-  }
-  // Text with its top left at (x, y), glyphs `scale` pixels per font pixel.
-  void Text(int x, int y, const std::string& text, int scale, const Rgb& c) {
-    for (char raw : text) {
-      const char ch = static_cast<char>(std::toupper(static_cast<unsigned char>(raw)));
-      const auto glyph = Glyphs().find(ch);
-      if (glyph != Glyphs().end()) {
-        for (int row = 0; row < 7; ++row) {
-          for (int col = 0; col < 5; ++col) {
-            if (glyph->second[static_cast<size_t>(row)] & (0x10 >> col)) {
-              Rect(x + col * scale, y + row * scale, x + (col + 1) * scale - 1,
-                   y + (row + 1) * scale - 1, c);
-            }
-          }
-        }
-      }
-      x += 6 * scale;
-    }
-  }
-  static int TextWidth(const std::string& text, int scale) {
-    return static_cast<int>(text.size()) * 6 * scale - scale;
-  }
-  render::Image Take() { return std::move(image_); }
-
- private:
-  render::Image image_;
-};
-
+// Label and title sizes, px: the figure is read at its own size, 960 px wide.
+constexpr float kLabelPx = 17.0f;
+constexpr float kTitlePx = 20.0f;
 }  // namespace
 
 render::Image DrawCostPlot(const std::vector<execution::RunRecord>& runs, int requested,
@@ -164,22 +48,22 @@ render::Image DrawCostPlot(const std::vector<execution::RunRecord>& runs, int re
   for (double c = 0.0; c <= y_max + 1e-9; c += tick) {
     canvas.Line(left, py(c), right, py(c), 1.0, grid);
     const std::string label = Fixed(c, 1);
-    canvas.Text(left - 12 - Canvas::TextWidth(label, 2), static_cast<int>(py(c)) - 7, label, 2,
-                ink);
+    canvas.Text(left - 12 - Canvas::TextWidth(label, kLabelPx), static_cast<int>(py(c)) - 9, label,
+                kLabelPx, ink);
   }
   canvas.Line(left, top, left, bottom, 2.0, ink);
   canvas.Line(left, bottom, right, bottom, 2.0, ink);
   for (int level = 1; level <= levels; ++level) {
     const std::string label = std::to_string(level);
     canvas.Line(px(level), bottom, px(level), bottom + 6, 2.0, ink);
-    canvas.Text(static_cast<int>(px(level)) - Canvas::TextWidth(label, 2) / 2, bottom + 14, label,
-                2, ink);
+    canvas.Text(static_cast<int>(px(level)) - Canvas::TextWidth(label, kLabelPx) / 2, bottom + 14,
+                label, kLabelPx, ink);
     if (level < levels) canvas.Line(px(level + 0.5), top, px(level + 0.5), bottom, 1.0, grid);
   }
-  canvas.Text((left + right) / 2 - Canvas::TextWidth("STACK LEVEL", 2) / 2, bottom + 44,
-              "STACK LEVEL", 2, ink);
-  canvas.Text(14, top - 30, "COST", 2, ink);
-  canvas.Text(left, 18, title, 2, ink);
+  canvas.Text((left + right) / 2 - Canvas::TextWidth("Stack level", kLabelPx) / 2, bottom + 44,
+              "Stack level", kLabelPx, ink);
+  canvas.Text(14, top - 30, "Cost", kLabelPx, ink);
+  canvas.Text(left, 16, title, kTitlePx, ink, true);
 
   // Mean costs of successes and failures, dashed.
   double success_sum = 0.0, failure_sum = 0.0;
@@ -240,15 +124,61 @@ render::Image DrawCostPlot(const std::vector<execution::RunRecord>& runs, int re
   const int lx = right - 480, ly = 44;
   canvas.Disc(lx + 340, ly + 7, 6.0, grey);
   canvas.Disc(lx + 340, ly + 7, 3.5, Rgb{255, 255, 255});
-  canvas.Text(lx + 352, ly, "NO POSE", 2, ink);
+  canvas.Text(lx + 352, ly, "No pose", kLabelPx, ink);
   canvas.Disc(lx, ly + 7, 6.0, ink);
   canvas.Disc(lx, ly + 7, 4.5, green);
-  canvas.Text(lx + 12, ly, "SUCCESS", 2, ink);
+  canvas.Text(lx + 12, ly, "Success", kLabelPx, ink);
   canvas.Line(lx + 120, ly + 1, lx + 132, ly + 13, 3.0, red);
   canvas.Line(lx + 120, ly + 13, lx + 132, ly + 1, 3.0, red);
-  canvas.Text(lx + 140, ly, "FAILURE", 2, ink);
+  canvas.Text(lx + 140, ly, "Failure", kLabelPx, ink);
   canvas.Line(lx + 240, ly + 7, lx + 262, ly + 7, 1.5, ink, 4.0);
-  canvas.Text(lx + 268, ly, "MEAN", 2, ink);
+  canvas.Text(lx + 268, ly, "Mean", kLabelPx, ink);
+  return canvas.Take();
+}
+
+// ---------------------------------------------------------- tile sheets ----
+
+namespace {
+// `text` cut to `width` px with "..." when it is wider (a caption stays in its tile).
+std::string Fitted(std::string text, float size_px, bool bold, int width) {
+  if (Canvas::TextWidth(text, size_px, bold) <= width) return text;
+  while (!text.empty() && Canvas::TextWidth(text + "...", size_px, bold) > width) text.pop_back();
+  return text + "...";
+}
+}  // namespace
+
+Image DrawTileSheet(const std::vector<SheetTile>& tiles, const std::string& title, int tile_width,
+                    int tile_height) {
+  tile_width = std::max(tile_width, 64);
+  tile_height = std::max(tile_height, 48);
+  const int count = std::max<int>(1, static_cast<int>(tiles.size()));
+  const int columns = std::clamp(
+      static_cast<int>(std::ceil(std::sqrt(1.5 * count * tile_height / tile_width))), 1, 8);
+  const int rows = (count + columns - 1) / columns;
+  constexpr int kMargin = 12, kHeader = 44, kLines = 44;
+  const int cell_w = tile_width + kMargin, cell_h = tile_height + kLines + kMargin;
+  Canvas canvas(kMargin + columns * cell_w, kHeader + rows * cell_h + kMargin, Rgb{246, 246, 244});
+  const Rgb ink{40, 40, 45}, muted{105, 108, 115}, green{30, 150, 70}, red{205, 40, 40};
+  canvas.Text(kMargin, 12, title, 20.0f, ink, true);
+  for (size_t i = 0; i < tiles.size(); ++i) {
+    const SheetTile& tile = tiles[i];
+    const int x = kMargin + static_cast<int>(i % columns) * cell_w;
+    const int y = kHeader + static_cast<int>(i / columns) * cell_h;
+    canvas.Rect(x, y, x + tile_width - 1, y + tile_height - 1, Rgb{255, 255, 255});
+    if (tile.picture.width > 0) {
+      canvas.Blit(tile.picture, x, y, tile_width, tile_height);
+    } else {
+      const std::string none = "no picture";
+      canvas.Text(x + (tile_width - Canvas::TextWidth(none, 14.0f)) / 2, y + tile_height / 2 - 7,
+                  none, 14.0f, muted);
+    }
+    canvas.Rect(x, y + tile_height, x + tile_width - 1, y + tile_height + 3,
+                tile.good ? green : red);
+    canvas.Text(x, y + tile_height + 7, Fitted(tile.title, 15.0f, true, tile_width), 15.0f, ink,
+                true);
+    canvas.Text(x, y + tile_height + 25, Fitted(tile.caption, 14.0f, false, tile_width), 14.0f,
+                muted);
+  }
   return canvas.Take();
 }
 
@@ -341,4 +271,4 @@ void TowerRenderer::RenderCell(const CellPicture& picture, const std::string& pa
                    path);
 }
 
-}  // namespace cairn::cli
+}  // namespace cairn::render

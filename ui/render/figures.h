@@ -1,7 +1,9 @@
 #pragma once
 
-// Pictures of `cairn simulate`: the Fig. 7-like cost plot (drawn on the CPU
-// into an image, no OpenGL needed) and the render of each final tower.
+// Figures the CLI, the studio and the web share: the twin's Fig. 7-like
+// cost plot and a sweep's contact sheet (drawn on the CPU with the
+// renderer's font, render/canvas.h: no OpenGL needed), and renders of the
+// cell (each final tower, each executed placement) with the OpenGL renderer.
 
 #include <Eigen/Geometry>
 #include <memory>
@@ -15,7 +17,7 @@ namespace cairn::stones {
 struct Stone;
 }
 
-namespace cairn::cli {
+namespace cairn::render {
 
 /// The cost of each selected pose per level (x: stack level 1..requested,
 /// each run a little apart; y: cost), successes as green discs, failures as
@@ -24,6 +26,21 @@ namespace cairn::cli {
 /// costs as dashed lines. `width` × `height` ≥ 400 × 300.
 render::Image DrawCostPlot(const std::vector<execution::RunRecord>& runs, int requested,
                            const std::string& title, int width = 960, int height = 600);
+
+/// One tile of a contact sheet of results: a picture with its caption.
+struct SheetTile {
+  Image picture;        ///< empty: the tile says "no picture"
+  std::string title;    ///< first line, bold ("#1  task 0007")
+  std::string caption;  ///< second line ("4/4 stands, twin 3/3, 21.4 cm")
+  bool good = false;    ///< a green band under the picture, else red
+};
+
+/// A sheet of `tiles` in rows (about 3:2, at most 8 columns), each picture
+/// scaled into a `tile_width` × `tile_height` box above its two lines, under
+/// a `title` line. Drawn on the CPU. @throws cairn::EnvironmentError when
+/// the renderer's font cannot be read.
+Image DrawTileSheet(const std::vector<SheetTile>& tiles, const std::string& title,
+                    int tile_width = 240, int tile_height = 180);
 
 /// A picture of the cell: each stone at a pose, some of them framed, and
 /// ghosts (a stone's mesh at another pose, tinted).
@@ -62,4 +79,4 @@ class TowerRenderer {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace cairn::cli
+}  // namespace cairn::render
