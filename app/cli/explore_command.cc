@@ -20,6 +20,7 @@
 
 #include "app/cli/child_process.h"
 #include "app/cli/commands.h"
+#include "app/cli/explore_support.h"
 #include "app/cli/progress.h"
 #include "engine/core/atomic_file.h"
 #include "engine/core/error.h"
@@ -72,7 +73,9 @@ json SweepIdentity(const SweepSpec& spec) {
   return document;
 }
 
-void ClaimOutput(const SweepSpec& spec, const fs::path& out) {
+}  // namespace
+
+void ClaimSweepFolder(const SweepSpec& spec, const fs::path& out) {
   fs::create_directories(out / "tasks");
   const fs::path identity = out / "spec.json";
   const json mine = SweepIdentity(spec);
@@ -91,13 +94,16 @@ void ClaimOutput(const SweepSpec& spec, const fs::path& out) {
   WriteFileAtomically(identity, DumpJson(mine, 2) + "\n");
 }
 
+namespace {
+
 SweepSpec SpecOfOutput(const fs::path& out) {
   const fs::path identity = out / "spec.json";
   if (!fs::is_regular_file(identity))
     throw InputError(out.string() +
                      ": not a sweep's folder (no spec.json; run cairn explore SPEC -o " +
                      out.string() + " first)");
-  return explore::SweepSpecFromJson(ParseJson(ReadFile(identity), identity.string()), identity);
+  return explore::SweepSpecFromJson(ParseJson(ReadFile(identity), identity.string()), identity,
+                                    /*check_library=*/false);
 }
 
 // ------------------------------------------------------------ thumbnails ----
@@ -195,12 +201,23 @@ void RunShard(const SweepSpec& spec, const std::vector<ExploreTask>& tasks,
   }
 }
 
+// How many tasks have a result file: the progress of workers, cheap enough
+// to count twice a second (TaskDone reads each file; this only looks).
+int ResultFiles(const std::vector<ExploreTask>& tasks, const fs::path& out) {
+  int count = 0;
+  std::error_code error;
+  for (const ExploreTask& task : tasks)
+    count += fs::exists(explore::TaskFolder(out, task) / "result.json", error);
+  return count;
+}
+
 // --jobs J: J worker processes, each one shard of J, this process drawing
 // the progress of them all from the task folders.
 void RunWorkers(const SweepSpec& spec, const std::vector<ExploreTask>& tasks, const fs::path& out,
                 const ExploreArgs& args) {
   const int todo = static_cast<int>(TasksToRun(tasks, explore::Shard{}, out).size());
   if (todo == 0) return;
+  const int done_before = ResultFiles(tasks, out);
   const int cores = std::max(1u, std::thread::hardware_concurrency());
   const int threads = args.threads > 0 ? args.threads : std::max(1, cores / args.jobs);
   fs::create_directories(out / "logs");
@@ -226,8 +243,7 @@ void RunWorkers(const SweepSpec& spec, const std::vector<ExploreTask>& tasks, co
         --running;
       }
     }
-    const int left = static_cast<int>(TasksToRun(tasks, explore::Shard{}, out).size());
-    progress.Update(todo - left, todo);
+    progress.Update(std::min(todo, ResultFiles(tasks, out) - done_before), todo);
     if (running > 0) std::this_thread::sleep_for(std::chrono::milliseconds(500));
   }
   progress.Finish();
@@ -264,8 +280,9 @@ std::string SheetCaption(const explore::TaskOutcome& o) {
   return caption + ", " + Fixed(o.height * 100.0, 1) + " cm";
 }
 
-// Writes results.json, results.csv, gallery.png and index.html; returns them.
-explore::SweepResults Merge(const fs::path& out, bool print) {
+}  // namespace
+
+explore::SweepResults MergeSweep(const fs::path& out, bool print) {
   const auto start = std::chrono::steady_clock::now();
   const SweepSpec spec = SpecOfOutput(out);
   const std::vector<ExploreTask> tasks = explore::ExpandTasks(spec);
@@ -294,24 +311,23 @@ explore::SweepResults Merge(const fs::path& out, bool print) {
     tile.good = !o.failed && o.complete && o.stands;
     tiles.push_back(std::move(tile));
   }
+  // The sweep is named by its folder ("Sweep explore-default").
+  const std::string name = fs::absolute(out).lexically_normal().filename().string();
+  const std::string title = "Sweep " + (name.empty() ? out.string() : name);
   std::string sheet;
   if (!tiles.empty()) {
     try {
-      const std::string title = spec.source.filename().string() == "spec.json"
-                                    ? "Sweep: " + std::to_string(results.ranked.size()) + " of " +
-                                          std::to_string(results.total) + " tasks"
-                                    : spec.source.filename().string();
-      render::WritePng(
-          render::DrawTileSheet(tiles, title + (results.ranked.size() > kSheetTiles
-                                                    ? " (best " + std::to_string(kSheetTiles) + ")"
-                                                    : "")),
-          (out / "gallery.png").string());
+      const std::string caption =
+          title + ": " + std::to_string(results.ranked.size()) + " of " +
+          std::to_string(results.total) + " tasks" +
+          (results.ranked.size() > kSheetTiles ? ", the best " + std::to_string(kSheetTiles) : "");
+      render::WritePng(render::DrawTileSheet(tiles, caption), (out / "gallery.png").string());
       sheet = "gallery.png";
     } catch (const EnvironmentError& error) {
       std::cerr << "cairn explore merge: no contact sheet: " << error.what() << "\n";
     }
   }
-  WriteFileAtomically(out / "index.html", explore::GalleryHtml(spec, results, sheet));
+  WriteFileAtomically(out / "index.html", explore::GalleryHtml(spec, results, sheet, title));
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
@@ -337,6 +353,8 @@ explore::SweepResults Merge(const fs::path& out, bool print) {
   }
   return results;
 }
+
+namespace {
 
 // ----------------------------------------------------------------- Slurm ----
 
@@ -371,7 +389,7 @@ void Slurm(const SweepSpec& spec, const std::vector<ExploreTask>& tasks, const f
     if (!explore::TaskDone(out, task)) open_shards.insert(task.index % options.shards);
   if (open_shards.empty() && !args.print_sbatch) {
     std::cout << "every task is done; merging\n";
-    Merge(out, true);
+    MergeSweep(out, true);
     return;
   }
   if (static_cast<int>(open_shards.size()) < options.shards)
@@ -435,7 +453,7 @@ void RunExplore(const ExploreArgs& args) {
   const SweepSpec spec = explore::ReadSweepSpec(args.spec);
   const std::vector<ExploreTask> tasks = explore::ExpandTasks(spec);
   const fs::path out = args.out;
-  ClaimOutput(spec, out);
+  ClaimSweepFolder(spec, out);
   if (args.slurm || args.print_sbatch) {
     Slurm(spec, tasks, out, args);
     return;
@@ -449,7 +467,7 @@ void RunExplore(const ExploreArgs& args) {
     RunShard(spec, tasks, shard, out, args);
   }
   if (args.shard.empty()) {
-    const explore::SweepResults results = Merge(out, !args.quiet);
+    const explore::SweepResults results = MergeSweep(out, !args.quiet);
     if (!results.missing.empty()) throw CommandExit{2, ""};
   }
 }
@@ -479,7 +497,7 @@ const CommandRegistration kRegistration(75, [](CLI::App& root) {
       "merge", "Collect OUT/tasks into results.json, results.csv, gallery.png and index.html");
   merge->add_option("out", *merge_out, "The sweep's output folder")->required();
   merge->callback([merge_out] {
-    const explore::SweepResults results = Merge(*merge_out, true);
+    const explore::SweepResults results = MergeSweep(*merge_out, true);
     if (!results.missing.empty()) throw CommandExit{2, ""};
   });
   cmd->callback([cmd, merge, args] {

@@ -140,14 +140,13 @@ std::string ResultsCsv(const SweepResults& results) {
 }
 
 std::string GalleryHtml(const SweepSpec& spec, const SweepResults& results,
-                        const std::string& sheet) {
+                        const std::string& sheet, const std::string& title) {
   int standing = 0;
   for (const TaskOutcome& o : results.ranked) standing += !o.failed && o.complete && o.stands;
   std::ostringstream page;
   page
-      << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>Cairn "
-         "explore: "
-      << Html(spec.source.filename().string())
+      << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>Cairn: "
+      << Html(title)
       << "</title>\n<style>\n"
          "body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;margin:24px;color:#222}\n"
          "table{border-collapse:collapse}th,td{padding:4px 8px;border-bottom:1px solid "
@@ -156,10 +155,9 @@ std::string GalleryHtml(const SweepSpec& spec, const SweepResults& results,
          "td img{width:160px;display:block}.good{color:#1a7f37}.bad{color:#c62828}\n"
          ".sheet{max-width:100%;margin:12px 0}\n"
          "</style></head><body>\n";
-  page << "<h1>Sweep " << Html(spec.source.filename().string()) << "</h1>\n<p>"
-       << results.ranked.size() << " of " << results.total << " tasks done, " << standing
-       << " complete and standing by every judge; library " << Html(spec.library.string())
-       << ". Click a column to sort.</p>\n";
+  page << "<h1>" << Html(title) << "</h1>\n<p>" << results.ranked.size() << " of " << results.total
+       << " tasks done, " << standing << " complete and standing by every judge; library "
+       << Html(spec.library.string()) << ". Click a column to sort.</p>\n";
   if (!results.missing.empty()) {
     page << "<p class=\"bad\" id=\"missing\">Not done yet (" << results.missing.size() << "): ";
     for (size_t i = 0; i < results.missing.size(); ++i)

@@ -42,9 +42,10 @@ std::string ResultsCsv(const SweepResults& results);
 
 /// The gallery page: every finished task's thumbnail, verdicts and measures
 /// in a table whose columns sort on a click, the missing tasks listed, the
-/// contact sheet at `sheet` (relative to the page; empty: none). One file,
-/// no external assets: it opens from a cluster's shared folder as it is.
+/// contact sheet at `sheet` (relative to the page; empty: none), under
+/// `title`. One file, no external assets: it opens from a cluster's shared
+/// folder as it is.
 std::string GalleryHtml(const SweepSpec& spec, const SweepResults& results,
-                        const std::string& sheet);
+                        const std::string& sheet, const std::string& title);
 
 }  // namespace cairn::explore

@@ -268,7 +268,7 @@ std::string PoolChoice::Describe() const {
   return select + " " + std::to_string(size);
 }
 
-SweepSpec SweepSpecFromJson(const json& document, const fs::path& source) {
+SweepSpec SweepSpecFromJson(const json& document, const fs::path& source, bool check_library) {
   if (!document.is_object()) Refuse(source, "the spec", "must be a JSON object");
   OnlyKeys(document,
            {"schema", "library", "unit", "structures", "pools", "presets", "parameters", "seeds",
@@ -355,7 +355,7 @@ SweepSpec SweepSpecFromJson(const json& document, const fs::path& source) {
     if (thumbnail.contains("height"))
       spec.thumbnail_height = WholeField(thumbnail["height"], source, "thumbnail.height", 64, 2048);
   }
-  CheckLibrary(spec);
+  if (check_library) CheckLibrary(spec);
   return spec;
 }
 

@@ -78,8 +78,10 @@ struct SweepSpec {
 SweepSpec ReadSweepSpec(const std::filesystem::path& path);
 
 /// ReadSweepSpec of a document already parsed; `source` names it in errors
-/// and anchors its relative paths.
-SweepSpec SweepSpecFromJson(const nlohmann::json& document, const std::filesystem::path& source);
+/// and anchors its relative paths. `check_library` false skips opening the
+/// library (a merge reads only the task folders; the stones may have moved).
+SweepSpec SweepSpecFromJson(const nlohmann::json& document, const std::filesystem::path& source,
+                            bool check_library = true);
 
 /// One task: one point of the sweep's product.
 struct ExploreTask {

@@ -110,8 +110,9 @@ TEST(AtomicFile, EveryFileCairnWritesGoesThroughTheAtomicWriter) {
        "link()"},
       {"engine/robot/ur/emulator.cc",
        "the emulator's --record traffic log: a stream of packets, not a document anyone reopens"},
-      {"app/cli/bench_resources.cc",
-       "a measured child process's standard output, a log written as the child runs"},
+      {"app/cli/child_process.cc",
+       "a child process's standard output and error (bench resources' measured jobs, explore's "
+       "workers): a log written as the child runs"},
   };
   const std::regex writes(
       R"((std::ofstream|std::fstream|\bfopen\(|O_WRONLY|O_RDWR|stbi_write_(png|jpg|bmp|tga|hdr)\(|std::filesystem::copy|fs::copy|\bcreat\())");

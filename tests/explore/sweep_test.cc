@@ -235,6 +235,32 @@ TEST_F(SweepFolder, ATaskIsAFunctionOfItsInputs) {
       << "the plan is written without timings, whatever the thread count";
 }
 
+TEST_F(SweepFolder, TheTwinBuildsThePlanWhenAsked) {
+  json document = BaseSpec();
+  document["twin"] = json{{"runs", 2}};
+  const SweepSpec spec = SweepSpecFromJson(document, "sweep.json");
+  const ExploreTask task = ExpandTasks(spec)[0];
+  const stones::StoneLibrary library = stones::StoneLibrary::Open(spec.library, spec.unit);
+  const TaskOutcome outcome = RunTask(spec, task, library, out_, 2);
+  ASSERT_FALSE(outcome.failed) << outcome.error;
+  ASSERT_TRUE(outcome.complete);
+  EXPECT_EQ(outcome.twin_runs, 2);
+  EXPECT_GE(outcome.twin_complete, 0);
+  EXPECT_LE(outcome.twin_complete, 2);
+  EXPECT_GT(outcome.twin_mean_stacked, 0.0) << "the twin placed at least one stone";
+  EXPECT_GT(outcome.timings.twin_s, 0.0);
+  // Without the twin, none of it.
+  const TaskOutcome plain =
+      RunTask(SweepSpecFromJson(BaseSpec(), "sweep.json"), task, library, out_ / "plain", 2);
+  EXPECT_EQ(plain.twin_runs, 0);
+}
+
+TEST(SweepSpec, AMergeNeedsNoLibrary) {
+  json document = BaseSpec();
+  document["library"] = "/moved/away";
+  EXPECT_NO_THROW(SweepSpecFromJson(document, "OUT/spec.json", /*check_library=*/false));
+}
+
 TEST_F(SweepFolder, CollectRanksWhatIsThereAndListsWhatIsNot) {
   const SweepSpec spec = SweepSpecFromJson(BaseSpec(), "sweep.json");
   const std::vector<ExploreTask> tasks = ExpandTasks(spec);
@@ -263,7 +289,8 @@ TEST_F(SweepFolder, CollectRanksWhatIsThereAndListsWhatIsNot) {
             "twin_complete,plan_s,twin_s,render_s,error");
   EXPECT_NE(csv.find("\n1,0005,tower 2,all,paper,,3,complete,"), std::string::npos) << csv;
 
-  const std::string html = GalleryHtml(spec, results, "gallery.png");
+  const std::string html = GalleryHtml(spec, results, "gallery.png", "Sweep out");
+  EXPECT_NE(html.find("<h1>Sweep out</h1>"), std::string::npos);
   EXPECT_NE(html.find("3 of 6 tasks done"), std::string::npos);
   EXPECT_NE(html.find("Not done yet (3): 0001, 0003, 0004"), std::string::npos);
   EXPECT_EQ(html.find("http"), std::string::npos) << "no external assets";
@@ -278,8 +305,9 @@ TEST(GalleryHtml, EscapesWhatItShows) {
   o.error = "<script>alert(1)</script> & \"quotes\"";
   o.task = ExpandTasks(spec)[0].ToJson();
   results.ranked.push_back(o);
-  const std::string html = GalleryHtml(spec, results, "");
+  const std::string html = GalleryHtml(spec, results, "", "Sweep <out>");
   EXPECT_EQ(html.find("<script>alert"), std::string::npos);
+  EXPECT_NE(html.find("<h1>Sweep &lt;out&gt;</h1>"), std::string::npos);
   EXPECT_NE(html.find("&lt;script&gt;alert(1)&lt;/script&gt; &amp; &quot;quotes&quot;"),
             std::string::npos);
   EXPECT_NE(ResultsCsv(results).find("\"<script>alert(1)</script> & \"\"quotes\"\"\""),
