@@ -64,6 +64,31 @@ TEST(Canvas, APictureScalesIntoItsBoxKeepingItsShape) {
   EXPECT_EQ(canvas.image().Pixel(100, 150)[0], 255);
 }
 
+TEST(Canvas, LinesHaveTheirWidthAndSoftEdges) {
+  Canvas canvas(100, 40);
+  canvas.Line(10, 20, 90, 20, 4.0, Rgb{0, 0, 0});
+  // Pixel rows 18..21 lie within 2 px of y = 20 (their centres at 18.5 .. 21.5).
+  EXPECT_EQ(canvas.image().Pixel(50, 18)[0], 0);
+  EXPECT_EQ(canvas.image().Pixel(50, 21)[0], 0);
+  EXPECT_EQ(canvas.image().Pixel(50, 15)[0], 255);
+  EXPECT_EQ(canvas.image().Pixel(50, 24)[0], 255);
+  // A slanted line's edge pixels are partly covered, not all or nothing.
+  Canvas slanted(100, 100);
+  slanted.Line(10, 10, 90, 60, 2.0, Rgb{0, 0, 0});
+  int partial = 0;
+  for (int y = 0; y < 100; ++y)
+    for (int x = 0; x < 100; ++x) {
+      const int v = slanted.image().Pixel(x, y)[0];
+      partial += v > 20 && v < 235;
+    }
+  EXPECT_GT(partial, 60);
+  // Dashes leave gaps.
+  Canvas dashed(100, 20);
+  dashed.Line(0, 10, 100, 10, 2.0, Rgb{0, 0, 0}, 10.0);
+  EXPECT_LT(dashed.image().Pixel(5, 10)[0], 50);
+  EXPECT_EQ(dashed.image().Pixel(15, 10)[0], 255);
+}
+
 TEST(TileSheet, EveryTileHasItsPlace) {
   std::vector<SheetTile> tiles(7);
   for (size_t i = 0; i < tiles.size(); ++i) {

@@ -77,21 +77,38 @@ void Canvas::Set(int x, int y, const Rgb& c, float alpha) {
 }
 
 void Canvas::Disc(double cx, double cy, double r, const Rgb& c) {
-  for (int y = static_cast<int>(std::floor(cy - r)); y <= static_cast<int>(std::ceil(cy + r)); ++y)
-    for (int x = static_cast<int>(std::floor(cx - r)); x <= static_cast<int>(std::ceil(cx + r));
-         ++x)
-      if ((x - cx) * (x - cx) + (y - cy) * (y - cy) <= r * r) Set(x, y, c);
+  // Coverage of each pixel by the disc, from its centre's distance to the
+  // rim: an anti-aliased edge one pixel wide.
+  for (int y = static_cast<int>(std::floor(cy - r - 1));
+       y <= static_cast<int>(std::ceil(cy + r + 1)); ++y)
+    for (int x = static_cast<int>(std::floor(cx - r - 1));
+         x <= static_cast<int>(std::ceil(cx + r + 1)); ++x) {
+      const double distance = std::hypot(x + 0.5 - cx, y + 0.5 - cy);
+      Set(x, y, c, static_cast<float>(std::clamp(r + 0.5 - distance, 0.0, 1.0)));
+    }
 }
 
 void Canvas::Line(double x0, double y0, double x1, double y1, double width, const Rgb& c,
                   double dash) {
-  const double length = std::hypot(x1 - x0, y1 - y0);
-  const int samples = std::max(1, static_cast<int>(length * 2.0));
-  for (int i = 0; i <= samples; ++i) {
-    const double t = static_cast<double>(i) / samples;
-    if (dash > 0.0 && std::fmod(t * length, 2.0 * dash) > dash) continue;
-    Disc(x0 + t * (x1 - x0), y0 + t * (y1 - y0), 0.5 * width, c);
-  }
+  // A capsule: each pixel's coverage from its centre's distance to the
+  // segment, so a line of any width and slope has an anti-aliased edge;
+  // dashes by where the pixel falls along it.
+  const double dx = x1 - x0, dy = y1 - y0;
+  const double length2 = dx * dx + dy * dy;
+  const double length = std::sqrt(length2);
+  const double half = 0.5 * width;
+  const int left = static_cast<int>(std::floor(std::min(x0, x1) - half - 1));
+  const int right = static_cast<int>(std::ceil(std::max(x0, x1) + half + 1));
+  const int top = static_cast<int>(std::floor(std::min(y0, y1) - half - 1));
+  const int bottom = static_cast<int>(std::ceil(std::max(y0, y1) + half + 1));
+  for (int y = std::max(top, 0); y <= std::min(bottom, image_.height - 1); ++y)
+    for (int x = std::max(left, 0); x <= std::min(right, image_.width - 1); ++x) {
+      const double px = x + 0.5 - x0, py = y + 0.5 - y0;
+      const double t = length2 > 0.0 ? std::clamp((px * dx + py * dy) / length2, 0.0, 1.0) : 0.0;
+      if (dash > 0.0 && std::fmod(t * length, 2.0 * dash) > dash) continue;
+      const double distance = std::hypot(px - t * dx, py - t * dy);
+      Set(x, y, c, static_cast<float>(std::clamp(half + 0.5 - distance, 0.0, 1.0)));
+    }
 }
 
 void Canvas::Rect(int x0, int y0, int x1, int y1, const Rgb& c) {

@@ -1,7 +1,8 @@
 #pragma once
 
 // A CPU canvas for figures (the twin's cost plot, a sweep's contact sheet):
-// pixels, discs, lines, rectangles, pictures scaled in, and text in the
+// pixels, anti-aliased discs and lines (coverage from each pixel's distance
+// to the shape), rectangles, pictures scaled in, and text in the
 // renderer's font (DejaVu Sans through stb_truetype, as the OpenGL labels
 // use), blended with coverage so it reads at any size. No OpenGL: figures
 // are drawn where no GPU or display is.
@@ -27,8 +28,10 @@ class Canvas {
 
   /// One pixel (outside the canvas: nothing), `alpha` 0..1 blended over what is there.
   void Set(int x, int y, const Rgb& color, float alpha = 1.0f);
+  /// A filled disc with an anti-aliased rim.
   void Disc(double cx, double cy, double radius, const Rgb& color);
-  /// A line `width` px wide; `dash` > 0 draws dashes and gaps of that length.
+  /// A line `width` px wide with round ends and anti-aliased edges; `dash`
+  /// > 0 draws dashes and gaps of that length.
   void Line(double x0, double y0, double x1, double y1, double width, const Rgb& color,
             double dash = 0.0);
   /// Filled, corners included.
