@@ -6,29 +6,13 @@
 // column that sorts on a click. Its screenshot is the user guide's.
 //   node gallery.mjs --cairn BIN --library DIR --client-packages DIR --out DIR
 import { execFileSync } from 'node:child_process';
-import { existsSync, mkdirSync, rmSync, writeFileSync, readFileSync } from 'node:fs';
+import { mkdirSync, rmSync, writeFileSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { pathToFileURL } from 'node:url';
 
-const args = Object.fromEntries(process.argv.slice(2).reduce((pairs, word, i, all) => {
-  if (word.startsWith('--')) pairs.push([word.slice(2), all[i + 1]]);
-  return pairs;
-}, []));
-for (const name of ['cairn', 'library', 'client-packages', 'out']) {
-  if (!args[name]) throw new Error(`gallery: --${name} is required`);
-}
-const chromiumPath = process.env.CAIRN_CHROMIUM ?? '/usr/bin/chromium';
-if (!existsSync(chromiumPath)) {
-  console.error(`gallery: ${chromiumPath} is missing: make setup installs Debian's chromium`);
-  process.exit(1);
-}
-const { chromium } = await import(
-  pathToFileURL(join(args['client-packages'], 'node_modules/playwright-core/index.mjs')).href);
+import { check, launchChromium, parseArgs } from '../browser.mjs';
 
-function check(ok, what) {
-  console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`);
-  if (!ok) process.exitCode = 1;
-}
+const args = parseArgs(['cairn', 'library', 'client-packages', 'out']);
 
 // ---- the sweep ----
 const out = args.out;
@@ -48,11 +32,7 @@ const results = JSON.parse(readFileSync(join(sweep, 'results.json'), 'utf8'));
 check(results.done === 6, `the sweep finished its 6 tasks (${results.done})`);
 
 // ---- the page ----
-const browser = await chromium.launch({
-  executablePath: chromiumPath,
-  args: ['--no-sandbox', '--disable-gpu', '--no-first-run', '--disable-background-networking',
-         '--disable-component-update', '--disable-sync', '--allow-file-access-from-files'],
-});
+const browser = await launchChromium(args['client-packages'], ['--allow-file-access-from-files']);
 try {
   const page = await browser.newPage({ viewport: { width: 1500, height: 1000 } });
   const errors = [];

@@ -6,22 +6,10 @@
 import { spawn } from 'node:child_process';
 import { existsSync, mkdirSync, readFileSync, rmSync } from 'node:fs';
 import { join } from 'node:path';
-import { pathToFileURL } from 'node:url';
 
-const args = Object.fromEntries(process.argv.slice(2).reduce((pairs, word, i, all) => {
-  if (word.startsWith('--')) pairs.push([word.slice(2), all[i + 1]]);
-  return pairs;
-}, []));
-for (const name of ['cairn', 'library', 'client-packages', 'out']) {
-  if (!args[name]) throw new Error(`e2e: --${name} is required`);
-}
-const chromiumPath = process.env.CAIRN_CHROMIUM ?? '/usr/bin/chromium';
-if (!existsSync(chromiumPath)) {
-  console.error(`e2e: ${chromiumPath} is missing: make setup installs Debian's chromium`);
-  process.exit(1);
-}
-const { chromium } = await import(
-  pathToFileURL(join(args['client-packages'], 'node_modules/playwright-core/index.mjs')).href);
+import { launchChromium, parseArgs } from '../browser.mjs';
+
+const args = parseArgs(['cairn', 'library', 'client-packages', 'out']);
 
 const out = args.out;
 rmSync(out, { recursive: true, force: true });
@@ -65,12 +53,8 @@ while (!existsSync(readyFile)) {
 const { url } = JSON.parse(readFileSync(readyFile, 'utf8'));
 const token = readFileSync(join(out, 'state', 'serve-token'), 'utf8').trim();
 
-const browser = await chromium.launch({
-  executablePath: chromiumPath,
-  args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-         '--disable-background-networking', '--disable-component-update', '--disable-sync',
-         '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
-});
+const browser = await launchChromium(args['client-packages'],
+  ['--disable-quic', '--use-angle=swiftshader', '--enable-unsafe-swiftshader']);
 try {
   const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
   const page = await context.newPage();
