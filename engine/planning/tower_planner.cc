@@ -151,6 +151,294 @@ Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest
   return plan;
 }
 
+namespace {
+
+// One level of the depth-first tower search: the stack it builds on, the
+// stones given up there, and the choice made.
+struct Level {
+  StackState before;             // the stack this level builds on
+  std::vector<int> excluded;     // stones given up at this level
+  Placement placement;           // the chosen one
+  PlacementSearchResult result;  // the search that chose it; .settled: the stack with it
+  int stone = -1;
+  int round = 0;  // fresh random draws tried on this stack
+  // The most robust fragile choice of its rounds so far (robust_retry_below).
+  PlacementSearchResult fragile;
+  int last_fit_rounds = 0;  // searched again for the last stone's sake (last_fit_trials)
+};
+
+// PlanTowerOn's search. Depth-first over the steps: each level takes the
+// best stone that stands; when a level finds no feasible pose, the level
+// below it gives up its stone (the stone, not just the pose: its other
+// poses rank lower for the same reasons) and searches again among the
+// rest. The greedy paper loop is the first branch of this search;
+// `max_searches_per_stone` bounds it. When a whole search (an attempt) ends
+// without a tower, it starts over from the base with a fresh seed, up to
+// `tower_restarts` times: which base poses lead to a tower is a lottery
+// with a heavy tail, and a fresh start escapes a hopeless first choice
+// sooner than backing up to it does. With tower_candidates > 1, complete
+// towers are compared by open-loop rollouts with the robot's error
+// (TowerRollouts), each comparison costing a fresh start of its own.
+//
+// The attempts share the deepest tower found and the comparison; one
+// attempt has its levels, its searches and its best ending (last_fit_trials).
+class TowerSearch {
+ public:
+  TowerSearch(const PlanningContext& context, const std::vector<const stones::Stone*>& pool,
+              const TowerRequest& request, const StackState& base,
+              const std::vector<int>& available, const PlacementObserver& observer, Plan& plan)
+      : context_(context),
+        pool_(pool),
+        request_(request),
+        base_(base),
+        all_(available),
+        observer_(observer),
+        plan_(plan),
+        parameters_(context.parameters()),
+        first_step_(static_cast<int>(base.stones.size())),
+        compare_(parameters_.tower_candidates > 1 && parameters_.tower_rollouts > 0) {}
+
+  void Run() {
+    const int attempts =
+        1 + parameters_.tower_restarts + (compare_ ? parameters_.tower_candidates - 1 : 0);
+    for (int attempt = 0; attempt < attempts && !cancelled_; ++attempt) {
+      if (RunAttempt(attempt)) break;
+      if (!cancelled_ && attempt + 1 < attempts) ++plan_.tower_restarts;
+    }
+  }
+
+  // The tower to report: the complete one chosen, else the deepest path.
+  const std::vector<Level>& deepest() const { return deepest_; }
+  int failed_step() const { return failed_step_; }
+  bool cancelled() const { return cancelled_; }
+
+ private:
+  enum class Flow { kContinue, kStop, kComplete };
+
+  // One depth-first search from the base; true when it ends with the tower.
+  bool RunAttempt(int attempt) {
+    attempt_ = attempt;
+    attempt_seed_ =
+        attempt == 0
+            ? request_.seed
+            : CandidateRandom::FromKeys({request_.seed, 0x70E4ULL, static_cast<uint64_t>(attempt)})
+                  .NextBits();
+    levels_.assign(1, Level{});
+    levels_.back().before = base_;
+    searches_ = 0;
+    best_ending_.clear();
+    best_ending_fits_ = -1;
+    Flow flow = Flow::kContinue;
+    while (flow == Flow::kContinue) flow = Step();
+    return flow == Flow::kComplete;
+  }
+
+  // One search of the top level and what follows from it.
+  Flow Step() {
+    const int level_index = static_cast<int>(levels_.size()) - 1;
+    const int step = first_step_ + level_index;
+    Level& level = levels_.back();
+    const std::vector<int> available = AvailableAt(level);
+    PlacementSearchResult result = Search(level, available, step, level_index);
+    if (SearchAgainForRobustness(level, result)) return Flow::kContinue;
+    if (result.cancelled) {
+      if (best_survived_ < 0 && levels_.size() - 1 > deepest_.size())
+        deepest_.assign(levels_.begin(), levels_.end() - 1);
+      cancelled_ = true;
+      return Flow::kStop;
+    }
+    // A search after a complete tower (the penultimate step again, for the
+    // last stone's sake) found nothing: the best complete tower stands.
+    const bool finish = !result.found && !best_ending_.empty();
+    if (finish) levels_ = best_ending_;  // `level` is not used below
+    if (!result.found && !finish) return AfterNoPose(level, available, step, level_index, result);
+    if (!finish) {
+      Accept(level, result, step);
+      if (level_index + 1 == request_.count && level_index >= 1 &&
+          parameters_.last_fit_trials > 0 && SearchPenultimateAgain(level_index, step))
+        return Flow::kContinue;
+    }
+    if (finish || level_index + 1 == request_.count)
+      return FinishTower() ? Flow::kComplete : Flow::kStop;
+    levels_.push_back(Level{});
+    levels_.back().before = levels_[levels_.size() - 2].result.settled;
+    return Flow::kContinue;
+  }
+
+  // The stones `level` may take: not below it, not given up at it.
+  std::vector<int> AvailableAt(const Level& level) const {
+    std::vector<int> available;
+    for (int i : all_) {
+      bool used =
+          std::find(level.excluded.begin(), level.excluded.end(), i) != level.excluded.end();
+      for (size_t k = 0; k + 1 < levels_.size(); ++k) used = used || levels_[k].stone == i;
+      if (!used) available.push_back(i);
+    }
+    return available;
+  }
+
+  PlacementSearchResult Search(const Level& level, const std::vector<int>& available, int step,
+                               int level_index) {
+    PlacementSearchResult result;
+    if (!available.empty()) {
+      // Round 0 draws from the attempt's seed; a retry on the same stack
+      // from a seed mixed with its round number (new initial poses).
+      const unsigned long long seed = RoundSeed(attempt_seed_, level.round);
+      result = SearchNextPlacement(context_, level.before, available, step, seed, request_.threads,
+                                   level_index + 1 == request_.count, request_.cancel);
+      ++searches_;
+    }
+    result.tower_attempt = attempt_;
+    return result;
+  }
+
+  // A choice that survives fewer than robust_retry_below of its placements
+  // with the robot's error is searched again with fresh draws (up to
+  // retry_rounds); the most robust of the rounds is taken (into `result`).
+  // True: search again.
+  bool SearchAgainForRobustness(Level& level, PlacementSearchResult& result) {
+    if (parameters_.robust_trials <= 0 || result.cancelled) return false;
+    const bool fragile = result.found && result.best.robust_passed < parameters_.robust_retry_below;
+    if (fragile &&
+        (!level.fragile.found || result.best.robust_passed > level.fragile.best.robust_passed)) {
+      level.fragile = result;
+    }
+    if (!fragile && !(!result.found && level.fragile.found)) return false;
+    if (level.round < parameters_.retry_rounds) {
+      // These retries look for a sturdier pose, not for any pose: they do
+      // not use up the bound that backing up needs.
+      ++level.round;
+      --searches_;
+      return true;
+    }
+    result = level.fragile;
+    return false;
+  }
+
+  // No feasible pose at `step`: the same stack with new draws, or back up
+  // one level (its stone given up), or stop at the bound or the base.
+  Flow AfterNoPose(Level& level, const std::vector<int>& available, int step, int level_index,
+                   const PlacementSearchResult& result) {
+    if (best_survived_ < 0 && (levels_.size() - 1 > deepest_.size() ||
+                               (levels_.size() - 1 == deepest_.size() && failed_step_ < 0))) {
+      deepest_.assign(levels_.begin(), levels_.end() - 1);
+      failed_step_ = step;
+    }
+    Placement failed;
+    failed.step = step;
+    failed.candidates = result.summary;
+    if (observer_) observer_(failed, result);
+    if (searches_ >= parameters_.max_searches_per_stone * request_.count) return Flow::kStop;
+    if (!available.empty() && level.round < parameters_.retry_rounds) {
+      ++level.round;  // the same stack once more, new draws
+      return Flow::kContinue;
+    }
+    if (level_index == 0) return Flow::kStop;
+    levels_.pop_back();
+    ++plan_.backtracks;
+    levels_.back().excluded.push_back(levels_.back().stone);
+    levels_.back().fragile = PlacementSearchResult{};  // its stone is given up
+    return Flow::kContinue;
+  }
+
+  void Accept(Level& level, const PlacementSearchResult& result, int step) {
+    Placement placement = PlacementFromSearch(result, level.before, pool_, step);
+    level.stone = result.best.stone_index;
+    level.result = result;
+    placement.settled_pose = result.settled.stones.back().mesh_pose;
+    level.placement = placement;
+    if (observer_) observer_(placement, result);
+  }
+
+  // last_fit_trials: does the last stone still fit where the robot really
+  // leaves the penultimate one? Keeps the complete tower whose last stone
+  // fitted most often; true when the penultimate step is to be searched
+  // again with fresh draws (up to last_fit_rounds).
+  bool SearchPenultimateAgain(int level_index, int step) {
+    Level& level = levels_.back();
+    Level& penultimate = levels_[static_cast<size_t>(level_index - 1)];
+    const int fits =
+        LastStoneFits(context_, penultimate.before, penultimate.result.best, level.result.best,
+                      level.before.stones.back().mesh_pose, step - 1, attempt_seed_,
+                      request_.threads, request_.cancel, best_ending_fits_);
+    penultimate.placement.last_fit_trials = parameters_.last_fit_trials;
+    penultimate.placement.last_fit_passed = fits;
+    const bool best_so_far = fits > best_ending_fits_;
+    if (best_so_far) {
+      best_ending_ = levels_;
+      best_ending_fits_ = fits;
+    }
+    if (fits < parameters_.last_fit_trials &&
+        penultimate.last_fit_rounds < parameters_.last_fit_rounds &&
+        !(request_.cancel != nullptr && request_.cancel->load())) {
+      // These rounds look for a sturdier ending, not for any tower, so
+      // they do not use up the backtracking bound.
+      ++penultimate.last_fit_rounds;
+      ++penultimate.round;
+      penultimate.fragile = PlacementSearchResult{};
+      searches_ -= 2;
+      levels_.pop_back();
+      return true;
+    }
+    if (!best_so_far) levels_ = best_ending_;
+    return false;
+  }
+
+  // A complete tower: the tower, or (comparing) the one of the towers so
+  // far that survives the most rollouts. True: no more attempts needed.
+  bool FinishTower() {
+    if (!compare_) {
+      deepest_ = levels_;
+      failed_step_ = -1;
+      return true;
+    }
+    std::vector<Placement> placements;
+    std::vector<int> stones;
+    for (const Level& l : levels_) {
+      placements.push_back(l.placement);
+      stones.push_back(l.stone);
+    }
+    const int survived = TowerRollouts(context_, base_, placements, stones,
+                                       parameters_.tower_rollouts, attempt_seed_, request_.threads);
+    ++towers_;
+    if (survived > best_survived_) {
+      best_survived_ = survived;
+      deepest_ = levels_;
+      failed_step_ = -1;
+      plan_.rollouts = parameters_.tower_rollouts;
+      plan_.rollouts_survived = survived;
+    }
+    return survived == parameters_.tower_rollouts || towers_ >= parameters_.tower_candidates;
+  }
+
+  const PlanningContext& context_;
+  const std::vector<const stones::Stone*>& pool_;
+  const TowerRequest& request_;
+  const StackState& base_;
+  const std::vector<int>& all_;
+  const PlacementObserver& observer_;
+  Plan& plan_;
+  const PlannerParameters& parameters_;
+  const int first_step_;
+  const bool compare_;
+  // Shared by the attempts.
+  std::vector<Level> deepest_;  // the longest path found, reported if none completes
+  int failed_step_ = -1;
+  bool cancelled_ = false;
+  int towers_ = 0;
+  int best_survived_ = -1;
+  // The attempt under way.
+  int attempt_ = 0;
+  unsigned long long attempt_seed_ = 0;
+  std::vector<Level> levels_;
+  int searches_ = 0;
+  std::vector<Level>
+      best_ending_;  // last_fit_trials: the complete tower whose last stone fitted most often
+  int best_ending_fits_ = -1;
+};
+
+}  // namespace
+
 Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones::Stone*>& pool,
                  const TowerRequest& request, const StackState& base,
                  const std::vector<int>& available_stones, const PlacementObserver& observer,
@@ -165,210 +453,22 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
     plan.stones.push_back(PlanStone{stone->id, stone->mesh_file, stone->unit_scale,
                                     stone->mass.mass, context.parameters().friction});
   }
-  const int first_step = static_cast<int>(base.stones.size());
-  // Depth-first over the steps: each level takes the best stone that
-  // stands; when a level finds no feasible pose, the level below it gives up
-  // its stone (the stone, not just the pose: its other poses rank lower for
-  // the same reasons) and searches again among the rest. The greedy paper
-  // loop is the first branch of this search; `max_searches` bounds it.
-  // When a whole search ends without a tower, it starts over from the base
-  // with a fresh seed, up to `tower_restarts` times: which base poses lead
-  // to a tower is a lottery with a heavy tail, and a fresh start escapes a
-  // hopeless first choice sooner than backing up to it does.
-  struct Level {
-    StackState before;             // the stack this level builds on
-    std::vector<int> excluded;     // stones given up at this level
-    Placement placement;           // the chosen one
-    PlacementSearchResult result;  // the search that chose it; .settled: the stack with it
-    int stone = -1;
-    int round = 0;  // fresh random draws tried on this stack
-    // The most robust fragile choice of its rounds so far (robust_retry_below).
-    PlacementSearchResult fragile;
-    int last_fit_rounds = 0;  // searched again for the last stone's sake (last_fit_trials)
-  };
-  const PlannerParameters& parameters = context.parameters();
-  const std::vector<int>& all = available_stones;
-  std::vector<Level> deepest;  // the longest path found, reported if none completes
-  int failed_step = -1;
-  bool cancelled = false;
-  // tower_candidates > 1: complete towers are compared by open-loop rollouts
-  // with the robot's error (TowerRollouts); the one that survives the most
-  // is the plan. Each comparison costs a fresh start of its own.
-  const bool compare = parameters.tower_candidates > 1 && parameters.tower_rollouts > 0;
-  int towers = 0;
-  int best_survived = -1;
-  const int attempts =
-      1 + parameters.tower_restarts + (compare ? parameters.tower_candidates - 1 : 0);
-  for (int attempt = 0; attempt < attempts && !cancelled; ++attempt) {
-    const unsigned long long attempt_seed =
-        attempt == 0
-            ? request.seed
-            : CandidateRandom::FromKeys({request.seed, 0x70E4ULL, static_cast<uint64_t>(attempt)})
-                  .NextBits();
-    std::vector<Level> levels;
-    int searches = 0;
-    bool complete = false;
-    // last_fit_trials: the complete tower whose last stone fitted most often.
-    std::vector<Level> best_ending;
-    int best_ending_fits = -1;
-    levels.push_back(Level{});
-    levels.back().before = base;
-    while (true) {
-      const int level_index = static_cast<int>(levels.size()) - 1;
-      const int step = first_step + level_index;
-      Level& level = levels.back();
-      std::vector<int> available;
-      for (int i : all) {
-        bool used =
-            std::find(level.excluded.begin(), level.excluded.end(), i) != level.excluded.end();
-        for (size_t k = 0; k + 1 < levels.size(); ++k) used = used || levels[k].stone == i;
-        if (!used) available.push_back(i);
-      }
-      PlacementSearchResult result;
-      if (!available.empty()) {
-        // Round 0 draws from the attempt's seed; a retry on the same stack
-        // from a seed mixed with its round number (new initial poses).
-        const unsigned long long seed = RoundSeed(attempt_seed, level.round);
-        result = SearchNextPlacement(context, level.before, available, step, seed, request.threads,
-                                     level_index + 1 == request.count, request.cancel);
-        ++searches;
-      }
-      result.tower_attempt = attempt;
-      // A choice that survives fewer than robust_retry_below of its
-      // placements with the robot's error is searched again with fresh
-      // draws (up to retry_rounds); the most robust of the rounds is taken.
-      if (parameters.robust_trials > 0 && !result.cancelled) {
-        const bool fragile =
-            result.found && result.best.robust_passed < parameters.robust_retry_below;
-        if (fragile && (!level.fragile.found ||
-                        result.best.robust_passed > level.fragile.best.robust_passed)) {
-          level.fragile = result;
-        }
-        if (fragile || (!result.found && level.fragile.found)) {
-          // These retries look for a sturdier pose, not for any pose: they
-          // do not use up the bound that backing up needs.
-          if (level.round < parameters.retry_rounds) {
-            ++level.round;
-            --searches;
-            continue;
-          }
-          result = level.fragile;
-        }
-      }
-      if (result.cancelled) {
-        if (best_survived < 0 && levels.size() - 1 > deepest.size()) {
-          deepest.assign(levels.begin(), levels.end() - 1);
-        }
-        cancelled = true;
-        break;
-      }
-      // A search after a complete tower (the penultimate step again, for the
-      // last stone's sake) found nothing: the best complete tower stands.
-      bool finish = !result.found && !best_ending.empty();
-      if (finish) levels = best_ending;
-      if (!result.found && !finish) {
-        if (best_survived < 0 && (levels.size() - 1 > deepest.size() ||
-                                  (levels.size() - 1 == deepest.size() && failed_step < 0))) {
-          deepest.assign(levels.begin(), levels.end() - 1);
-          failed_step = step;
-        }
-        Placement failed;
-        failed.step = step;
-        failed.candidates = result.summary;
-        if (observer) observer(failed, result);
-        if (searches >= parameters.max_searches_per_stone * request.count) break;
-        if (!available.empty() && level.round < parameters.retry_rounds) {
-          ++level.round;  // the same stack once more, new draws
-          continue;
-        }
-        if (level_index == 0) break;
-        levels.pop_back();
-        ++plan.backtracks;
-        levels.back().excluded.push_back(levels.back().stone);
-        levels.back().fragile = PlacementSearchResult{};  // its stone is given up
-        continue;
-      }
-      if (!finish) {
-        Placement placement = PlacementFromSearch(result, level.before, pool, step);
-        level.stone = result.best.stone_index;
-        level.result = result;
-        placement.settled_pose = result.settled.stones.back().mesh_pose;
-        level.placement = placement;
-        if (observer) observer(placement, result);
-      }
-      if (!finish && level_index + 1 == request.count && level_index >= 1 &&
-          parameters.last_fit_trials > 0) {
-        Level& penultimate = levels[static_cast<size_t>(level_index - 1)];
-        const int fits =
-            LastStoneFits(context, penultimate.before, penultimate.result.best, level.result.best,
-                          level.before.stones.back().mesh_pose, step - 1, attempt_seed,
-                          request.threads, request.cancel, best_ending_fits);
-        penultimate.placement.last_fit_trials = parameters.last_fit_trials;
-        penultimate.placement.last_fit_passed = fits;
-        const bool best_so_far = fits > best_ending_fits;
-        if (best_so_far) {
-          best_ending = levels;
-          best_ending_fits = fits;
-        }
-        if (fits < parameters.last_fit_trials &&
-            penultimate.last_fit_rounds < parameters.last_fit_rounds &&
-            !(request.cancel != nullptr && request.cancel->load())) {
-          // Search the penultimate step again with fresh draws; these
-          // rounds look for a sturdier ending, not for any tower, so they
-          // do not use up the backtracking bound.
-          ++penultimate.last_fit_rounds;
-          ++penultimate.round;
-          penultimate.fragile = PlacementSearchResult{};
-          searches -= 2;
-          levels.pop_back();
-          continue;
-        }
-        if (!best_so_far) levels = best_ending;
-      }
-      if (finish || level_index + 1 == request.count) {
-        if (compare) {
-          std::vector<Placement> placements;
-          std::vector<int> stones;
-          for (const Level& l : levels) {
-            placements.push_back(l.placement);
-            stones.push_back(l.stone);
-          }
-          const int survived =
-              TowerRollouts(context, base, placements, stones, parameters.tower_rollouts,
-                            attempt_seed, request.threads);
-          ++towers;
-          if (survived > best_survived) {
-            best_survived = survived;
-            deepest = levels;
-            failed_step = -1;
-            plan.rollouts = parameters.tower_rollouts;
-            plan.rollouts_survived = survived;
-          }
-          complete = survived == parameters.tower_rollouts || towers >= parameters.tower_candidates;
-        } else {
-          deepest = levels;
-          failed_step = -1;
-          complete = true;
-        }
-        break;
-      }
-      levels.push_back(Level{});
-      levels.back().before = levels[levels.size() - 2].result.settled;
-    }
-    if (complete) break;
-    if (!cancelled && attempt + 1 < attempts) ++plan.tower_restarts;
-  }
+  TowerSearch search(context, pool, request, base, available_stones, observer, plan);
+  search.Run();
+
+  const std::vector<Level>& tower = search.deepest();
   StackState stack = base;
-  if (!deepest.empty()) stack = deepest.back().result.settled;
-  for (size_t i = 0; i < deepest.size(); ++i) {
-    Placement placement = deepest[i].placement;
+  if (!tower.empty()) stack = tower.back().result.settled;
+  for (size_t i = 0; i < tower.size(); ++i) {
+    Placement placement = tower[i].placement;
     // Earlier stones may have shifted while later ones settled: keep their records current.
     placement.settled_pose = stack.stones[base.stones.size() + i].mesh_pose;
     plan.placements.push_back(placement);
   }
-  if (failed_step >= 0) plan.outcome = "no feasible pose at step " + std::to_string(failed_step);
-  if (cancelled) plan.outcome = "cancelled";
-  if (first_search != nullptr && !deepest.empty()) *first_search = deepest.front().result;
+  if (search.failed_step() >= 0)
+    plan.outcome = "no feasible pose at step " + std::to_string(search.failed_step());
+  if (search.cancelled()) plan.outcome = "cancelled";
+  if (first_search != nullptr && !tower.empty()) *first_search = tower.front().result;
   return plan;
 }
 
