@@ -185,6 +185,25 @@ void CheckPlyMeshBody(const std::string& bytes, const PlyHeader& header, const s
       }
     }
   };
+  // The face element's lists are its corners (and, by name, texture
+  // coordinates): assimp takes a list it does not know by name as the
+  // corners unchecked and reads out of bounds (found by fuzzing).
+  for (const PlyElement& e : header.elements) {
+    if (e.name != "face" || e.count == 0) continue;
+    bool corners = false;
+    for (const PlyProperty& p : e.properties) {
+      if (!p.list()) continue;
+      if (IsFaceList(e, p)) {
+        corners = true;
+      } else if (p.name != "texcoord") {
+        throw InputError(name + ": not a readable PLY mesh (the face element's list '" +
+                         Shown(p.name) + "' is not vertex_indices or texcoord)");
+      }
+    }
+    if (!corners)
+      throw InputError(name +
+                       ": not a readable PLY mesh (the face element has no vertex_indices list)");
+  }
   const auto truncated = [&](const PlyElement& e, long long instance) {
     return InputError(name + ": truncated (the data ends in " + e.name + " " +
                       std::to_string(instance + 1) + " of " + std::to_string(e.count) + ")");

@@ -50,7 +50,8 @@ PlyHeader CheckPlyHeader(const std::string& head, std::uintmax_t file_size,
 /// (found by fuzzing). Every instance must be whole — in ASCII one line
 /// holding exactly its properties' numbers, in binary its bytes inside the
 /// file — and every face (the element "face", its list "vertex_indices" or
-/// "vertex_index") must have 3 to 1024 corners, each an existing vertex.
+/// "vertex_index") must have 3 to 1024 corners, each an existing vertex; a
+/// face element must have that list, and no other list but "texcoord".
 /// @throws InputError "<name>: truncated (…)" or "<name>: not a readable PLY
 ///   mesh (face N: …)", naming the instance.
 void CheckPlyMeshBody(const std::string& bytes, const PlyHeader& header, const std::string& name);

@@ -170,9 +170,26 @@ TEST(StoneMeshIo, BadFilesGiveOneLineErrorsNamingTheFile) {
   EXPECT_EQ(ImportError(dir / "cut.ply"),
             name("cut.ply") + ": truncated (the data ends in face 2 of 2)");
 
-  for (const char* file :
-       {"empty.obj", "garbage.obj", "garbage.ply", "truncated.obj", "nan.obj", "nofaces.obj",
-        "badindex.obj", "missing.obj", "badindex.ply", "zero.ply", "short.ply", "cut.ply"}) {
+  // A face list under another name: assimp took it as the corners unchecked
+  // and read out of bounds (fuzzing); a face element without corners.
+  std::string misnamed = ply_head;
+  misnamed.replace(misnamed.find("vertex_indices"), 14, "vertez_indices");
+  WriteText(dir / "misnamed.ply", misnamed + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 2 1\n");
+  EXPECT_EQ(ImportError(dir / "misnamed.ply"),
+            name("misnamed.ply") +
+                ": not a readable PLY mesh (the face element's list 'vertez_indices' is not "
+                "vertex_indices or texcoord)");
+  std::string cornerless = ply_head;
+  cornerless.replace(cornerless.find("property list uchar int vertex_indices\n"), 39,
+                     "property float area\n");
+  WriteText(dir / "cornerless.ply", cornerless + "0 0 0\n1 0 0\n0 1 0\n1\n2\n");
+  EXPECT_EQ(ImportError(dir / "cornerless.ply"),
+            name("cornerless.ply") +
+                ": not a readable PLY mesh (the face element has no vertex_indices list)");
+
+  for (const char* file : {"empty.obj", "garbage.obj", "garbage.ply", "truncated.obj", "nan.obj",
+                           "nofaces.obj", "badindex.obj", "missing.obj", "badindex.ply", "zero.ply",
+                           "short.ply", "cut.ply", "misnamed.ply", "cornerless.ply"}) {
     EXPECT_EQ(ImportError(dir / file).find('\n'), std::string::npos) << file;
   }
 }
