@@ -96,6 +96,12 @@ PlyHeader CheckPlyHeader(const std::string& head, std::uintmax_t file_size,
   while (std::getline(in, line)) {
     ++number;
     if (!line.empty() && line.back() == '\r') line.pop_back();
+    // Words are separated by spaces and tabs: another control character
+    // (a stray carriage return) made assimp's reader see other lines than
+    // these and read the body from the wrong place (found by fuzzing).
+    if (std::any_of(line.begin(), line.end(),
+                    [](char c) { return static_cast<unsigned char>(c) < 0x20 && c != '\t'; }))
+      throw bad(number, "a control character in a header line");
     std::istringstream fields(line);
     const std::vector<std::string> words{std::istream_iterator<std::string>(fields),
                                          std::istream_iterator<std::string>()};
@@ -152,8 +158,15 @@ PlyHeader CheckPlyHeader(const std::string& head, std::uintmax_t file_size,
     }
     if (first == "end_header" && words.size() == 1) {
       if (!vertex) throw bad(number, "no vertex element");
-      // The body starts after the end_header line's newline.
+      // The body starts after the end_header line's newline; anything else
+      // on that line made assimp's reader miss the end of the header and
+      // read on for ever (found by fuzzing).
       const size_t newline = head.find('\n', header_end);
+      const std::string rest =
+          head.substr(header_end + 10,
+                      newline == std::string::npos ? std::string::npos : newline - header_end - 10);
+      if (!rest.empty() && rest != "\r")
+        throw bad(number, "'end_header' must be alone on its line");
       header.body_offset = newline == std::string::npos ? head.size() : newline + 1;
       return header;
     }

@@ -179,6 +179,22 @@ TEST(StoneMeshIo, BadFilesGiveOneLineErrorsNamingTheFile) {
             name("misnamed.ply") +
                 ": not a readable PLY mesh (the face element's list 'vertez_indices' is not "
                 "vertex_indices or texcoord)");
+  // Bytes after end_header on its line: assimp's reader never found the
+  // end of the header and read on (a hang found by fuzzing).
+  std::string junk = ply_head;
+  junk.insert(junk.find("end_header") + 10, "\x98\x98");
+  WriteText(dir / "junk.ply", junk + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 2 1\n");
+  EXPECT_EQ(ImportError(dir / "junk.ply"),
+            name("junk.ply") +
+                ": not a readable PLY file (line 9: 'end_header' must be alone on its line)");
+  // Carriage returns inside the header: assimp read its body from the wrong
+  // place (a crash found by fuzzing).
+  std::string returns = ply_head;
+  returns.insert(returns.find("end_header"), "\r\r");
+  WriteText(dir / "returns.ply", returns + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 2 1\n");
+  EXPECT_EQ(ImportError(dir / "returns.ply"),
+            name("returns.ply") +
+                ": not a readable PLY file (line 9: a control character in a header line)");
   std::string cornerless = ply_head;
   cornerless.replace(cornerless.find("property list uchar int vertex_indices\n"), 39,
                      "property float area\n");
