@@ -1,10 +1,7 @@
 #include "ui/render/figures.h"
 
 #include <algorithm>
-#include <array>
-#include <cctype>
 #include <cmath>
-#include <cstdio>
 #include <map>
 
 #include "engine/core/error.h"
