@@ -102,8 +102,7 @@ SweepSpec SpecOfOutput(const fs::path& out) {
     throw InputError(out.string() +
                      ": not a sweep's folder (no spec.json; run cairn explore SPEC -o " +
                      out.string() + " first)");
-  return explore::SweepSpecFromJson(ParseJson(ReadFile(identity), identity.string()), identity,
-                                    /*check_library=*/false);
+  return explore::SweepSpecFromJson(ParseJson(ReadFile(identity), identity.string()), identity);
 }
 
 // ------------------------------------------------------------ thumbnails ----
@@ -174,11 +173,11 @@ std::string OutcomeLine(const explore::TaskOutcome& o) {
 }
 
 // Runs the tasks of `shard` that are not done yet, in this process.
-void RunShard(const SweepSpec& spec, const std::vector<ExploreTask>& tasks,
-              const explore::Shard& shard, const fs::path& out, const ExploreArgs& args) {
+void RunShard(const SweepSpec& spec, const stones::StoneLibrary& library,
+              const std::vector<ExploreTask>& tasks, const explore::Shard& shard,
+              const fs::path& out, const ExploreArgs& args) {
   const std::vector<const ExploreTask*> todo = TasksToRun(tasks, shard, out);
   if (todo.empty()) return;
-  const stones::StoneLibrary library = stones::StoneLibrary::Open(spec.library, spec.unit);
   Thumbnails thumbnails(spec.thumbnail_width, spec.thumbnail_height);
   ProgressBar progress("exploring", !args.quiet && isatty(2) != 0);
   int done = 0;
@@ -308,7 +307,7 @@ explore::SweepResults MergeSweep(const fs::path& out, bool print) {
                  o.task["preset"].get<std::string>() + ", seed " +
                  std::to_string(o.task["seed"].get<unsigned long long>());
     tile.caption = o.failed ? "error: " + o.error : SheetCaption(o);
-    tile.good = !o.failed && o.complete && o.stands;
+    tile.good = o.Standing();
     tiles.push_back(std::move(tile));
   }
   // The sweep is named by its folder ("Sweep explore-default").
@@ -332,11 +331,9 @@ explore::SweepResults MergeSweep(const fs::path& out, bool print) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   if (print) {
-    int standing = 0;
-    for (const auto& o : results.ranked) standing += !o.failed && o.complete && o.stands;
     std::cout << "merged " << results.ranked.size() << " of " << results.total << " tasks ("
-              << standing << " complete and standing by every judge) in " << Fixed(seconds, 2)
-              << " s: " << (out / "results.json").string() << ", results.csv, "
+              << results.StandingCount() << " complete and standing by every judge) in "
+              << Fixed(seconds, 2) << " s: " << (out / "results.json").string() << ", results.csv, "
               << (sheet.empty() ? "" : "gallery.png, ") << "index.html\n";
     if (!results.ranked.empty())
       std::cout << "best: " << OutcomeLine(results.ranked.front()) << "\n";
@@ -451,6 +448,8 @@ void RunExplore(const ExploreArgs& args) {
   const explore::Shard shard =
       args.shard.empty() ? explore::Shard{} : explore::ParseShard(args.shard);
   const SweepSpec spec = explore::ReadSweepSpec(args.spec);
+  const stones::StoneLibrary library =
+      explore::OpenSweepLibrary(spec);  // a bad one: refused before any task
   const std::vector<ExploreTask> tasks = explore::ExpandTasks(spec);
   const fs::path out = args.out;
   ClaimSweepFolder(spec, out);
@@ -464,7 +463,7 @@ void RunExplore(const ExploreArgs& args) {
   if (args.jobs > 1) {
     RunWorkers(spec, tasks, out, args);
   } else {
-    RunShard(spec, tasks, shard, out, args);
+    RunShard(spec, library, tasks, shard, out, args);
   }
   if (args.shard.empty()) {
     const explore::SweepResults results = MergeSweep(out, !args.quiet);

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "engine/core/error.h"
+#include "engine/planning/tower_planner.h"
 
 namespace cairn::cli {
 
@@ -85,14 +86,7 @@ LoadedPool LoadPool(const std::string& dir, const std::string& pool_csv, const s
 }
 
 double TopOfStone(const LoadedPool& loaded, const planning::Placement& placement) {
-  double top = 0.0;
-  for (const stones::Stone* stone : loaded.pool) {
-    if (stone->id != placement.stone_id) continue;
-    for (const auto& part : stone->collision_parts) {
-      for (const auto& p : part.points) top = std::max(top, (placement.settled_pose * p).z());
-    }
-  }
-  return top;
+  return planning::TopOfPlacement(loaded.pool, placement);
 }
 
 double Median(std::vector<double> values) {

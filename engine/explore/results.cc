@@ -71,6 +71,11 @@ std::string Cell(const std::string& shown, const std::string& key) {
 
 }  // namespace
 
+int SweepResults::StandingCount() const {
+  return static_cast<int>(std::count_if(ranked.begin(), ranked.end(),
+                                        [](const TaskOutcome& o) { return o.Standing(); }));
+}
+
 SweepResults CollectResults(const std::vector<ExploreTask>& tasks, const fs::path& out) {
   SweepResults results;
   results.total = static_cast<int>(tasks.size());
@@ -110,12 +115,14 @@ json ResultsToJson(const SweepSpec& spec, const SweepResults& results) {
     entry["rank"] = ++rank;
     ranked.push_back(entry);
   }
-  int standing = 0;
-  for (const TaskOutcome& o : results.ranked) standing += !o.failed && o.complete && o.stands;
-  return json{{"schema", kSweepResultsSchema},    {"spec", spec.document},
-              {"tasks", results.total},           {"done", static_cast<int>(results.ranked.size())},
-              {"standing_complete", standing},    {"missing", results.missing},
-              {"unreadable", results.unreadable}, {"results", ranked}};
+  return json{{"schema", kSweepResultsSchema},
+              {"spec", spec.document},
+              {"tasks", results.total},
+              {"done", static_cast<int>(results.ranked.size())},
+              {"standing_complete", results.StandingCount()},
+              {"missing", results.missing},
+              {"unreadable", results.unreadable},
+              {"results", ranked}};
 }
 
 std::string ResultsCsv(const SweepResults& results) {
@@ -141,8 +148,6 @@ std::string ResultsCsv(const SweepResults& results) {
 
 std::string GalleryHtml(const SweepSpec& spec, const SweepResults& results,
                         const std::string& sheet, const std::string& title) {
-  int standing = 0;
-  for (const TaskOutcome& o : results.ranked) standing += !o.failed && o.complete && o.stands;
   std::ostringstream page;
   page
       << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>Cairn: "
@@ -156,8 +161,9 @@ std::string GalleryHtml(const SweepSpec& spec, const SweepResults& results,
          ".sheet{max-width:100%;margin:12px 0}\n"
          "</style></head><body>\n";
   page << "<h1>" << Html(title) << "</h1>\n<p>" << results.ranked.size() << " of " << results.total
-       << " tasks done, " << standing << " complete and standing by every judge; library "
-       << Html(spec.library.string()) << ". Click a column to sort.</p>\n";
+       << " tasks done, " << results.StandingCount()
+       << " complete and standing by every judge; library " << Html(spec.library.string())
+       << ". Click a column to sort.</p>\n";
   if (!results.missing.empty()) {
     page << "<p class=\"bad\" id=\"missing\">Not done yet (" << results.missing.size() << "): ";
     for (size_t i = 0; i < results.missing.size(); ++i)
@@ -192,7 +198,7 @@ std::string GalleryHtml(const SweepSpec& spec, const SweepResults& results,
                  std::to_string(o.task["seed"].get<unsigned long long>()))
          << Cell(std::to_string(o.placed) + "/" + std::to_string(o.requested),
                  std::to_string(o.placed))
-         << Cell(yes(o.stands && o.complete), o.stands && o.complete ? "1" : "0")
+         << Cell(yes(o.Standing()), o.Standing() ? "1" : "0")
          << Cell(yes(o.bullet_stands), o.bullet_stands ? "1" : "0")
          << Cell(yes(o.mujoco_stands), o.mujoco_stands ? "1" : "0")
          << Cell(yes(o.equilibrium_holds), o.equilibrium_holds ? "1" : "0")

@@ -25,6 +25,9 @@ struct SweepResults {
   /// Result files that could not be read (id: message); those tasks are
   /// also missing, to be run again.
   std::vector<std::string> unreadable;
+
+  /// Finished tasks whose plan is complete and standing (TaskOutcome::Standing).
+  int StandingCount() const;
 };
 
 /// Reads every task's result.json in `out` (TaskDone's rule: a result

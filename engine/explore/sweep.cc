@@ -213,49 +213,6 @@ TwinCheck ReadTwin(const json& value, const fs::path& source) {
   return twin;
 }
 
-// The library must be there, with enough usable stones for every pool and
-// structure: a sweep that would fail in every task fails here, once.
-void CheckLibrary(const SweepSpec& spec) {
-  stones::StoneLibrary library;
-  try {
-    library = stones::StoneLibrary::Open(spec.library, spec.unit);
-  } catch (const InputError& error) {
-    Refuse(spec.source, "library", error.what());
-  }
-  int usable = 0;
-  for (const stones::Stone& stone : library.stones())
-    if (stone.status != stones::StoneStatus::kRefused) ++usable;
-  int most_stones = 0;
-  for (const StructureChoice& structure : spec.structures)
-    most_stones = std::max(most_stones, structure.stones);
-  for (size_t i = 0; i < spec.pools.size(); ++i) {
-    const PoolChoice& pool = spec.pools[i];
-    const std::string where = "pools[" + std::to_string(i) + "]";
-    for (const std::string& id : pool.ids) {
-      try {
-        if (library.Get(id).status == stones::StoneStatus::kRefused)
-          Refuse(spec.source, where + ".ids", "stone '" + id + "' was refused by the library");
-      } catch (const InputError& error) {
-        if (std::string(error.what()).rfind(spec.source.string(), 0) == 0) throw;
-        Refuse(spec.source, where + ".ids", error.what());
-      }
-    }
-    const int size = pool.select == "ids"   ? static_cast<int>(pool.ids.size())
-                     : pool.select == "all" ? usable
-                                            : pool.size;
-    if (size > usable) {
-      Refuse(spec.source, where + ".size",
-             std::to_string(size) + " stones, but " + spec.library.string() + " has " +
-                 std::to_string(usable) + " usable");
-    }
-    if (most_stones > size) {
-      Refuse(spec.source, where,
-             "a pool of " + std::to_string(size) + " stones is too small for a structure of " +
-                 std::to_string(most_stones));
-    }
-  }
-}
-
 }  // namespace
 
 std::string PoolChoice::Describe() const {
@@ -268,7 +225,7 @@ std::string PoolChoice::Describe() const {
   return select + " " + std::to_string(size);
 }
 
-SweepSpec SweepSpecFromJson(const json& document, const fs::path& source, bool check_library) {
+SweepSpec SweepSpecFromJson(const json& document, const fs::path& source) {
   if (!document.is_object()) Refuse(source, "the spec", "must be a JSON object");
   OnlyKeys(document,
            {"schema", "library", "unit", "structures", "pools", "presets", "parameters", "seeds",
@@ -355,13 +312,54 @@ SweepSpec SweepSpecFromJson(const json& document, const fs::path& source, bool c
     if (thumbnail.contains("height"))
       spec.thumbnail_height = WholeField(thumbnail["height"], source, "thumbnail.height", 64, 2048);
   }
-  if (check_library) CheckLibrary(spec);
   return spec;
 }
 
 SweepSpec ReadSweepSpec(const fs::path& path) {
   if (!fs::is_regular_file(path)) throw InputError(path.string() + ": no such spec file");
   return SweepSpecFromJson(ParseJson(ReadFile(path), path.string()), path);
+}
+
+stones::StoneLibrary OpenSweepLibrary(const SweepSpec& spec) {
+  stones::StoneLibrary library;
+  try {
+    library = stones::StoneLibrary::Open(spec.library, spec.unit);
+  } catch (const InputError& error) {
+    Refuse(spec.source, "library", error.what());
+  }
+  int usable = 0;
+  for (const stones::Stone& stone : library.stones())
+    if (stone.status != stones::StoneStatus::kRefused) ++usable;
+  int most_stones = 0;
+  for (const StructureChoice& structure : spec.structures)
+    most_stones = std::max(most_stones, structure.stones);
+  for (size_t i = 0; i < spec.pools.size(); ++i) {
+    const PoolChoice& pool = spec.pools[i];
+    const std::string where = "pools[" + std::to_string(i) + "]";
+    for (const std::string& id : pool.ids) {
+      try {
+        if (library.Get(id).status == stones::StoneStatus::kRefused)
+          Refuse(spec.source, where + ".ids", "stone '" + id + "' was refused by the library");
+      } catch (const InputError& error) {
+        if (std::string(error.what()).rfind(spec.source.string(), 0) == 0) throw;
+        Refuse(spec.source, where + ".ids", error.what());
+      }
+    }
+    const int size = pool.select == "ids"   ? static_cast<int>(pool.ids.size())
+                     : pool.select == "all" ? usable
+                                            : pool.size;
+    if (size > usable) {
+      Refuse(spec.source, where + ".size",
+             std::to_string(size) + " stones, but " + spec.library.string() + " has " +
+                 std::to_string(usable) + " usable");
+    }
+    if (most_stones > size) {
+      Refuse(spec.source, where,
+             "a pool of " + std::to_string(size) + " stones is too small for a structure of " +
+                 std::to_string(most_stones));
+    }
+  }
+  return library;
 }
 
 json ExploreTask::ToJson() const {

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "engine/planning/parameters.h"
+#include "engine/stones/stone_library.h"
 
 namespace cairn::explore {
 
@@ -69,19 +70,24 @@ struct SweepSpec {
 };
 
 /// Reads and checks a spec: every key known, every axis non-empty, every
-/// planner parameter known and valid with each preset, the library present
-/// with enough usable stones for every pool and structure. Relative paths
-/// are read from the spec file's folder.
+/// planner parameter known and valid with each preset. Relative paths are
+/// read from the spec file's folder. The library is not opened here
+/// (OpenSweepLibrary; a merge needs only the task folders).
 /// @throws InputError, one line starting with the spec's path, naming the
 ///   key and the problem ("sweep.json: parameters.restartz: unknown planner
 ///   parameter"), before any task runs.
 SweepSpec ReadSweepSpec(const std::filesystem::path& path);
 
 /// ReadSweepSpec of a document already parsed; `source` names it in errors
-/// and anchors its relative paths. `check_library` false skips opening the
-/// library (a merge reads only the task folders; the stones may have moved).
-SweepSpec SweepSpecFromJson(const nlohmann::json& document, const std::filesystem::path& source,
-                            bool check_library = true);
+/// and anchors its relative paths.
+SweepSpec SweepSpecFromJson(const nlohmann::json& document, const std::filesystem::path& source);
+
+/// Opens the spec's library, once for a process's tasks, and checks it
+/// against the spec: present, with enough usable stones for every pool and
+/// structure, every named stone known and usable (a sweep that would fail in
+/// every task fails here, once).
+/// @throws InputError "<spec>: library: …" or "<spec>: pools[i]…: …".
+stones::StoneLibrary OpenSweepLibrary(const SweepSpec& spec);
 
 /// One task: one point of the sweep's product.
 struct ExploreTask {

@@ -25,17 +25,6 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-double TowerTop(const planning::Plan& plan, const std::vector<const stones::Stone*>& pool) {
-  double top = 0.0;
-  for (const planning::Placement& placement : plan.placements)
-    for (const stones::Stone* stone : pool) {
-      if (stone->id != placement.stone_id) continue;
-      for (const auto& part : stone->collision_parts)
-        for (const auto& p : part.points) top = std::max(top, (placement.settled_pose * p).z());
-    }
-  return top;
-}
-
 // The twin builds the plan as `cairn simulate --plan` does: the plan's
 // cell, its model, the robot's and the sensor's error from the spec.
 void RunTwinCheck(const SweepSpec& spec, const ExploreTask& task, const planning::Plan& plan,
@@ -62,9 +51,7 @@ void RunTwinCheck(const SweepSpec& spec, const ExploreTask& task, const planning
 }  // namespace
 
 bool TaskOutcome::RanksBefore(const TaskOutcome& other) const {
-  const bool good = !failed && complete && stands;
-  const bool other_good = !other.failed && other.complete && other.stands;
-  if (good != other_good) return good;
+  if (Standing() != other.Standing()) return Standing();
   const double rate = twin_runs > 0 ? static_cast<double>(twin_complete) / twin_runs : 0.0;
   const double other_rate =
       other.twin_runs > 0 ? static_cast<double>(other.twin_complete) / other.twin_runs : 0.0;
@@ -225,7 +212,8 @@ TaskOutcome RunTask(const SweepSpec& spec, const ExploreTask& task,
     outcome.load_factor = outcome.equilibrium_holds && std::isfinite(plan.equilibrium.load_factor)
                               ? plan.equilibrium.load_factor
                               : 0.0;
-    outcome.height = TowerTop(plan, pool);
+    for (const planning::Placement& placement : plan.placements)
+      outcome.height = std::max(outcome.height, planning::TopOfPlacement(pool, placement));
     for (const planning::Placement& placement : plan.placements)
       outcome.total_cost += placement.cost.total;
     outcome.backtracks = plan.backtracks;

@@ -50,6 +50,9 @@ struct TaskOutcome {
     double plan_s = 0.0, twin_s = 0.0, render_s = 0.0, total_s = 0.0;
   } timings;
 
+  /// A complete plan standing by every judge: what a designer can take.
+  bool Standing() const { return !failed && complete && stands; }
+
   /// The ranking key: complete plans standing by every judge first, then
   /// the twin's success rate, more stones placed, the larger tilt margin
   /// (load_factor: a physical measure, comparable across presets, where

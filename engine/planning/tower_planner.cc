@@ -491,6 +491,16 @@ StackState StackOfPlacements(const std::vector<Placement>& placements,
   return stack;
 }
 
+double TopOfPlacement(const std::vector<const stones::Stone*>& pool, const Placement& placement) {
+  double top = 0.0;
+  for (const stones::Stone* stone : pool) {
+    if (stone->id != placement.stone_id) continue;
+    for (const auto& part : stone->collision_parts)
+      for (const auto& p : part.points) top = std::max(top, (placement.settled_pose * p).z());
+  }
+  return top;
+}
+
 StackState StackFromPlan(const Plan& plan, const std::vector<const stones::Stone*>& pool) {
   return StackOfPlacements(plan.placements, pool);
 }

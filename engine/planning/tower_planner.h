@@ -127,6 +127,11 @@ Placement PlacementFromSearch(const PlacementSearchResult& result, const StackSt
 StackState StackOfPlacements(const std::vector<Placement>& placements,
                              const std::vector<const stones::Stone*>& pool,
                              std::vector<std::string>* missing = nullptr);
+/// Highest point (m) of `placement`'s stone (looked up by id in `pool`) at
+/// its settled pose: the top of its collision hull. 0 when the stone is not
+/// in `pool`.
+double TopOfPlacement(const std::vector<const stones::Stone*>& pool, const Placement& placement);
+
 /// StackOfPlacements of the plan's placements.
 /// @throws InputError for a placement whose stone is not in `pool`.
 StackState StackFromPlan(const Plan& plan, const std::vector<const stones::Stone*>& pool);

@@ -121,8 +121,14 @@ TEST_F(ExploreCli, AKilledSweepResumesAndMergesIntoTheUninterruptedResults) {
   EXPECT_TRUE(fs::is_regular_file(killed / "index.html"));
 
   // A rerun of a finished sweep runs nothing and merges the same.
+  std::map<std::string, fs::file_time_type> all;
+  for (const auto& entry : fs::directory_iterator(killed / "tasks"))
+    all[entry.path().filename()] = fs::last_write_time(entry.path() / "result.json");
   const auto again = Cairn("explore " + spec.string() + " -o " + killed.string() + " --quiet");
   EXPECT_EQ(again.code, 0) << again.output;
+  for (const auto& [id, time] : all)
+    EXPECT_EQ(fs::last_write_time(killed / "tasks" / id / "result.json"), time)
+        << "task " << id << " ran again in a finished sweep";
   EXPECT_EQ(Comparable(killed), Comparable(whole));
 }
 

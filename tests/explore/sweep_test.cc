@@ -37,7 +37,7 @@ json BaseSpec() {
 
 std::string Refusal(const json& document) {
   try {
-    SweepSpecFromJson(document, "sweep.json");
+    OpenSweepLibrary(SweepSpecFromJson(document, "sweep.json"));
   } catch (const InputError& error) {
     return error.what();
   }
@@ -203,7 +203,7 @@ TEST_F(SweepFolder, ATaskIsDoneOnlyWithItsOwnReadableResult) {
   const std::vector<ExploreTask> tasks = ExpandTasks(spec);
   const ExploreTask& task = tasks[1];
   EXPECT_FALSE(TaskDone(out_, task));
-  const stones::StoneLibrary library = stones::StoneLibrary::Open(spec.library, spec.unit);
+  const stones::StoneLibrary library = OpenSweepLibrary(spec);
   const fs::path folder = TaskFolder(out_, task);
   const TaskOutcome outcome = RunTask(spec, task, library, folder, 2);
   ASSERT_FALSE(outcome.failed) << outcome.error;
@@ -225,7 +225,7 @@ TEST_F(SweepFolder, ATaskIsDoneOnlyWithItsOwnReadableResult) {
 TEST_F(SweepFolder, ATaskIsAFunctionOfItsInputs) {
   const SweepSpec spec = SweepSpecFromJson(BaseSpec(), "sweep.json");
   const ExploreTask task = ExpandTasks(spec)[4];
-  const stones::StoneLibrary library = stones::StoneLibrary::Open(spec.library, spec.unit);
+  const stones::StoneLibrary library = OpenSweepLibrary(spec);
   TaskOutcome a = RunTask(spec, task, library, out_ / "a", 1);
   TaskOutcome b = RunTask(spec, task, library, out_ / "b", 2);
   a.timings = {};
@@ -240,7 +240,7 @@ TEST_F(SweepFolder, TheTwinBuildsThePlanWhenAsked) {
   document["twin"] = json{{"runs", 2}};
   const SweepSpec spec = SweepSpecFromJson(document, "sweep.json");
   const ExploreTask task = ExpandTasks(spec)[0];
-  const stones::StoneLibrary library = stones::StoneLibrary::Open(spec.library, spec.unit);
+  const stones::StoneLibrary library = OpenSweepLibrary(spec);
   const TaskOutcome outcome = RunTask(spec, task, library, out_, 2);
   ASSERT_FALSE(outcome.failed) << outcome.error;
   ASSERT_TRUE(outcome.complete);
@@ -258,7 +258,7 @@ TEST_F(SweepFolder, TheTwinBuildsThePlanWhenAsked) {
 TEST(SweepSpec, AMergeNeedsNoLibrary) {
   json document = BaseSpec();
   document["library"] = "/moved/away";
-  EXPECT_NO_THROW(SweepSpecFromJson(document, "OUT/spec.json", /*check_library=*/false));
+  EXPECT_NO_THROW(SweepSpecFromJson(document, "OUT/spec.json"));
 }
 
 TEST_F(SweepFolder, CollectRanksWhatIsThereAndListsWhatIsNot) {
