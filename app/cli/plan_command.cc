@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -15,6 +16,7 @@
 #include "engine/core/text.h"
 #include "engine/planning/plan.h"
 #include "engine/planning/tower_planner.h"
+#include "engine/planning/variants.h"
 #include "engine/robot/cell.h"
 #include "engine/robot/planner_reach.h"
 #include "engine/stones/stone_library.h"
@@ -36,6 +38,9 @@ struct PlanArgs {
   bool no_timing = false;
   bool quiet = false;
   std::string cell;  // --cell: only placements the cell's arm can make
+  int variants = 0;  // --variants K: K different standing towers, ranked
+  double variant_distance = 1.0;
+  int variant_attempts = 0;
 };
 
 std::string Pad(const std::string& text, size_t width) {
@@ -48,25 +53,24 @@ void PrintHeader() {
             << Pad("valid/tried", 12) << "time s\n";
 }
 
-void PrintPlacement(const planning::Placement& p, const planning::PlacementSearchResult& result,
-                    double top) {
-  if (p.stone_id.empty()) {
-    std::cout << Pad(std::to_string(p.step), 5) << "no feasible pose (" << result.summary.valid
-              << "/" << result.summary.tried << " valid)\n";
+void PrintStep(const planning::StepEvent& event, double top) {
+  const planning::PlacementSearchResult& search = event.search;
+  const std::string tried =
+      std::to_string(search.summary.valid) + "/" + std::to_string(search.summary.tried);
+  if (event.kind == planning::StepEvent::Kind::kNoPose) {
+    std::cout << Pad(std::to_string(event.step), 5) << "no feasible pose (" << tried << " valid)\n";
     return;
   }
+  const planning::Placement& p = *event.placement;
   std::cout << Pad(std::to_string(p.step), 5) << Pad(p.stone_id, 14)
             << Pad(Fixed(p.cost.total, 3), 8) << Pad(Fixed(p.cost.support_area * 1e4, 1), 10)
             << Pad(Fixed(p.cost.kinetic_energy * 1e3, 3), 9)
             << Pad(Fixed(p.cost.com_distance * 1e3, 1), 9)
             << Pad(Fixed(p.cost.normal_tilt * 180.0 / M_PI, 1), 9) << Pad(Fixed(top * 100, 1), 10)
-            << Pad(std::to_string(result.summary.valid) + "/" +
-                       std::to_string(result.summary.tried),
-                   12)
-            << Fixed(result.time_s, 3) << "\n";
+            << Pad(tried, 12) << Fixed(search.time_s, 3) << "\n";
 }
 
-void RunPlan(const PlanArgs& args) {
+planning::PlannerParameters BuildParameters(const PlanArgs& args) {
   planning::PlannerParameters parameters = planning::PlannerParameters::Preset(args.preset);
   if (!args.params_file.empty()) {
     parameters = planning::ReadParametersFile(args.params_file, parameters);
@@ -79,8 +83,12 @@ void RunPlan(const PlanArgs& args) {
     parameters.Set(assignment.substr(0, equals), assignment.substr(equals + 1));
   }
   parameters.Validate();
+  return parameters;
+}
 
-  const LoadedPool loaded = LoadPool(args.library, args.pool, args.unit);
+planning::TowerRequest BuildRequest(const PlanArgs& args,
+                                    const planning::PlannerParameters& parameters,
+                                    const LoadedPool& loaded) {
   if (args.count > static_cast<int>(loaded.pool.size())) {
     throw InputError("--count " + std::to_string(args.count) + ": larger than the pool of " +
                      std::to_string(loaded.pool.size()) + " stones");
@@ -105,84 +113,189 @@ void RunPlan(const PlanArgs& args) {
                 << " deg of how each stone lies in the tray)\n";
     }
   }
+  return request;
+}
 
+// The verdicts of the three judges, one line each.
+void PrintVerdicts(const planning::Plan& plan, double top) {
+  const planning::StabilityVerdict& v = plan.stability;
+  if (v.evaluated) {
+    double displacement = 0.0;
+    double rotation = 0.0;
+    for (const auto& s : v.stones) {
+      displacement = std::max(displacement, s.max_displacement);
+      rotation = std::max(rotation, s.max_rotation);
+    }
+    std::cout << "Verdict: " << (v.stands ? "stands" : "FALLS") << " (" << plan.placements.size()
+              << " stones, " << Fixed(top * 100, 1) << " cm tall; over " << Fixed(v.duration, 1)
+              << " s max displacement " << Fixed(displacement * 1e3, 2) << " mm, rotation "
+              << Fixed(rotation * 180.0 / M_PI, 2) << " deg; limits "
+              << Fixed(v.max_displacement * 1e3, 1) << " mm, "
+              << Fixed(v.max_rotation * 180.0 / M_PI, 1) << " deg)\n";
+  }
+  const planning::StabilityVerdict& m = plan.mujoco_stability;
+  if (m.evaluated) {
+    double displacement = 0.0;
+    for (const auto& s : m.stones) displacement = std::max(displacement, s.max_displacement);
+    std::cout << "MuJoCo (an engine the planner did not search in): "
+              << (m.stands ? "stands" : "FALLS") << " (max displacement "
+              << Fixed(displacement * 1e3, 2) << " mm)\n";
+  }
+  const planning::EquilibriumVerdict& e = plan.equilibrium;
+  if (e.evaluated) {
+    if (e.feasible) {
+      std::cout << "Equilibrium: load factor " << Fixed(e.load_factor, 3) << " (tilt "
+                << Fixed(e.tilt_angle * 180.0 / M_PI, 1) << " deg; the planner asked at least "
+                << Fixed(plan.parameters.min_load_factor, 3) << ")";
+      if (e.weakest_level >= 0) {
+        const planning::LevelMargin& w = e.levels[static_cast<size_t>(e.weakest_level)];
+        std::cout << "; weakest level " << e.weakest_level << " (" << w.stone_id
+                  << "), centre of mass " << Fixed(w.min_com_margin * 1e3, 1)
+                  << " mm inside its support";
+      }
+      std::cout << "\n";
+    } else {
+      std::cout << "Equilibrium: NOT in equilibrium: " << e.failure << "\n";
+    }
+  }
+}
+
+void RunOnePlan(const PlanArgs& args, const LoadedPool& loaded,
+                const planning::TowerRequest& request) {
   if (!args.quiet) {
     std::cout << "Planning a tower of " << args.count << " from " << loaded.pool.size()
-              << " stones in " << args.library << " (preset " << parameters.preset << ", seed "
-              << args.seed << ")\n";
+              << " stones in " << args.library << " (preset " << request.parameters.preset
+              << ", seed " << args.seed << ")\n";
     PrintHeader();
   }
   std::vector<double> tops;  // top of the tower after each placed step
   int last_failed = -1;
   int attempt = 0;
-  const planning::Plan plan = planning::PlanTower(
-      loaded.pool, request,
-      [&](const planning::Placement& p, const planning::PlacementSearchResult& result) {
-        if (!args.quiet && result.tower_attempt != attempt) {
+  const planning::Plan plan =
+      planning::PlanTower(loaded.pool, request, [&](const planning::StepEvent& event) {
+        if (!args.quiet && event.search.tower_attempt != attempt) {
           std::cout << "     no tower within the bound: the whole search again with a fresh seed\n";
         } else if (!args.quiet && last_failed >= 0) {
-          if (p.step < last_failed) {
-            std::cout << "     back to step " << p.step << ": another stone there\n";
+          if (event.step < last_failed) {
+            std::cout << "     back to step " << event.step << ": another stone there\n";
           } else {
-            std::cout << "     step " << p.step << " again with fresh random draws\n";
+            std::cout << "     step " << event.step << " again with fresh random draws\n";
           }
         }
-        tops.resize(static_cast<size_t>(p.step));
-        if (!p.stone_id.empty()) {
-          tops.push_back(std::max(tops.empty() ? 0.0 : tops.back(), TopOfStone(loaded, p)));
+        const bool placed = event.kind == planning::StepEvent::Kind::kPlaced;
+        tops.resize(static_cast<size_t>(event.step));
+        if (placed) {
+          tops.push_back(
+              std::max(tops.empty() ? 0.0 : tops.back(), TopOfStone(loaded, *event.placement)));
         }
-        last_failed = p.stone_id.empty() ? p.step : -1;
-        attempt = result.tower_attempt;
-        if (!args.quiet) PrintPlacement(p, result, tops.empty() ? 0.0 : tops.back());
+        last_failed = placed ? -1 : event.step;
+        attempt = event.search.tower_attempt;
+        if (!args.quiet) PrintStep(event, tops.empty() ? 0.0 : tops.back());
       });
   const double top = plan.placements.empty() ? 0.0 : tops[plan.placements.size() - 1];
   planning::WritePlan(plan, args.output);
 
   if (!args.quiet) {
-    const planning::StabilityVerdict& v = plan.stability;
-    if (v.evaluated) {
-      double displacement = 0.0;
-      double rotation = 0.0;
-      for (const auto& s : v.stones) {
-        displacement = std::max(displacement, s.max_displacement);
-        rotation = std::max(rotation, s.max_rotation);
-      }
-      std::cout << "Verdict: " << (v.stands ? "stands" : "FALLS") << " (" << plan.placements.size()
-                << " stones, " << Fixed(top * 100, 1) << " cm tall; over " << Fixed(v.duration, 1)
-                << " s max displacement " << Fixed(displacement * 1e3, 2) << " mm, rotation "
-                << Fixed(rotation * 180.0 / M_PI, 2) << " deg; limits "
-                << Fixed(v.max_displacement * 1e3, 1) << " mm, "
-                << Fixed(v.max_rotation * 180.0 / M_PI, 1) << " deg)\n";
-    }
-    const planning::StabilityVerdict& m = plan.mujoco_stability;
-    if (m.evaluated) {
-      double displacement = 0.0;
-      for (const auto& s : m.stones) displacement = std::max(displacement, s.max_displacement);
-      std::cout << "MuJoCo (an engine the planner did not search in): "
-                << (m.stands ? "stands" : "FALLS") << " (max displacement "
-                << Fixed(displacement * 1e3, 2) << " mm)\n";
-    }
-    const planning::EquilibriumVerdict& e = plan.equilibrium;
-    if (e.evaluated) {
-      if (e.feasible) {
-        std::cout << "Equilibrium: load factor " << Fixed(e.load_factor, 3) << " (tilt "
-                  << Fixed(e.tilt_angle * 180.0 / M_PI, 1) << " deg; the planner asked at least "
-                  << Fixed(plan.parameters.min_load_factor, 3) << ")";
-        if (e.weakest_level >= 0) {
-          const planning::LevelMargin& w = e.levels[static_cast<size_t>(e.weakest_level)];
-          std::cout << "; weakest level " << e.weakest_level << " (" << w.stone_id
-                    << "), centre of mass " << Fixed(w.min_com_margin * 1e3, 1)
-                    << " mm inside its support";
-        }
-        std::cout << "\n";
-      } else {
-        std::cout << "Equilibrium: NOT in equilibrium: " << e.failure << "\n";
-      }
-    }
+    PrintVerdicts(plan, top);
     std::cout << "Plan written to " << args.output << "\n";
   }
   if (plan.outcome != "complete") {
     throw CommandExit{2, plan.outcome + " (the plan so far is in " + args.output + ")"};
+  }
+}
+
+// Variant k's file: -o itself for the best, then STEM-k.EXT beside it.
+std::filesystem::path VariantFile(const std::filesystem::path& output, int rank) {
+  if (rank == 1) return output;
+  return output.parent_path() /
+         (output.stem().string() + "-" + std::to_string(rank) + output.extension().string());
+}
+
+std::string StoneSequence(const planning::Plan& plan) {
+  std::string text;
+  for (const planning::Placement& p : plan.placements) {
+    text += (text.empty() ? "" : " > ") + p.stone_id;
+  }
+  return text;
+}
+
+void RunVariants(const PlanArgs& args, const LoadedPool& loaded,
+                 const planning::TowerRequest& request) {
+  planning::VariantOptions options;
+  options.count = args.variants;
+  options.min_distance = args.variant_distance;
+  options.max_attempts = args.variant_attempts;
+  const int max_attempts = options.max_attempts > 0 ? options.max_attempts : 4 * options.count;
+  if (!args.quiet) {
+    std::cout << "Planning " << options.count << " variants of a tower of " << args.count
+              << " from " << loaded.pool.size() << " stones in " << args.library << " (preset "
+              << request.parameters.preset << ", seed " << args.seed << "; each pair at least "
+              << Fixed(options.min_distance, 2) << " apart, at most " << max_attempts
+              << " towers)\n"
+              << Pad("attempt", 9) << Pad("seed", 22) << "outcome\n";
+  }
+  std::vector<planning::Plan> kept;  // as the observer sees them, to say why one is not kept
+  const planning::VariantSet set = planning::PlanVariants(
+      loaded.pool, request, options, [&](int attempt, const planning::Plan& plan) {
+        if (args.quiet) return;
+        std::cout << Pad(std::to_string(attempt), 9) << Pad(std::to_string(plan.seed), 22);
+        if (plan.outcome != "complete") {
+          std::cout << plan.outcome << "\n";
+          return;
+        }
+        if (!planning::StandsByEveryJudge(plan)) {
+          std::cout << "complete, but a judge says it falls\n";
+          return;
+        }
+        double nearest = std::numeric_limits<double>::infinity();
+        for (const planning::Plan& other : kept) {
+          nearest = std::min(nearest, planning::PlanDistance(other, plan, options.scales));
+        }
+        if (nearest < options.min_distance) {
+          std::cout << "stands, too close to a kept variant (distance " << Fixed(nearest, 2)
+                    << ")\n";
+          return;
+        }
+        kept.push_back(plan);
+        std::cout << "kept: " << StoneSequence(plan) << "\n";
+      });
+
+  for (size_t i = 0; i < set.variants.size(); ++i) {
+    planning::WritePlan(set.variants[i].plan, VariantFile(args.output, static_cast<int>(i) + 1));
+  }
+  if (!args.quiet) {
+    std::cout << Pad("rank", 6) << Pad("file", 22) << Pad("tilt margin", 13) << Pad("cost", 8)
+              << Pad("nearest", 9) << "stones, bottom first\n";
+    for (size_t i = 0; i < set.variants.size(); ++i) {
+      const planning::PlanVariant& v = set.variants[i];
+      double cost = 0.0;
+      for (const planning::Placement& p : v.plan.placements) cost += p.cost.total;
+      std::cout << Pad(std::to_string(i + 1), 6)
+                << Pad(VariantFile(args.output, static_cast<int>(i) + 1).filename().string(), 22)
+                << Pad(Fixed(v.plan.equilibrium.load_factor, 3), 13) << Pad(Fixed(cost, 3), 8)
+                << Pad(std::isfinite(v.nearest) ? Fixed(v.nearest, 2) : "-", 9)
+                << StoneSequence(v.plan) << "\n";
+    }
+  }
+  if (static_cast<int>(set.variants.size()) < options.count) {
+    throw CommandExit{
+        2, "found " + std::to_string(set.variants.size()) + " of " + std::to_string(options.count) +
+               " variants in " + std::to_string(set.attempts) +
+               (set.attempts == 1 ? " tower (" : " towers (") + std::to_string(set.incomplete) +
+               " incomplete, " + std::to_string(set.falling) + " falling, " +
+               std::to_string(set.too_close) + " too close to another)" +
+               (set.cancelled ? "; cancelled" : "")};
+  }
+}
+
+void RunPlan(const PlanArgs& args) {
+  const planning::PlannerParameters parameters = BuildParameters(args);
+  const LoadedPool loaded = LoadPool(args.library, args.pool, args.unit);
+  const planning::TowerRequest request = BuildRequest(args, parameters, loaded);
+  if (args.variants > 0) {
+    RunVariants(args, loaded, request);
+  } else {
+    RunOnePlan(args, loaded, request);
   }
 }
 
@@ -207,6 +320,17 @@ const CommandRegistration kPlanCommand(30, [](CLI::App& root) {
   plan->add_option("--cell", args->cell,
                    "Robot cell file: propose only poses its arm can grasp from the tray and set "
                    "down (sets max_tray_tilt to 0.35 unless given)");
+  plan->add_option("--variants", args->variants,
+                   "Plan K complete, standing, mutually different towers, ranked by tilt margin: "
+                   "the best in -o, the others in STEM-2.json ... beside it")
+      ->check(CLI::PositiveNumber);
+  plan->add_option("--variant-distance", args->variant_distance,
+                   "Least distance between two variants: per level 1 for another stone, else "
+                   "its shift / 2 cm or turn / 10 deg relative to the stone below, capped at 1")
+      ->check(CLI::NonNegativeNumber);
+  plan->add_option("--variant-attempts", args->variant_attempts,
+                   "Towers planned at most for --variants (0: 4 per variant)")
+      ->check(CLI::NonNegativeNumber);
   plan->add_flag("--no-timing", args->no_timing,
                  "Leave wall times out of the plan (byte-identical for a seed)");
   plan->add_flag("-q,--quiet", args->quiet, "Print nothing but errors");

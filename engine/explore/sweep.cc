@@ -297,8 +297,8 @@ SweepSpec SweepSpecFromJson(const json& document, const fs::path& source) {
     if (spec.variants > 1) {
       Refuse(source, "variants",
              std::to_string(spec.variants) +
-                 ": design variants are not built yet (each task makes one plan); sweep 'seeds' "
-                 "for alternatives");
+                 ": a sweep task makes one plan (design variants of one request are `cairn plan "
+                 "--variants K`); sweep 'seeds' for alternatives");
     }
   }
   if (document.contains("twin")) spec.twin = ReadTwin(document["twin"], source);

@@ -131,17 +131,26 @@ int LastStoneFits(const PlanningContext& context, const StackState& before,
   return fits;
 }
 
+void CheckTowerCount(int count, size_t pool_size) {
+  if (count < 1) {
+    throw InputError("count " + std::to_string(count) + ": must be at least 1");
+  }
+  if (count > static_cast<int>(pool_size)) {
+    throw InputError("count " + std::to_string(count) + ": larger than the pool of " +
+                     std::to_string(pool_size) + " stones");
+  }
+}
+
 Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest& request,
-               const PlacementObserver& observer) {
-  if (request.count < 1) {
-    throw InputError("count " + std::to_string(request.count) + ": must be at least 1");
-  }
-  if (request.count > static_cast<int>(pool.size())) {
-    throw InputError("count " + std::to_string(request.count) + ": larger than the pool of " +
-                     std::to_string(pool.size()) + " stones");
-  }
+               const StepObserver& observer) {
+  CheckTowerCount(request.count, pool.size());
   PlanningContext context(pool, request.parameters);
   context.set_placeable(request.placeable);
+  return PlanTowerWith(context, pool, request, observer);
+}
+
+Plan PlanTowerWith(const PlanningContext& context, const std::vector<const stones::Stone*>& pool,
+                   const TowerRequest& request, const StepObserver& observer) {
   std::vector<int> all;
   for (int i = 0; i < static_cast<int>(pool.size()); ++i) all.push_back(i);
   Plan plan = PlanTowerOn(context, pool, request, StackState{}, all, observer);
@@ -186,7 +195,7 @@ class TowerSearch {
  public:
   TowerSearch(const PlanningContext& context, const std::vector<const stones::Stone*>& pool,
               const TowerRequest& request, const StackState& base,
-              const std::vector<int>& available, const PlacementObserver& observer, Plan& plan)
+              const std::vector<int>& available, const StepObserver& observer, Plan& plan)
       : context_(context),
         pool_(pool),
         request_(request),
@@ -324,10 +333,7 @@ class TowerSearch {
       deepest_.assign(levels_.begin(), levels_.end() - 1);
       failed_step_ = step;
     }
-    Placement failed;
-    failed.step = step;
-    failed.candidates = result.summary;
-    if (observer_) observer_(failed, result);
+    if (observer_) observer_(StepEvent{StepEvent::Kind::kNoPose, step, nullptr, result});
     if (searches_ >= parameters_.max_searches_per_stone * request_.count) return Flow::kStop;
     if (!available.empty() && level.round < parameters_.retry_rounds) {
       ++level.round;  // the same stack once more, new draws
@@ -347,7 +353,7 @@ class TowerSearch {
     level.result = result;
     placement.settled_pose = result.settled.stones.back().mesh_pose;
     level.placement = placement;
-    if (observer_) observer_(placement, result);
+    if (observer_) observer_(StepEvent{StepEvent::Kind::kPlaced, step, &placement, result});
   }
 
   // last_fit_trials: does the last stone still fit where the robot really
@@ -416,7 +422,7 @@ class TowerSearch {
   const TowerRequest& request_;
   const StackState& base_;
   const std::vector<int>& all_;
-  const PlacementObserver& observer_;
+  const StepObserver& observer_;
   Plan& plan_;
   const PlannerParameters& parameters_;
   const int first_step_;
@@ -441,7 +447,7 @@ class TowerSearch {
 
 Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones::Stone*>& pool,
                  const TowerRequest& request, const StackState& base,
-                 const std::vector<int>& available_stones, const PlacementObserver& observer,
+                 const std::vector<int>& available_stones, const StepObserver& observer,
                  PlacementSearchResult* first_search) {
   Plan plan;
   plan.library = request.library;

@@ -36,8 +36,25 @@ struct TowerRequest {
   PlaceableQuery placeable;
 };
 
-/// Called after each placement step (for progress tables); may be empty.
-using PlacementObserver = std::function<void(const Placement&, const PlacementSearchResult&)>;
+/// One step of the tower search as its observer hears of it (for progress
+/// tables): a stone placed, or a step where no stone left had a feasible
+/// pose — the search then draws again, backs up a level or stops.
+struct StepEvent {
+  enum class Kind {
+    kPlaced,  ///< `placement` is the stone placed at `step`
+    kNoPose,  ///< no feasible pose at `step`; `search` says what was tried
+  };
+  Kind kind = Kind::kPlaced;
+  int step = 0;
+  /// kPlaced: the placement as the plan records it. kNoPose: null.
+  const Placement* placement = nullptr;
+  /// The step's search: candidates tried and why they were rejected, its
+  /// time, and which fresh start of the tower search ran it (tower_attempt).
+  const PlacementSearchResult& search;
+};
+
+/// Called after each step; may be empty.
+using StepObserver = std::function<void(const StepEvent&)>;
 
 /// Builds a vertical tower as the paper's loop does: each step searches every
 /// remaining stone of `pool` × restarts (SearchNextPlacement), places the
@@ -54,7 +71,17 @@ using PlacementObserver = std::function<void(const Placement&, const PlacementSe
 /// @throws InputError when count < 1, count > pool size, or a stone or the
 ///   parameters are unusable.
 Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest& request,
-               const PlacementObserver& observer = {});
+               const StepObserver& observer = {});
+
+/// PlanTower's check of the request's count.
+/// @throws InputError when count < 1 or count > pool_size.
+void CheckTowerCount(int count, size_t pool_size);
+
+/// PlanTower on a context already built on `pool` with request.parameters
+/// (and request.placeable set on it): for callers that plan many towers from
+/// one pool, as PlanVariants does, without preparing the stones again.
+Plan PlanTowerWith(const PlanningContext& context, const std::vector<const stones::Stone*>& pool,
+                   const TowerRequest& request, const StepObserver& observer = {});
 
 /// PlanTower's search on an existing stack: `count` more stones on `base`
 /// (steps numbered from its size), chosen among `available` (pool indices;
@@ -65,7 +92,7 @@ Plan PlanTower(const std::vector<const stones::Stone*>& pool, const TowerRequest
 /// was measured, execute its first placement.
 Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones::Stone*>& pool,
                  const TowerRequest& request, const StackState& base,
-                 const std::vector<int>& available, const PlacementObserver& observer = {},
+                 const std::vector<int>& available, const StepObserver& observer = {},
                  PlacementSearchResult* first_search = nullptr);
 
 /// The seed of a search's round: round 0 draws from `seed` itself, a

@@ -664,23 +664,25 @@ void Session::StartPlanning(const std::string& label, int count) {
         try {
           const planning::Plan plan = planning::PlanTowerOn(
               context, input.pool, request, input.stack, input.available,
-              [&](const Placement& p, const planning::PlacementSearchResult& result) {
+              [&](const planning::StepEvent& event) {
                 if (control.cancel) throw Cancelled{};
-                const int level = p.step - first_step;
-                if (p.stone_id.empty()) {
-                  last_failure = " (" + std::to_string(result.summary.tried) + " candidates:";
-                  for (const auto& [reason, times] : result.summary.rejections) {
+                const int level = event.step - first_step;
+                const bool placed = event.kind == planning::StepEvent::Kind::kPlaced;
+                if (!placed) {
+                  const planning::CandidateSummary& summary = event.search.summary;
+                  last_failure = " (" + std::to_string(summary.tried) + " candidates:";
+                  for (const auto& [reason, times] : summary.rejections) {
                     last_failure += " " + reason + " " + std::to_string(times);
                   }
                   last_failure += ")";
-                  control.SetStage("step " + std::to_string(p.step) +
+                  control.SetStage("step " + std::to_string(event.step) +
                                    ": no feasible pose, trying another stone below");
                 } else {
-                  control.SetStage("step " + std::to_string(p.step) + ": " + p.stone_id + " (" +
-                                   std::to_string(level + 1) + " of " +
-                                   std::to_string(request.count) + ")");
+                  control.SetStage("step " + std::to_string(event.step) + ": " +
+                                   event.placement->stone_id + " (" + std::to_string(level + 1) +
+                                   " of " + std::to_string(request.count) + ")");
                 }
-                control.progress = static_cast<float>(level + (p.stone_id.empty() ? 0 : 1)) /
+                control.progress = static_cast<float>(level + (placed ? 1 : 0)) /
                                    static_cast<float>(request.count);
               });
           proposals = plan.placements;

@@ -78,8 +78,11 @@ TEST(SweepSpec, BadSpecsAreRefusedWithOneLineNamingTheKey) {
 
   json variants = BaseSpec();
   variants["variants"] = 4;
-  EXPECT_EQ(
-      Refusal(variants).rfind("sweep.json: variants: 4: design variants are not built yet", 0), 0u);
+  EXPECT_EQ(Refusal(variants).rfind(
+                "sweep.json: variants: 4: a sweep task makes one plan (design variants of one "
+                "request are `cairn plan --variants K`)",
+                0),
+            0u);
 
   json bad_value = BaseSpec();
   bad_value["parameters"] = json{{"restarts", json::array({-2})}};

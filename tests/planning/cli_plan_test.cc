@@ -79,4 +79,34 @@ TEST(CairnPlan, PlansAndWritesThePlan) {
   EXPECT_TRUE(fs::exists(out));
 }
 
+TEST(CairnPlan, VariantsAreWrittenBesideThePlanBestFirst) {
+  const fs::path out = Temp("variants.json");
+  for (const char* name : {"variants.json", "variants-2.json", "variants-3.json"}) {
+    fs::remove(Temp(name));
+  }
+  const CliRun run = Cairn("plan --library " + kClean +
+                           " --pool stone_012,stone_013,stone_020 --count 1 --variants 2 -o " +
+                           out.string() + " --no-timing --set restarts=2");
+  EXPECT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("Planning 2 variants of a tower of 1 from 3 stones"), std::string::npos)
+      << run.output;
+  EXPECT_NE(run.output.find("kept: "), std::string::npos) << run.output;
+  EXPECT_TRUE(fs::exists(out));
+  EXPECT_TRUE(fs::exists(Temp("variants-2.json")));
+  EXPECT_FALSE(fs::exists(Temp("variants-3.json")));
+}
+
+TEST(CairnPlan, TooFewVariantsWithinTheAttemptsIsExitTwoWithTheCounts) {
+  const fs::path out = Temp("few_variants.json");
+  const CliRun run = Cairn("plan --library " + kClean +
+                           " --pool stone_012,stone_013 --count 1 --variants 3 "
+                           "--variant-attempts 1 -q -o " +
+                           out.string() + " --no-timing --set restarts=2");
+  EXPECT_EQ(run.code, 2) << run.output;
+  EXPECT_EQ(run.output,
+            "cairn: found 1 of 3 variants in 1 tower (0 incomplete, 0 falling, 0 too close to "
+            "another)\n");
+  EXPECT_TRUE(fs::exists(out));
+}
+
 }  // namespace

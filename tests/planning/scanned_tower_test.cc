@@ -85,14 +85,13 @@ int RunProtocol() {
     request.record_timing = false;
     request.parameters = ProtocolParameters();
     std::string why;
-    const Plan plan = PlanTower(
-        pool, request, [&](const Placement& placement, const PlacementSearchResult& result) {
-          if (result.found) return;
-          why = "step " + std::to_string(placement.step) + " rejections:";
-          for (const auto& [reason, n] : placement.candidates.rejections) {
-            why += " " + reason + "=" + std::to_string(n);
-          }
-        });
+    const Plan plan = PlanTower(pool, request, [&](const StepEvent& event) {
+      if (event.kind != StepEvent::Kind::kNoPose) return;
+      why = "step " + std::to_string(event.step) + " rejections:";
+      for (const auto& [reason, n] : event.search.summary.rejections) {
+        why += " " + reason + "=" + std::to_string(n);
+      }
+    });
     const bool all_placed = plan.outcome == "complete";
     complete += all_placed ? 1 : 0;
     // Issue 16: it stands in Bullet and in MuJoCo and is in equilibrium with

@@ -145,11 +145,10 @@ TEST(TowerPlanner, ACancelStopsTheSearchAndKeepsWhatWasPlaced) {
   int searches = 0;
   // Raised while the first stone is reported: the second search stops
   // before any candidate runs.
-  const Plan plan =
-      PlanTower(boxes.pool(), request, [&](const Placement&, const PlacementSearchResult&) {
-        ++searches;
-        cancel = true;
-      });
+  const Plan plan = PlanTower(boxes.pool(), request, [&](const StepEvent&) {
+    ++searches;
+    cancel = true;
+  });
   EXPECT_EQ(searches, 1);
   EXPECT_EQ(plan.outcome, "cancelled");
   ASSERT_EQ(plan.placements.size(), 1u);
@@ -364,8 +363,9 @@ TEST(TowerPlanner, AFailedTowerSearchStartsOverWithFreshSeeds) {
   request.parameters.retry_rounds = 0;
   request.parameters.tower_restarts = 2;
   std::vector<int> attempts;
-  const Plan plan = PlanTower(pool, request, [&](const Placement&, const PlacementSearchResult& r) {
-    if (attempts.empty() || attempts.back() != r.tower_attempt) attempts.push_back(r.tower_attempt);
+  const Plan plan = PlanTower(pool, request, [&](const StepEvent& event) {
+    const int attempt = event.search.tower_attempt;
+    if (attempts.empty() || attempts.back() != attempt) attempts.push_back(attempt);
   });
   EXPECT_EQ(plan.outcome, "no feasible pose at step 1");
   EXPECT_EQ(plan.placements.size(), 1u);
