@@ -11,7 +11,7 @@ export CCACHE_NOHASHDIR := true
 # of cache: at ccache's default 5 GB they evicted each other.
 export CCACHE_MAXSIZE ?= 12G
 
-.PHONY: setup configure build run test bench clean format fuzz
+.PHONY: setup configure build run test bench clean format fuzz sanitize
 
 setup:
 	@.ci/setup
@@ -38,11 +38,25 @@ FUZZ_BUILD ?= build-fuzz
 FUZZ_SECONDS ?= 60
 FUZZ_TARGETS ?=
 export FUZZ_SEED ?= 1
-fuzz: setup
-	@test -f $(FUZZ_BUILD)/build.ninja || CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -G Ninja \
-	  -DCAIRN_FUZZ=ON $(CMAKE_FLAGS)
+$(FUZZ_BUILD)/build.ninja:
+	CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCAIRN_FUZZ=ON $(CMAKE_FLAGS)
+
+fuzz: setup $(FUZZ_BUILD)/build.ninja
 	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target cairn_fuzz_all
 	tests/fuzz/run_fuzz $(FUZZ_BUILD) $(FUZZ_SECONDS) $(FUZZ_TARGETS)
+
+# The whole test suite with ASan + UBSan (undefined behaviour aborts), built
+# in the fuzz build folder, whose libraries are already instrumented, with
+# the fuzz targets' documented third-party leak suppressions. SANITIZE_SKIP
+# (a ctest -E regex) leaves out the long closed-loop runs: each repeats, for
+# minutes, code the suite's shorter tests already run sanitized
+# (docs/reliability.md lists them and why).
+SANITIZE_SKIP ?= ^(ScannedTower\.ElevenSeededRunsOfFourFromSixStandInAtLeastTen|ExecuteCli\.SurvivesSigkillAtThirtyMomentsAndPlacesEachStoneExactlyOnce|explore_slurm_sweep)$$
+sanitize: setup $(FUZZ_BUILD)/build.ninja
+	cmake --build $(FUZZ_BUILD) -j $(JOBS)
+	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/fuzz/lsan.supp:print_suppressions=0 \
+	UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  ctest --test-dir $(FUZZ_BUILD) --output-on-failure -j $(JOBS) -E '$(SANITIZE_SKIP)'
 
 clean:
 	rm -rf $(BUILD)

@@ -30,12 +30,8 @@
 #include "engine/explore/slurm.h"
 #include "engine/explore/sweep.h"
 #include "engine/explore/task.h"
-#include "ui/render/backend.h"
-#include "ui/render/camera.h"
 #include "ui/render/figures.h"
 #include "ui/render/image.h"
-#include "ui/render/plan_scene.h"
-#include "ui/render/renderer.h"
 
 namespace cairn::cli {
 namespace {
@@ -107,49 +103,29 @@ SweepSpec SpecOfOutput(const fs::path& out) {
 
 // ------------------------------------------------------------ thumbnails ----
 
-// Renders plans headless, the backend started on the first thumbnail; when
-// no OpenGL backend starts, every task says why instead of a picture.
+// Writes each task's thumb.png; when no OpenGL backend starts, every task
+// says why instead of a picture (and the reason is printed once).
 class Thumbnails {
  public:
-  Thumbnails(int width, int height) : width_(width), height_(height) {}
+  Thumbnails(int width, int height) : pictures_(width, height) {}
 
   // Writes folder/thumb.png; returns its name, or "" with `problem` set.
   std::string Render(const planning::Plan& plan, const stones::StoneLibrary& library,
                      const fs::path& folder, std::string& problem) {
-    if (!problem_.empty()) {
-      problem = problem_;
-      return "";
-    }
     try {
-      if (!backend_) {
-        render::BackendOptions options;
-        options.window_visible = false;
-        backend_ = render::CreateBackend(options);
-        renderer_ = std::make_unique<render::Renderer>();
-      }
-      const render::Scene scene = render::MakePlanScene(plan, library, render::PlanOverlays{});
-      render::Camera camera;
-      camera.SetPreset(render::ViewPreset::kIso);
-      camera.FitToPoints(scene.FramingPoints(), static_cast<double>(width_) / height_);
-      render::RenderOptions options;
-      options.axes = false;  // a thumbnail shows the tower, not the frame
-      render::WritePng(
-          render::RenderImage(*backend_, *renderer_, scene, camera, width_, height_, options),
-          (folder / "thumb.png").string());
+      render::WritePng(pictures_.Render(plan, library), (folder / "thumb.png").string());
       return "thumb.png";
     } catch (const EnvironmentError& error) {
-      problem_ = std::string("no thumbnail: ") + error.what();
-      std::cerr << "cairn explore: " << problem_ << "\n";
-      problem = problem_;
+      problem = std::string("no thumbnail: ") + error.what();
+      if (!told_) std::cerr << "cairn explore: " << problem << "\n";
+      told_ = true;
       return "";
     }
   }
 
  private:
-  int width_, height_;
-  std::unique_ptr<render::RenderBackend> backend_;
-  std::unique_ptr<render::Renderer> renderer_;
-  std::string problem_;
+  render::PlanThumbnailer pictures_;
+  bool told_ = false;
 };
 
 // ----------------------------------------------------------- local runs ----

@@ -20,6 +20,8 @@
 #include "engine/robot/cell.h"
 #include "engine/robot/planner_reach.h"
 #include "engine/stones/stone_library.h"
+#include "ui/render/figures.h"
+#include "ui/render/image.h"
 
 namespace cairn::cli {
 namespace {
@@ -219,6 +221,44 @@ std::string StoneSequence(const planning::Plan& plan) {
   return text;
 }
 
+double SummedCost(const planning::Plan& plan) {
+  double cost = 0.0;
+  for (const planning::Placement& p : plan.placements) cost += p.cost.total;
+  return cost;
+}
+
+// The variants side by side, best first, in STEM-variants.png beside -o;
+// returns its path, or "" (with a warning) when no OpenGL backend starts.
+std::string DrawVariantSheet(const planning::VariantSet& set, const LoadedPool& loaded,
+                             const std::filesystem::path& output) {
+  if (set.variants.empty()) return "";
+  const std::filesystem::path path =
+      output.parent_path() / (output.stem().string() + "-variants.png");
+  try {
+    render::PlanThumbnailer pictures(360, 270);
+    std::vector<render::SheetTile> tiles;
+    for (size_t i = 0; i < set.variants.size(); ++i) {
+      const planning::PlanVariant& v = set.variants[i];
+      render::SheetTile tile;
+      tile.picture = pictures.Render(v.plan, *loaded.library);
+      tile.title = "#" + std::to_string(i + 1) + "  " +
+                   VariantFile(output, static_cast<int>(i) + 1).filename().string();
+      tile.caption = "tilt margin " + Fixed(v.plan.equilibrium.load_factor, 3) + ", cost " +
+                     Fixed(SummedCost(v.plan), 2);
+      tile.good = planning::StandsByEveryJudge(v.plan);
+      tiles.push_back(std::move(tile));
+    }
+    render::WritePng(
+        render::DrawTileSheet(tiles, std::to_string(set.variants.size()) + " variants, best first",
+                              360, 270),
+        path.string());
+    return path.string();
+  } catch (const EnvironmentError& error) {
+    std::cerr << "cairn plan: no picture of the variants: " << error.what() << "\n";
+    return "";
+  }
+}
+
 void RunVariants(const PlanArgs& args, const LoadedPool& loaded,
                  const planning::TowerRequest& request) {
   planning::VariantOptions options;
@@ -263,13 +303,13 @@ void RunVariants(const PlanArgs& args, const LoadedPool& loaded,
   for (size_t i = 0; i < set.variants.size(); ++i) {
     planning::WritePlan(set.variants[i].plan, VariantFile(args.output, static_cast<int>(i) + 1));
   }
+  const std::string sheet = DrawVariantSheet(set, loaded, args.output);
   if (!args.quiet) {
     std::cout << Pad("rank", 6) << Pad("file", 22) << Pad("tilt margin", 13) << Pad("cost", 8)
               << Pad("nearest", 9) << "stones, bottom first\n";
     for (size_t i = 0; i < set.variants.size(); ++i) {
       const planning::PlanVariant& v = set.variants[i];
-      double cost = 0.0;
-      for (const planning::Placement& p : v.plan.placements) cost += p.cost.total;
+      const double cost = SummedCost(v.plan);
       std::cout << Pad(std::to_string(i + 1), 6)
                 << Pad(VariantFile(args.output, static_cast<int>(i) + 1).filename().string(), 22)
                 << Pad(Fixed(v.plan.equilibrium.load_factor, 3), 13) << Pad(Fixed(cost, 3), 8)
@@ -277,6 +317,7 @@ void RunVariants(const PlanArgs& args, const LoadedPool& loaded,
                 << StoneSequence(v.plan) << "\n";
     }
   }
+  if (!args.quiet && !sheet.empty()) std::cout << "Side by side: " << sheet << "\n";
   if (static_cast<int>(set.variants.size()) < options.count) {
     throw CommandExit{
         2, "found " + std::to_string(set.variants.size()) + " of " + std::to_string(options.count) +

@@ -81,7 +81,8 @@ TEST(CairnPlan, PlansAndWritesThePlan) {
 
 TEST(CairnPlan, VariantsAreWrittenBesideThePlanBestFirst) {
   const fs::path out = Temp("variants.json");
-  for (const char* name : {"variants.json", "variants-2.json", "variants-3.json"}) {
+  for (const char* name :
+       {"variants.json", "variants-2.json", "variants-3.json", "variants-variants.png"}) {
     fs::remove(Temp(name));
   }
   const CliRun run = Cairn("plan --library " + kClean +
@@ -94,6 +95,11 @@ TEST(CairnPlan, VariantsAreWrittenBesideThePlanBestFirst) {
   EXPECT_TRUE(fs::exists(out));
   EXPECT_TRUE(fs::exists(Temp("variants-2.json")));
   EXPECT_FALSE(fs::exists(Temp("variants-3.json")));
+  // Side by side, rendered headless (EGL).
+  EXPECT_NE(run.output.find("Side by side: " + Temp("variants-variants.png").string()),
+            std::string::npos)
+      << run.output;
+  EXPECT_GT(fs::file_size(Temp("variants-variants.png")), 10000u);
 }
 
 TEST(CairnPlan, TooFewVariantsWithinTheAttemptsIsExitTwoWithTheCounts) {

@@ -10,6 +10,7 @@
 #include "ui/render/backend.h"
 #include "ui/render/camera.h"
 #include "ui/render/canvas.h"
+#include "ui/render/plan_scene.h"
 #include "ui/render/renderer.h"
 #include "ui/render/scene.h"
 
@@ -180,6 +181,42 @@ Image DrawTileSheet(const std::vector<SheetTile>& tiles, const std::string& titl
 }
 
 // ---------------------------------------------------------------- towers ----
+
+struct PlanThumbnailer::Impl {
+  int width = 0, height = 0;
+  std::unique_ptr<render::RenderBackend> backend;
+  std::unique_ptr<render::Renderer> renderer;
+  std::string failure;  // why the backend did not start
+};
+
+PlanThumbnailer::PlanThumbnailer(int width, int height) : impl_(std::make_unique<Impl>()) {
+  impl_->width = width;
+  impl_->height = height;
+}
+PlanThumbnailer::~PlanThumbnailer() = default;
+
+Image PlanThumbnailer::Render(const planning::Plan& plan, const stones::StoneLibrary& library) {
+  Impl& m = *impl_;
+  if (!m.failure.empty()) throw EnvironmentError(m.failure);
+  if (!m.backend) {
+    try {
+      render::BackendOptions options;
+      options.window_visible = false;
+      m.backend = render::CreateBackend(options);
+      m.renderer = std::make_unique<render::Renderer>();
+    } catch (const EnvironmentError& error) {
+      m.failure = error.what();
+      throw;
+    }
+  }
+  const render::Scene scene = render::MakePlanScene(plan, library, render::PlanOverlays{});
+  render::Camera camera;
+  camera.SetPreset(render::ViewPreset::kIso);
+  camera.FitToPoints(scene.FramingPoints(), static_cast<double>(m.width) / m.height);
+  render::RenderOptions options;
+  options.axes = false;  // a thumbnail shows the tower, not the frame
+  return render::RenderImage(*m.backend, *m.renderer, scene, camera, m.width, m.height, options);
+}
 
 struct TowerRenderer::Impl {
   std::unique_ptr<render::RenderBackend> backend;

@@ -15,6 +15,10 @@
 
 namespace cairn::stones {
 struct Stone;
+class StoneLibrary;
+}  // namespace cairn::stones
+namespace cairn::planning {
+struct Plan;
 }
 
 namespace cairn::render {
@@ -55,6 +59,23 @@ struct CellPicture {
   };
   std::vector<Ghost> ghosts;  ///< always framed
   std::string label;          ///< top-left caption
+};
+
+/// Pictures of plans (the iso view, framed on the tower, no axes) rendered
+/// headless with the shared OpenGL renderer: a sweep's thumbnails, the
+/// sheet of `cairn plan --variants`. The backend starts on the first
+/// picture; when it cannot, that call and every later one throw the same
+/// error at once, without trying again.
+class PlanThumbnailer {
+ public:
+  PlanThumbnailer(int width, int height);
+  ~PlanThumbnailer();
+  /// @throws cairn::EnvironmentError when no OpenGL backend can start.
+  Image Render(const planning::Plan& plan, const stones::StoneLibrary& library);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 /// Renders final towers with the shared OpenGL renderer, headless. Starts
