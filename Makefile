@@ -45,13 +45,11 @@ fuzz: setup $(FUZZ_BUILD)/build.ninja
 	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target cairn_fuzz_all
 	tests/fuzz/run_fuzz $(FUZZ_BUILD) $(FUZZ_SECONDS) $(FUZZ_TARGETS)
 
-# The whole test suite with ASan + UBSan (undefined behaviour aborts), built
-# in the fuzz build folder, whose libraries are already instrumented, with
-# the fuzz targets' documented third-party leak suppressions. SANITIZE_SKIP
-# (a ctest -E regex) leaves out the long closed-loop runs: each repeats, for
-# minutes, code the suite's shorter tests already run sanitized
-# (docs/reliability.md lists them and why).
-SANITIZE_SKIP ?= ^(ScannedTower\.ElevenSeededRunsOfFourFromSixStandInAtLeastTen|ExecuteCli\.SurvivesSigkillAtThirtyMomentsAndPlacesEachStoneExactlyOnce|explore_slurm_sweep)$$
+# The test suite with ASan + UBSan (undefined behaviour aborts), built in the
+# fuzz build folder, whose libraries are already instrumented, with the fuzz
+# targets' documented third-party leak suppressions. tests/sanitize_skip.txt
+# names the long runs it leaves out, and why.
+SANITIZE_SKIP := ^($(shell grep -v '^\#' tests/sanitize_skip.txt | grep . | paste -sd'|'))$$
 sanitize: setup $(FUZZ_BUILD)/build.ninja
 	cmake --build $(FUZZ_BUILD) -j $(JOBS)
 	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/fuzz/lsan.supp:print_suppressions=0 \

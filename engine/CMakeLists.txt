@@ -40,7 +40,14 @@ file(GLOB CAIRN_PERCEPTION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}
 add_library(cairn_perception STATIC ${CAIRN_PERCEPTION_SOURCES})
 target_link_libraries(cairn_perception PUBLIC cairn_engine PRIVATE cairn_warnings ${PCL_LIBRARIES})
 target_include_directories(cairn_perception SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${STB_INCLUDE_DIR})
-target_compile_definitions(cairn_perception PRIVATE ${PCL_DEFINITIONS})
+# Debian 12's PCL 1.13 is built as C++14, where its classes allocate through
+# Eigen's aligned operator new (EIGEN_MAKE_ALIGNED_OPERATOR_NEW); in Cairn's
+# C++17 that macro is empty, so a PCL object made inside libpcl and released
+# by a template instantiated here was freed with the global operator delete
+# (ASan: alloc-dealloc-mismatch in GeometricConsistencyGrouping). PCL 1.14's
+# config adds this very definition for C++17 users (PCL#5793); 1.13's does
+# not. No header of Cairn's passes a PCL type out of this library.
+target_compile_definitions(cairn_perception PRIVATE ${PCL_DEFINITIONS} EIGEN_HAS_CXX17_OVERALIGN=0)
 if(CAIRN_SANITIZE OR CAIRN_FUZZ)
   # Debian's stb_image calls memcpy(NULL, src, 0) for a zero-length PNG
   # chunk (stbi__getn): undefined by the letter of C, harmless in practice,

@@ -47,7 +47,9 @@ void RunBench(const BenchArgs& args) {
   const int all_threads = args.threads > 0 ? args.threads : tbb::this_task_arena::max_concurrency();
 
   // The stack: the first stone placed on the ground and settled.
-  const auto base = planning::SearchNextPlacement(context, {}, {0}, 0, 1, all_threads);
+  planning::StepSearchOptions on_ground;
+  on_ground.threads = all_threads;
+  const auto base = planning::SearchNextPlacement(context, {}, {0}, on_ground);
   if (!base.found) throw InputError("stone '" + ids[0] + "': found no pose on the ground");
   const planning::StackState stack =
       planning::SettleStack(context, {}, 0, base.best.mesh_pose, base.best.support);
@@ -74,8 +76,11 @@ void RunBench(const BenchArgs& args) {
     int searched = 0;
     for (int r = 0; r < args.repeats; ++r) {
       const auto started = std::chrono::steady_clock::now();
-      const auto result = planning::SearchNextPlacement(
-          context, stack, available, 1, static_cast<unsigned long long>(r + 1), threads);
+      planning::StepSearchOptions second;
+      second.step = 1;
+      second.seed = static_cast<unsigned long long>(r + 1);
+      second.threads = threads;
+      const auto result = planning::SearchNextPlacement(context, stack, available, second);
       times.push_back(
           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
       steps += result.simulation_steps;

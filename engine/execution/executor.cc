@@ -476,12 +476,15 @@ bool Executor::Impl::Choose() {
   for (int round = 0; !have_candidate && !available.empty() && round <= settings.replan_rounds;
        ++round) {
     // The planner's draws depend on (seed, step, stone, restart): a new seed, new draws.
-    const unsigned long long round_seed = planning::RoundSeed(planner_seed, round);
+    planning::StepSearchOptions options;
+    options.step = step;
+    options.seed = planning::RoundSeed(planner_seed, round);
+    options.threads = settings.threads;
+    options.final_stone = step + 1 == settings.count;
     const planning::PlacementSearchResult attempt =
         round == 0 && have_ahead
             ? ahead_search
-            : planning::SearchNextPlacement(context, planner_stack, available, step, round_seed,
-                                            settings.threads, step + 1 == settings.count);
+            : planning::SearchNextPlacement(context, planner_stack, available, options);
     ++s.search_rounds;
     if (!attempt.found) {
       if (!have_candidate) search = attempt;

@@ -570,10 +570,14 @@ double LateralLoadFactor(const PlanningContext& context, const StackState& stack
 }
 
 PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const StackState& stack,
-                                          const std::vector<int>& available, int step,
-                                          unsigned long long seed, int threads, bool final_stone,
-                                          const std::atomic<bool>* cancel) {
+                                          const std::vector<int>& available,
+                                          const StepSearchOptions& options) {
   const auto started = std::chrono::steady_clock::now();
+  const int step = options.step;
+  const unsigned long long seed = options.seed;
+  const int threads = options.threads;
+  const bool final_stone = options.final_stone;
+  const std::atomic<bool>* cancel = options.cancel;
   const PlannerParameters& p = context.parameters();
   const int stones_available = static_cast<int>(available.size());
   const int restarts =

@@ -172,9 +172,23 @@ struct PlacementSearchResult {
   int tower_attempt = 0;
 };
 
+/// How one step is searched, besides the stack and the stones to try.
+struct StepSearchOptions {
+  int step = 0;  ///< the new stone's level (0: on the ground)
+  /// The step's seed: each candidate draws from (seed, step, stone, restart).
+  unsigned long long seed = 1;
+  int threads = 0;  ///< 0: all cores
+  /// The last stone of the tower: the top term (w_top) does not apply, since
+  /// nothing will rest on it.
+  bool final_stone = false;
+  /// Optional, read from other threads: once true, no further candidate
+  /// starts and the result has `cancelled` set and nothing found.
+  const std::atomic<bool>* cancel = nullptr;
+};
+
 /// Searches every stone in `available` (pool indices) × restarts in parallel
 /// (restarts raised so that at least min_candidates are searched) on
-/// `threads` threads (0: all cores), one Bullet world per task, then
+/// `options.threads` threads, one Bullet world per task, then
 /// verifies the valid ones in cost order (VerifyPlacement) and takes the
 /// first that stands ("unstable" counts the others) — or, with
 /// robust_trials > 0, of the first robust_candidates that stand the one with
@@ -183,15 +197,9 @@ struct PlacementSearchResult {
 /// stream of each candidate depends only on (seed, step, stone index,
 /// restart) and results are combined in a fixed order (lowest cost, ties to
 /// the lower candidate index), so any thread count gives the same result.
-/// `final_stone`: the last stone of the tower, so the top term (w_top) does
-/// not apply — nothing will rest on it. `cancel` (optional, read from other
-/// threads): once true, no further candidate starts and the result has
-/// `cancelled` set and nothing found.
 PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const StackState& stack,
-                                          const std::vector<int>& available, int step,
-                                          unsigned long long seed, int threads,
-                                          bool final_stone = false,
-                                          const std::atomic<bool>* cancel = nullptr);
+                                          const std::vector<int>& available,
+                                          const StepSearchOptions& options);
 
 /// Cairn's check before proposing a pose (not in the paper): the stack with
 /// `candidate` placed, all mobile, for max(settle_steps, verify_duration);

@@ -93,9 +93,12 @@ int TowerRollouts(const PlanningContext& context, const StackState& base,
 
 int LastStoneFits(const PlanningContext& context, const StackState& before,
                   const CandidateOutcome& penultimate, const CandidateOutcome& last,
-                  const Eigen::Isometry3d& penultimate_under_last, int step,
-                  unsigned long long seed, int threads, const std::atomic<bool>* cancel,
-                  int to_beat) {
+                  const Eigen::Isometry3d& penultimate_under_last, const LastFitOptions& options) {
+  const int step = options.step;
+  const unsigned long long seed = options.seed;
+  const int threads = options.threads;
+  const std::atomic<bool>* cancel = options.cancel;
+  const int to_beat = options.to_beat;
   const PlannerParameters& p = context.parameters();
   const int sturdy = std::min(p.robust_retry_below, p.robust_trials);
   int fits = 0;
@@ -123,9 +126,14 @@ int LastStoneFits(const PlanningContext& context, const StackState& before,
         continue;
       }
     }
+    StepSearchOptions as_last;
+    as_last.step = step + 1;
+    as_last.seed = trial_seed;
+    as_last.threads = threads;
+    as_last.final_stone = true;
+    as_last.cancel = cancel;
     const PlacementSearchResult searched =
-        SearchNextPlacement(context, trial.after, {last.stone_index}, step + 1, trial_seed, threads,
-                            /*final_stone=*/true, cancel);
+        SearchNextPlacement(context, trial.after, {last.stone_index}, as_last);
     if (searched.found && searched.best.robust_passed >= sturdy) ++fits;
   }
   return fits;
@@ -293,8 +301,13 @@ class TowerSearch {
       // Round 0 draws from the attempt's seed; a retry on the same stack
       // from a seed mixed with its round number (new initial poses).
       const unsigned long long seed = RoundSeed(attempt_seed_, level.round);
-      result = SearchNextPlacement(context_, level.before, available, step, seed, request_.threads,
-                                   level_index + 1 == request_.count, request_.cancel);
+      StepSearchOptions options;
+      options.step = step;
+      options.seed = seed;
+      options.threads = request_.threads;
+      options.final_stone = level_index + 1 == request_.count;
+      options.cancel = request_.cancel;
+      result = SearchNextPlacement(context_, level.before, available, options);
       ++searches_;
     }
     result.tower_attempt = attempt_;
@@ -363,10 +376,15 @@ class TowerSearch {
   bool SearchPenultimateAgain(int level_index, int step) {
     Level& level = levels_.back();
     Level& penultimate = levels_[static_cast<size_t>(level_index - 1)];
+    LastFitOptions options;
+    options.step = step - 1;
+    options.seed = attempt_seed_;
+    options.threads = request_.threads;
+    options.cancel = request_.cancel;
+    options.to_beat = best_ending_fits_;
     const int fits =
         LastStoneFits(context_, penultimate.before, penultimate.result.best, level.result.best,
-                      level.before.stones.back().mesh_pose, step - 1, attempt_seed_,
-                      request_.threads, request_.cancel, best_ending_fits_);
+                      level.before.stones.back().mesh_pose, options);
     penultimate.placement.last_fit_trials = parameters_.last_fit_trials;
     penultimate.placement.last_fit_passed = fits;
     const bool best_so_far = fits > best_ending_fits_;

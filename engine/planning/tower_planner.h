@@ -121,24 +121,32 @@ CandidateOutcome CandidateFromPlacement(const PlanningContext& context, const Pl
 int TowerRollouts(const PlanningContext& context, const StackState& base,
                   const std::vector<Placement>& placements, const std::vector<int>& stones,
                   int rollouts, unsigned long long seed, int threads);
+/// How LastStoneFits draws and when it may stop early.
+struct LastFitOptions {
+  int step = 0;  ///< the penultimate stone's level
+  unsigned long long seed = 1;
+  int threads = 0;  ///< 0: all cores
+  /// Optional, read from other threads: once true, stop with fewer fits.
+  const std::atomic<bool>* cancel = nullptr;
+  /// An earlier ending's count (-1: none): stop once more fits than this
+  /// can no longer be reached — the tower search needs only to know it lost.
+  int to_beat = -1;
+};
+
 /// Whether the last stone of a tower still fits where the robot really
 /// leaves the one before it: `penultimate` (a candidate found on `before`
-/// at `step`) is placed last_fit_trials times with the robot's error
+/// at `options.step`) is placed last_fit_trials times with the robot's error
 /// (PlaceWithError). On each stack where it stayed, the planned `last`
 /// (found with the penultimate stone at `penultimate_under_last`) is carried
 /// with it, as the twin follows a plan; when it does not stand there or
 /// survives fewer than min(robust_retry_below, robust_trials) of its own
 /// trials, stone `last.stone_index` is searched again (SearchNextPlacement,
 /// as the last stone). Returns on how many of those stacks a sturdy pose was
-/// found. `last.valid` false: the search alone. Deterministic in `seed` for
-/// any thread count. Stops early, with fewer fits, once `cancel` is set or
-/// once it can no longer fit more than `to_beat` times (an earlier ending's
-/// count: the tower search needs only to know it lost).
+/// found. `last.valid` false: the search alone. Deterministic in the seed
+/// for any thread count; fewer fits when stopped early (`options`).
 int LastStoneFits(const PlanningContext& context, const StackState& before,
                   const CandidateOutcome& penultimate, const CandidateOutcome& last,
-                  const Eigen::Isometry3d& penultimate_under_last, int step,
-                  unsigned long long seed, int threads, const std::atomic<bool>* cancel = nullptr,
-                  int to_beat = -1);
+                  const Eigen::Isometry3d& penultimate_under_last, const LastFitOptions& options);
 /// The plan record of a search's chosen candidate on `stack` (the stack it
 /// was searched on, before the new stone settles): step, stone id, target
 /// pose, cost and terms, support polygon, candidates tried, time. The caller

@@ -59,14 +59,16 @@ TEST(MinLoadFactor, CandidatesWithoutTheMarginAreRefusedAndCounted) {
   strict.min_load_factor = 0.9;  // more than friction (μ = 0.6) can give
   const PlanningContext context({&base, &top}, strict);
   const StackState stack = testing::GroundBoxStack(strict.collision_margin);
-  const PlacementSearchResult refused = SearchNextPlacement(context, stack, {1}, 1, 3, 1);
+  const PlacementSearchResult refused =
+      SearchNextPlacement(context, stack, {1}, testing::Step(1, 3, 1));
   EXPECT_FALSE(refused.found);
   EXPECT_GT(refused.summary.rejections.at("low_load_factor"), 0);
 
   PlannerParameters usual = strict;
   usual.min_load_factor = PlannerParameters::Default().min_load_factor;
   const PlanningContext relaxed({&base, &top}, usual);
-  const PlacementSearchResult found = SearchNextPlacement(relaxed, stack, {1}, 1, 3, 1);
+  const PlacementSearchResult found =
+      SearchNextPlacement(relaxed, stack, {1}, testing::Step(1, 3, 1));
   ASSERT_TRUE(found.found);
   EXPECT_GE(LateralLoadFactor(relaxed, found.settled), usual.min_load_factor);
 }

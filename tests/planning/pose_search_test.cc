@@ -61,7 +61,8 @@ TEST(PoseSearch, SphereOnBoxIsRejectedOrFarCostlierThanABox) {
   }
   // The full search (restarts, descent) finds nothing, or only poses far
   // costlier than the box's.
-  const PlacementSearchResult result = SearchNextPlacement(f.context, f.stack, {2}, 1, 7, 1);
+  const PlacementSearchResult result =
+      SearchNextPlacement(f.context, f.stack, {2}, testing::Step(1, 7, 1));
   // One stone left: it gets min_candidates restarts.
   EXPECT_EQ(result.summary.tried, f.context.parameters().min_candidates);
   if (result.found) {
@@ -113,7 +114,8 @@ TEST(PoseSearch, EvaluationLeavesNoTrace) {
 TEST(PoseSearch, FirstStoneLandsOnTheGroundOnItsFlatSide) {
   const stones::Stone slab = testing::MakeBoxStone("slab", {0.14, 0.1, 0.04});
   const PlanningContext context({&slab}, PlannerParameters::Default());
-  const PlacementSearchResult result = SearchNextPlacement(context, StackState{}, {0}, 0, 3, 1);
+  const PlacementSearchResult result =
+      SearchNextPlacement(context, StackState{}, {0}, testing::Step(0, 3, 1));
   ASSERT_TRUE(result.found);
   EXPECT_NEAR(result.best.support.area, 0.14 * 0.1, 0.05 * 0.14 * 0.1);
   EXPECT_NEAR(result.best.center_of_mass.z(), 0.02, 0.003);
@@ -123,8 +125,10 @@ TEST(PoseSearch, OneAndTwoThreadsGiveIdenticalResults) {
   BoxStack f;
   const stones::Stone other = testing::MakeBoxStone("other", {0.1, 0.07, 0.05});
   const PlanningContext context({&f.base, &f.top, &f.ball, &other}, PlannerParameters::Default());
-  const PlacementSearchResult one = SearchNextPlacement(context, f.stack, {1, 2, 3}, 1, 42, 1);
-  const PlacementSearchResult two = SearchNextPlacement(context, f.stack, {1, 2, 3}, 1, 42, 2);
+  const PlacementSearchResult one =
+      SearchNextPlacement(context, f.stack, {1, 2, 3}, testing::Step(1, 42, 1));
+  const PlacementSearchResult two =
+      SearchNextPlacement(context, f.stack, {1, 2, 3}, testing::Step(1, 42, 2));
   ASSERT_TRUE(one.found);
   ASSERT_EQ(one.candidates.size(), two.candidates.size());
   for (size_t i = 0; i < one.candidates.size(); ++i) {

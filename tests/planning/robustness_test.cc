@@ -72,31 +72,35 @@ TEST(PlaceWithError, WithoutErrorTheStoneStaysWhereItWasAimed) {
 
 TEST(RobustChoice, TheSearchRecordsHowManyPlacementsWithErrorTheChoiceSurvived) {
   BoxOnBox f;
-  const PlacementSearchResult robust = SearchNextPlacement(f.context, f.stack, {1}, 1, 3, 1);
+  const PlacementSearchResult robust =
+      SearchNextPlacement(f.context, f.stack, {1}, testing::Step(1, 3, 1));
   ASSERT_TRUE(robust.found);
   EXPECT_EQ(robust.best.robust_trials, f.context.parameters().robust_trials);
   EXPECT_GE(robust.best.robust_passed, robust.best.robust_trials - 1);  // a box on a wide box
   // With two threads: the same trials, the same choice.
-  const PlacementSearchResult two = SearchNextPlacement(f.context, f.stack, {1}, 1, 3, 2);
+  const PlacementSearchResult two =
+      SearchNextPlacement(f.context, f.stack, {1}, testing::Step(1, 3, 2));
   EXPECT_EQ(two.best.restart, robust.best.restart);
   EXPECT_EQ(two.best.robust_passed, robust.best.robust_passed);
 
   PlannerParameters off = PlannerParameters::Default();
   off.robust_trials = 0;
   const PlanningContext plain({&f.base, &f.top}, off);
-  const PlacementSearchResult cheapest = SearchNextPlacement(plain, f.stack, {1}, 1, 3, 1);
+  const PlacementSearchResult cheapest =
+      SearchNextPlacement(plain, f.stack, {1}, testing::Step(1, 3, 1));
   ASSERT_TRUE(cheapest.found);
   EXPECT_EQ(cheapest.best.robust_trials, 0);
 }
 
 TEST(RobustChoice, FewStonesLeftGetMoreRestartsUpToMinCandidates) {
   BoxOnBox f;
-  const PlacementSearchResult one = SearchNextPlacement(f.context, f.stack, {1}, 1, 3, 1);
+  const PlacementSearchResult one =
+      SearchNextPlacement(f.context, f.stack, {1}, testing::Step(1, 3, 1));
   EXPECT_EQ(one.summary.tried, f.context.parameters().min_candidates);
   PlannerParameters paper_count = PlannerParameters::Default();
   paper_count.min_candidates = 0;
   const PlanningContext context({&f.base, &f.top}, paper_count);
-  EXPECT_EQ(SearchNextPlacement(context, f.stack, {1}, 1, 3, 1).summary.tried,
+  EXPECT_EQ(SearchNextPlacement(context, f.stack, {1}, testing::Step(1, 3, 1)).summary.tried,
             paper_count.restarts);
 }
 
@@ -166,6 +170,17 @@ TEST(RemeasureSupports, APolygonCarriedAwayFromWhereTheStoneBearsIsMeasuredAgain
   EXPECT_NEAR(hovering.stones[1].support.centroid.x(), 0.03, 1e-9);
 }
 
+LastFitOptions Fit(int step, unsigned long long seed, int threads,
+                   const std::atomic<bool>* cancel = nullptr, int to_beat = -1) {
+  LastFitOptions options;
+  options.step = step;
+  options.seed = seed;
+  options.threads = threads;
+  options.cancel = cancel;
+  options.to_beat = to_beat;
+  return options;
+}
+
 TEST(LastStoneFits, ACentredPenultimateLeavesRoomEveryTimeAndOneOnTheEdgeDoesNot) {
   BoxOnBox f;
   const stones::Stone last = testing::MakeBoxStone("last", {0.07, 0.07, 0.03});
@@ -182,9 +197,9 @@ TEST(LastStoneFits, ACentredPenultimateLeavesRoomEveryTimeAndOneOnTheEdgeDoesNot
   CandidateOutcome search_only;
   search_only.stone_index = 2;
   const Eigen::Isometry3d& under = centred.mesh_pose;
-  const int fits = LastStoneFits(context, f.stack, centred, search_only, under, 1, 7, 1);
+  const int fits = LastStoneFits(context, f.stack, centred, search_only, under, Fit(1, 7, 1));
   EXPECT_EQ(fits, 4);
-  EXPECT_EQ(LastStoneFits(context, f.stack, centred, search_only, under, 1, 7, 2), fits);
+  EXPECT_EQ(LastStoneFits(context, f.stack, centred, search_only, under, Fit(1, 7, 2)), fits);
   // A planned last pose centred on it: carried along, it stands every time.
   CandidateOutcome planned = search_only;
   planned.valid = true;
@@ -193,16 +208,16 @@ TEST(LastStoneFits, ACentredPenultimateLeavesRoomEveryTimeAndOneOnTheEdgeDoesNot
   planned.support = geometry::ComputeSupportPolygon(
       {{-0.035, -0.035, 0.09}, {0.035, -0.035, 0.09}, {0.035, 0.035, 0.09}, {-0.035, 0.035, 0.09}},
       0.002);
-  EXPECT_EQ(LastStoneFits(context, f.stack, centred, planned, under, 1, 7, 1), 4);
+  EXPECT_EQ(LastStoneFits(context, f.stack, centred, planned, under, Fit(1, 7, 1)), 4);
   // With its CoM 1 mm inside the base's edge the penultimate box tips off in
   // some of its placements, and the last stone cannot fit where it fell.
   CandidateOutcome edge = centred;
   edge.mesh_pose = f.TopAt(0.059);
-  EXPECT_LT(LastStoneFits(context, f.stack, edge, search_only, edge.mesh_pose, 1, 7, 1), 4);
+  EXPECT_LT(LastStoneFits(context, f.stack, edge, search_only, edge.mesh_pose, Fit(1, 7, 1)), 4);
   std::atomic<bool> cancel{true};
-  EXPECT_EQ(LastStoneFits(context, f.stack, centred, search_only, under, 1, 7, 1, &cancel), 0);
+  EXPECT_EQ(LastStoneFits(context, f.stack, centred, search_only, under, Fit(1, 7, 1, &cancel)), 0);
   // Told to beat 4 of 4, it gives up at once.
-  EXPECT_EQ(LastStoneFits(context, f.stack, centred, planned, under, 1, 7, 1, nullptr, 4), 0);
+  EXPECT_EQ(LastStoneFits(context, f.stack, centred, planned, under, Fit(1, 7, 1, nullptr, 4)), 0);
 }
 
 TEST(LastStoneFits, APlanRecordsItOnThePenultimatePlacementAndReadsItBack) {

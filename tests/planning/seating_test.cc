@@ -18,7 +18,7 @@ struct SlabAndBlock {
 
 StackState SlabOnTheGround(const PlanningContext& context) {
   StackState stack;
-  auto first = SearchNextPlacement(context, stack, {0}, 0, 3, 1);
+  auto first = SearchNextPlacement(context, stack, {0}, testing::Step(0, 3, 1));
   EXPECT_TRUE(first.found);
   return first.settled;
 }
@@ -69,8 +69,8 @@ TEST(Seating, SeatedRestartsStartFromSeatsAndStayDeterministic) {
   parameters.restarts = 3;
   const PlanningContext context(boxes.pool(), parameters);
   const StackState stack = SlabOnTheGround(context);
-  const PlacementSearchResult a = SearchNextPlacement(context, stack, {1}, 1, 9, 1);
-  const PlacementSearchResult b = SearchNextPlacement(context, stack, {1}, 1, 9, 2);
+  const PlacementSearchResult a = SearchNextPlacement(context, stack, {1}, testing::Step(1, 9, 1));
+  const PlacementSearchResult b = SearchNextPlacement(context, stack, {1}, testing::Step(1, 9, 2));
   ASSERT_TRUE(a.found);
   EXPECT_TRUE(a.best.mesh_pose.isApprox(b.best.mesh_pose, 0.0));
   // A seated start lands where it began: the block rests flat on the slab.

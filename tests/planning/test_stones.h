@@ -26,6 +26,15 @@ inline stones::Stone MakeAnalyticStone(const std::string& id, geometry::Triangle
   return stone;
 }
 
+/// SearchNextPlacement's options for `step`, drawn from `seed`, on `threads`.
+inline planning::StepSearchOptions Step(int step, unsigned long long seed, int threads) {
+  planning::StepSearchOptions options;
+  options.step = step;
+  options.seed = seed;
+  options.threads = threads;
+  return options;
+}
+
 /// A translation-only pose.
 inline Eigen::Isometry3d At(double x, double y, double z) {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();

@@ -25,7 +25,7 @@ Joints ToolDownAt(const Cell& cell, const Eigen::Vector3d& position) {
 
 struct SlabInTheWay {
   const Cell cell = ShippedCell();
-  const execution::testing::Slabs slabs;
+  const execution::testing::Slabs slabs{};
   // The large slab (16 x 12 x 5 cm) lying in the tray between the two ends.
   Eigen::Isometry3d slab_pose = [] {
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
