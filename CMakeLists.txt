@@ -44,7 +44,9 @@ if(CAIRN_FUZZ)
   endif()
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  # lld (.ci/setup): this folder links every fuzz target and every test
+  # executable with the sanitizer runtimes; ld.bfd took most of its build.
+  add_link_options(-fsanitize=address,undefined -fuse-ld=lld)
 endif()
 
 # ---- third-party dependencies (all from Debian 12 packages; see .ci/setup) ----

@@ -48,13 +48,16 @@ fuzz: setup $(FUZZ_BUILD)/build.ninja
 # The test suite with ASan + UBSan (undefined behaviour aborts), built in the
 # fuzz build folder, whose libraries are already instrumented, with the fuzz
 # targets' documented third-party leak suppressions. tests/sanitize_skip.txt
-# names the long runs it leaves out, and why.
+# names the long runs it leaves out, and why; SANITIZE_LABELS (a ctest -L
+# regex) runs only those labels, as CI does (docs/reliability.md).
 SANITIZE_SKIP := ^($(shell grep -v '^\#' tests/sanitize_skip.txt | grep . | paste -sd'|'))$$
+SANITIZE_LABELS ?=
 sanitize: setup $(FUZZ_BUILD)/build.ninja
 	cmake --build $(FUZZ_BUILD) -j $(JOBS)
 	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/fuzz/lsan.supp:print_suppressions=0 \
 	UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  ctest --test-dir $(FUZZ_BUILD) --output-on-failure -j $(JOBS) -E '$(SANITIZE_SKIP)'
+	  ctest --test-dir $(FUZZ_BUILD) --output-on-failure -j $(JOBS) -E '$(SANITIZE_SKIP)' \
+	  $(if $(SANITIZE_LABELS),-L '$(SANITIZE_LABELS)')
 
 clean:
 	rm -rf $(BUILD)

@@ -463,6 +463,21 @@ void CheckStructure(const BlockStructure& structure, const EquilibriumOptions& o
 
 // ------------------------------------------------------------------ LP ----
 
+// GLPK keeps an environment per thread (its memory pool, the terminal
+// hook), made on the thread's first call and freed only by glp_free_env in
+// that thread: every thread that ever solved an LP — each job of the
+// studio's and the web console's — left about 5 KiB behind (LeakSanitizer).
+// One per thread, freed as the thread ends, after its last problem.
+struct GlpkThreadEnvironment {
+  ~GlpkThreadEnvironment() { glp_free_env(); }
+};
+
+glp_prob* CreateProblem() {
+  thread_local GlpkThreadEnvironment environment;
+  (void)environment;  // constructed here, destroyed at thread exit
+  return glp_create_prob();
+}
+
 // The equilibrium LP of the blocks in `mobile` (others fixed): for every
 // contact vertex of every interface that touches one of them, a force that
 // is a non-negative combination of the friction pyramid's edges; for every
@@ -474,7 +489,7 @@ class EquilibriumLp {
  public:
   EquilibriumLp(const BlockStructure& structure, const std::vector<ContactInterface>& interfaces,
                 const std::vector<int>& mobile, const EquilibriumOptions& options, bool with_slacks)
-      : structure_(structure), options_(options), problem_(glp_create_prob()) {
+      : structure_(structure), options_(options), problem_(CreateProblem()) {
     row_of_.assign(structure.blocks.size(), -1);
     double weight = 0.0;
     Eigen::AlignedBox3d extent;

@@ -203,7 +203,12 @@ TEST(JointPath, SwingsTheOtherWayRoundTheBaseWhenTheGoalsWayLeavesTheWorkspace) 
 
   // With the base limited to one turn, there is no other way round.
   arm.model.position_min[0] = -0.5;
-  const JointPathResult blocked = PlanJointPath(arm, nothing, start, goal);
+  // The refusal is by the state-check bound, whatever the machine's speed:
+  // the wall-clock backstop is raised far above what 200 000 checks take
+  // even under ASan (where 20 s came first).
+  JointPathOptions bounded_by_work;
+  bounded_by_work.time_limit = 600.0;
+  const JointPathResult blocked = PlanJointPath(arm, nothing, start, goal, bounded_by_work);
   EXPECT_FALSE(blocked.ok);
   EXPECT_EQ(blocked.reason.rfind("no path found in 200000 states checked (the straight path: ", 0),
             0u)

@@ -262,7 +262,8 @@ TEST(StoneLibrary, LoadUsesTheCacheAndRebuildsWhenTheMeshChanges) {
   manifest["stones"][0]["unit"] = "mm";
   manifest["stones"][0]["density_kg_m3"] = 1000.0;
   WriteText(sample.saved / "manifest.json", manifest.dump());
-  const Stone& block = StoneLibrary::Load(sample.saved.path()).Get("block");
+  const StoneLibrary in_millimetres = StoneLibrary::Load(sample.saved.path());
+  const Stone& block = in_millimetres.Get("block");
   EXPECT_NEAR(block.mass.volume, 1.5e-6, 1e-15);
   EXPECT_NEAR(block.mass.mass, 1.5e-3, 1e-12);
 }

@@ -178,6 +178,7 @@ HeadlessContext::HeadlessContext(HeadlessPlatform platform) : impl_(std::make_un
   } catch (...) {
     if (impl_->context != EGL_NO_CONTEXT) eglDestroyContext(impl_->display, impl_->context);
     eglTerminate(impl_->display);
+    eglReleaseThread();
     throw;
   }
   impl_->driver.vendor = GlString(GL_VENDOR);
@@ -189,6 +190,10 @@ HeadlessContext::~HeadlessContext() {
   eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
   eglDestroyContext(impl_->display, impl_->context);
   eglTerminate(impl_->display);
+  // The thread's own EGL state (its last error, its bound API), which EGL
+  // keeps until the thread releases it (EGL 1.5 §3.11): a thread that
+  // rendered and ended would otherwise leave it behind.
+  eglReleaseThread();
 }
 
 const DriverInfo& HeadlessContext::driver() const {
