@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "engine/core/error.h"
 #include "engine/geometry/mass_properties.h"
@@ -86,5 +87,21 @@ inline std::string ValidationError(const std::string& key, const std::string& va
 inline stones::Stone MakeEllipsoidStone(const std::string& id, const Eigen::Vector3d& radii) {
   return MakeAnalyticStone(id, geometry::MakeEllipsoid(radii, 12, 16));
 }
+
+/// Five analytic stones (four boxes and a pebble) the tower tests plan from.
+struct BoxPool {
+  std::vector<stones::Stone> stones{
+      MakeBoxStone("slab_a", {0.16, 0.12, 0.05}),
+      MakeBoxStone("slab_b", {0.14, 0.11, 0.045}),
+      MakeBoxStone("block_c", {0.1, 0.09, 0.06}),
+      MakeEllipsoidStone("pebble_d", {0.05, 0.04, 0.03}),
+      MakeBoxStone("slab_e", {0.12, 0.1, 0.04}),
+  };
+  std::vector<const stones::Stone*> pool() const {
+    std::vector<const stones::Stone*> out;
+    for (const auto& s : stones) out.push_back(&s);
+    return out;
+  }
+};
 
 }  // namespace cairn::testing

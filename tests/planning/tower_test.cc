@@ -29,21 +29,6 @@ fs::path TempDir() {
   return dir;
 }
 
-struct BoxPool {
-  std::vector<stones::Stone> stones{
-      testing::MakeBoxStone("slab_a", {0.16, 0.12, 0.05}),
-      testing::MakeBoxStone("slab_b", {0.14, 0.11, 0.045}),
-      testing::MakeBoxStone("block_c", {0.1, 0.09, 0.06}),
-      testing::MakeEllipsoidStone("pebble_d", {0.05, 0.04, 0.03}),
-      testing::MakeBoxStone("slab_e", {0.12, 0.1, 0.04}),
-  };
-  std::vector<const stones::Stone*> pool() const {
-    std::vector<const stones::Stone*> out;
-    for (const auto& s : stones) out.push_back(&s);
-    return out;
-  }
-};
-
 TowerRequest Request(int threads, unsigned long long seed = 5) {
   TowerRequest request;
   request.library = "analytic";
@@ -57,7 +42,7 @@ TowerRequest Request(int threads, unsigned long long seed = 5) {
 }
 
 TEST(TowerPlanner, SameSeedTwiceGivesByteIdenticalPlanJson) {
-  BoxPool boxes;
+  testing::BoxPool boxes;
   const fs::path a = TempDir() / "same_seed_a.json";
   const fs::path b = TempDir() / "same_seed_b.json";
   WritePlan(PlanTower(boxes.pool(), Request(2)), a);
@@ -68,7 +53,7 @@ TEST(TowerPlanner, SameSeedTwiceGivesByteIdenticalPlanJson) {
 }
 
 TEST(TowerPlanner, OneAndTwoThreadsGiveIdenticalPlacements) {
-  BoxPool boxes;
+  testing::BoxPool boxes;
   const Plan one = PlanTower(boxes.pool(), Request(1));
   const Plan two = PlanTower(boxes.pool(), Request(2));
   ASSERT_EQ(one.placements.size(), 3u);
@@ -79,7 +64,7 @@ TEST(TowerPlanner, OneAndTwoThreadsGiveIdenticalPlacements) {
 }
 
 TEST(TowerPlanner, EachStoneRestsOnTheOneBelowAndTouchesNothingElse) {
-  BoxPool boxes;
+  testing::BoxPool boxes;
   TowerRequest request = Request(0);
   request.count = 4;
   const Plan plan = PlanTower(boxes.pool(), request);
@@ -106,7 +91,7 @@ TEST(TowerPlanner, EachStoneRestsOnTheOneBelowAndTouchesNothingElse) {
 }
 
 TEST(TowerPlanner, CostsAreOfOrderOne) {
-  BoxPool boxes;
+  testing::BoxPool boxes;
   const Plan plan = PlanTower(boxes.pool(), Request(0));
   for (const Placement& p : plan.placements) {
     EXPECT_GT(p.cost.total, 0.01) << p.stone_id;
@@ -119,7 +104,7 @@ TEST(TowerPlanner, CostsAreOfOrderOne) {
 TEST(TowerPlanner, TheWeightedTermsAddUpToEachPlacementsTotal) {
   // Every face shows WeightedTerms; the planner's total must be their sum,
   // mass and top terms included (a tooltip once summed four of six).
-  BoxPool boxes;
+  testing::BoxPool boxes;
   TowerRequest request = Request(0);
   request.parameters.w_mass = 0.2;
   request.parameters.w_top = 0.1;
@@ -138,7 +123,7 @@ TEST(TowerPlanner, TheWeightedTermsAddUpToEachPlacementsTotal) {
 }
 
 TEST(TowerPlanner, ACancelStopsTheSearchAndKeepsWhatWasPlaced) {
-  BoxPool boxes;
+  testing::BoxPool boxes;
   std::atomic<bool> cancel{false};
   TowerRequest request = Request(2);
   request.cancel = &cancel;
@@ -162,7 +147,7 @@ TEST(TowerPlanner, ACancelStopsTheSearchAndKeepsWhatWasPlaced) {
 }
 
 TEST(TowerPlanner, CountLargerThanThePoolIsRefused) {
-  BoxPool boxes;
+  testing::BoxPool boxes;
   TowerRequest request = Request(1);
   request.count = 6;
   try {
@@ -174,7 +159,7 @@ TEST(TowerPlanner, CountLargerThanThePoolIsRefused) {
 }
 
 TEST(PlanFile, WriteReadWriteIsByteIdentical) {
-  BoxPool boxes;
+  testing::BoxPool boxes;
   TowerRequest request = Request(0);
   request.record_timing = true;
   Plan plan = PlanTower(boxes.pool(), request);

@@ -76,21 +76,6 @@ TEST(PlanDistance, AShiftOrTurnRelativeToTheStoneBelowIsScaledAndCapped) {
   EXPECT_NEAR(PlanDistance(centred, carried), 0.5, 1e-9);
 }
 
-struct BoxPool {
-  std::vector<stones::Stone> stones{
-      testing::MakeBoxStone("slab_a", {0.16, 0.12, 0.05}),
-      testing::MakeBoxStone("slab_b", {0.14, 0.11, 0.045}),
-      testing::MakeBoxStone("block_c", {0.1, 0.09, 0.06}),
-      testing::MakeEllipsoidStone("pebble_d", {0.05, 0.04, 0.03}),
-      testing::MakeBoxStone("slab_e", {0.12, 0.1, 0.04}),
-  };
-  std::vector<const stones::Stone*> pool() const {
-    std::vector<const stones::Stone*> out;
-    for (const auto& s : stones) out.push_back(&s);
-    return out;
-  }
-};
-
 TowerRequest Request(int threads) {
   TowerRequest request;
   request.library = "analytic";
@@ -104,7 +89,7 @@ TowerRequest Request(int threads) {
 }
 
 TEST(PlanVariants, KeepsOnlyCompleteStandingTowersFarEnoughApartRankedByTiltMargin) {
-  BoxPool boxes;
+  testing::BoxPool boxes;
   VariantOptions options;
   options.count = 3;
   options.max_attempts = 8;
@@ -135,7 +120,7 @@ TEST(PlanVariants, KeepsOnlyCompleteStandingTowersFarEnoughApartRankedByTiltMarg
 }
 
 TEST(PlanVariants, TheFirstAttemptIsThePlainTowerAndTheSetIsTheSameForAnyThreadCount) {
-  BoxPool boxes;
+  testing::BoxPool boxes;
   VariantOptions options;
   options.count = 2;
   options.max_attempts = 6;
@@ -157,7 +142,7 @@ TEST(PlanVariants, TheFirstAttemptIsThePlainTowerAndTheSetIsTheSameForAnyThreadC
 }
 
 TEST(PlanVariants, ADistanceNoTowerReachesKeepsOnlyTheFirst) {
-  BoxPool boxes;
+  testing::BoxPool boxes;
   VariantOptions options;
   options.count = 2;
   options.max_attempts = 3;
@@ -169,7 +154,7 @@ TEST(PlanVariants, ADistanceNoTowerReachesKeepsOnlyTheFirst) {
 }
 
 TEST(PlanVariants, BadOptionsAreRefusedByName) {
-  BoxPool boxes;
+  testing::BoxPool boxes;
   const auto message = [&](const VariantOptions& options) -> std::string {
     try {
       PlanVariants(boxes.pool(), Request(1), options);
