@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -221,12 +220,6 @@ std::string StoneSequence(const planning::Plan& plan) {
   return text;
 }
 
-double SummedCost(const planning::Plan& plan) {
-  double cost = 0.0;
-  for (const planning::Placement& p : plan.placements) cost += p.cost.total;
-  return cost;
-}
-
 // The variants side by side, best first, in STEM-variants.png beside -o;
 // returns its path, or "" (with a warning) when no OpenGL backend starts.
 std::string DrawVariantSheet(const planning::VariantSet& set, const LoadedPool& loaded,
@@ -244,7 +237,7 @@ std::string DrawVariantSheet(const planning::VariantSet& set, const LoadedPool& 
       tile.title = "#" + std::to_string(i + 1) + "  " +
                    VariantFile(output, static_cast<int>(i) + 1).filename().string();
       tile.caption = "tilt margin " + Fixed(v.plan.equilibrium.load_factor, 3) + ", cost " +
-                     Fixed(SummedCost(v.plan), 2);
+                     Fixed(planning::SummedCost(v.plan), 2);
       tile.good = planning::StandsByEveryJudge(v.plan);
       tiles.push_back(std::move(tile));
     }
@@ -274,30 +267,27 @@ void RunVariants(const PlanArgs& args, const LoadedPool& loaded,
               << " towers)\n"
               << Pad("attempt", 9) << Pad("seed", 22) << "outcome\n";
   }
-  std::vector<planning::Plan> kept;  // as the observer sees them, to say why one is not kept
+  using Verdict = planning::VariantAttempt::Verdict;
   const planning::VariantSet set = planning::PlanVariants(
-      loaded.pool, request, options, [&](int attempt, const planning::Plan& plan) {
+      loaded.pool, request, options,
+      [&](const planning::VariantAttempt& judged, const planning::Plan& plan) {
         if (args.quiet) return;
-        std::cout << Pad(std::to_string(attempt), 9) << Pad(std::to_string(plan.seed), 22);
-        if (plan.outcome != "complete") {
-          std::cout << plan.outcome << "\n";
-          return;
+        std::cout << Pad(std::to_string(judged.attempt), 9) << Pad(std::to_string(plan.seed), 22);
+        switch (judged.verdict) {
+          case Verdict::kIncomplete:
+            std::cout << plan.outcome << "\n";
+            break;
+          case Verdict::kFalls:
+            std::cout << "complete, but a judge says it falls\n";
+            break;
+          case Verdict::kTooClose:
+            std::cout << "stands, too close to a kept variant (distance "
+                      << Fixed(judged.nearest, 2) << ")\n";
+            break;
+          case Verdict::kKept:
+            std::cout << "kept: " << StoneSequence(plan) << "\n";
+            break;
         }
-        if (!planning::StandsByEveryJudge(plan)) {
-          std::cout << "complete, but a judge says it falls\n";
-          return;
-        }
-        double nearest = std::numeric_limits<double>::infinity();
-        for (const planning::Plan& other : kept) {
-          nearest = std::min(nearest, planning::PlanDistance(other, plan, options.scales));
-        }
-        if (nearest < options.min_distance) {
-          std::cout << "stands, too close to a kept variant (distance " << Fixed(nearest, 2)
-                    << ")\n";
-          return;
-        }
-        kept.push_back(plan);
-        std::cout << "kept: " << StoneSequence(plan) << "\n";
       });
 
   for (size_t i = 0; i < set.variants.size(); ++i) {
@@ -309,7 +299,7 @@ void RunVariants(const PlanArgs& args, const LoadedPool& loaded,
               << Pad("nearest", 9) << "stones, bottom first\n";
     for (size_t i = 0; i < set.variants.size(); ++i) {
       const planning::PlanVariant& v = set.variants[i];
-      const double cost = SummedCost(v.plan);
+      const double cost = planning::SummedCost(v.plan);
       std::cout << Pad(std::to_string(i + 1), 6)
                 << Pad(VariantFile(args.output, static_cast<int>(i) + 1).filename().string(), 22)
                 << Pad(Fixed(v.plan.equilibrium.load_factor, 3), 13) << Pad(Fixed(cost, 3), 8)

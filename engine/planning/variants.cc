@@ -35,12 +35,6 @@ double LevelDistance(const Plan& a, const Plan& b, size_t level, const PlanDista
   return std::min(1.0, std::max(shift / scales.position_scale, turn / scales.angle_scale));
 }
 
-double SummedCost(const Plan& plan) {
-  double total = 0.0;
-  for (const Placement& p : plan.placements) total += p.cost.total;
-  return total;
-}
-
 // Larger tilt margin first, then smaller summed cost, then the earlier
 // attempt: a total order, so the ranking does not depend on the sort.
 bool RanksBefore(const PlanVariant& a, const PlanVariant& b) {
@@ -72,6 +66,12 @@ void CheckOptions(const VariantOptions& options) {
 
 }  // namespace
 
+double SummedCost(const Plan& plan) {
+  double total = 0.0;
+  for (const Placement& p : plan.placements) total += p.cost.total;
+  return total;
+}
+
 double PlanDistance(const Plan& a, const Plan& b, const PlanDistanceScales& scales) {
   const size_t levels = std::max(a.placements.size(), b.placements.size());
   double distance = 0.0;
@@ -92,7 +92,7 @@ unsigned long long VariantSeed(unsigned long long seed, int attempt) {
 
 VariantSet PlanVariants(const std::vector<const stones::Stone*>& pool, const TowerRequest& request,
                         const VariantOptions& options,
-                        const std::function<void(int attempt, const Plan&)>& observer) {
+                        const std::function<void(const VariantAttempt&, const Plan&)>& observer) {
   CheckOptions(options);
   CheckTowerCount(request.count, pool.size());
   PlanningContext context(pool, request.parameters);
@@ -111,25 +111,26 @@ VariantSet PlanVariants(const std::vector<const stones::Stone*>& pool, const Tow
     tower.evaluate_stability = true;
     Plan plan = PlanTowerWith(context, pool, tower);
     ++set.attempts;
-    if (observer) observer(attempt, plan);
+    VariantAttempt judged{attempt, VariantAttempt::Verdict::kKept,
+                          std::numeric_limits<double>::infinity()};
+    for (const PlanVariant& kept : set.variants) {
+      judged.nearest = std::min(judged.nearest, PlanDistance(kept.plan, plan, options.scales));
+    }
     if (plan.outcome != "complete") {
       if (plan.outcome == "cancelled") set.cancelled = true;
+      judged.verdict = VariantAttempt::Verdict::kIncomplete;
       ++set.incomplete;
-      continue;
-    }
-    if (!StandsByEveryJudge(plan)) {
+    } else if (!StandsByEveryJudge(plan)) {
+      judged.verdict = VariantAttempt::Verdict::kFalls;
       ++set.falling;
-      continue;
-    }
-    const bool far_enough =
-        std::all_of(set.variants.begin(), set.variants.end(), [&](const PlanVariant& kept) {
-          return PlanDistance(kept.plan, plan, options.scales) >= options.min_distance;
-        });
-    if (!far_enough) {
+    } else if (judged.nearest < options.min_distance) {
+      judged.verdict = VariantAttempt::Verdict::kTooClose;
       ++set.too_close;
-      continue;
     }
-    set.variants.push_back(PlanVariant{std::move(plan), attempt});
+    if (observer) observer(judged, plan);
+    if (judged.verdict == VariantAttempt::Verdict::kKept) {
+      set.variants.push_back(PlanVariant{std::move(plan), attempt});
+    }
   }
 
   for (PlanVariant& v : set.variants) {

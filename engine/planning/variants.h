@@ -56,6 +56,19 @@ struct VariantSet {
   bool cancelled = false;
 };
 
+/// What PlanVariants made of one attempt, as its observer hears it.
+struct VariantAttempt {
+  enum class Verdict { kKept, kIncomplete, kFalls, kTooClose };
+  int attempt = 0;
+  Verdict verdict = Verdict::kKept;
+  /// Distance to the nearest variant kept before it (infinity: none yet);
+  /// for kTooClose, below min_distance.
+  double nearest = 0.0;
+};
+
+/// Σ of the placements' costs (Eq. 3): the rank's second key.
+double SummedCost(const Plan& plan);
+
 /// The seed of variant attempt `attempt`: the request's seed for attempt 0
 /// (so the first variant is the tower `cairn plan` makes without
 /// --variants), then streams unrelated to the tower search's own rounds
@@ -69,11 +82,12 @@ unsigned long long VariantSeed(unsigned long long seed, int attempt);
 /// `max_attempts` are spent. Ranked by the equilibrium's tilt margin (load
 /// factor, larger first), then the summed cost (smaller first), then the
 /// attempt. Deterministic in (pool, request, options) for any thread count.
-/// `observer` sees each attempt's plan as it is judged.
+/// `observer` hears each attempt's plan and what was made of it.
 /// @throws InputError when options.count < 1, options.max_attempts < 0,
 ///   options.min_distance < 0 or a scale is not positive, and as PlanTower.
-VariantSet PlanVariants(const std::vector<const stones::Stone*>& pool, const TowerRequest& request,
-                        const VariantOptions& options,
-                        const std::function<void(int attempt, const Plan&)>& observer = {});
+VariantSet PlanVariants(
+    const std::vector<const stones::Stone*>& pool, const TowerRequest& request,
+    const VariantOptions& options,
+    const std::function<void(const VariantAttempt&, const Plan&)>& observer = {});
 
 }  // namespace cairn::planning
