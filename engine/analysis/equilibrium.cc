@@ -411,21 +411,47 @@ std::vector<std::vector<int>> LoadSets(const BlockStructure& structure,
   return sets;
 }
 
+// The centre of mass of the mobile blocks of a load set; false when they
+// weigh nothing.
+bool LoadCom(const BlockStructure& structure, const std::vector<int>& set, Eigen::Vector3d& com) {
+  double mass = 0.0;
+  Eigen::Vector3d moment = Eigen::Vector3d::Zero();
+  for (int b : set) {
+    const RigidBlock& block = structure.blocks[static_cast<size_t>(b)];
+    if (block.fixed) continue;
+    mass += block.mass;
+    moment += block.mass * WorldCom(block);
+  }
+  if (!(mass > 0.0)) return false;
+  com = moment / mass;
+  return true;
+}
+
+// A block resting on several interfaces (a stone bridging a joint): the
+// margin of its load's centre of mass, seen from above, inside the hull of
+// all of them. Each alone may not hold it; together they do. NaN when none
+// is a resting face.
+double CombinedComMargin(const BlockStructure& structure, const std::vector<int>& set,
+                         const std::vector<ContactInterface>& interfaces,
+                         const std::vector<int>& supports) {
+  std::vector<Point2> outline;
+  for (int i : supports) {
+    const ContactInterface& c = interfaces[static_cast<size_t>(i)];
+    if (c.normal.z() <= kRestingNormalZ) continue;
+    for (const auto& v : c.polygon) outline.push_back(v.head<2>());
+  }
+  Eigen::Vector3d com;
+  if (outline.size() < 3 || !LoadCom(structure, set, com)) return kNaN;
+  return SignedEdgeDistance(ConvexHull2(outline), com.head<2>());
+}
+
 void FillComMargins(const BlockStructure& structure, std::vector<ContactInterface>& interfaces) {
   const auto sets = LoadSets(structure, interfaces);
   for (auto& c : interfaces) {
     c.com_margin = kNaN;
     if (c.normal.z() <= kRestingNormalZ || c.polygon.size() < 3) continue;
-    double mass = 0.0;
-    Eigen::Vector3d moment = Eigen::Vector3d::Zero();
-    for (int b : sets[static_cast<size_t>(c.upper)]) {
-      const RigidBlock& block = structure.blocks[static_cast<size_t>(b)];
-      if (block.fixed) continue;
-      mass += block.mass;
-      moment += block.mass * WorldCom(block);
-    }
-    if (!(mass > 0.0)) continue;
-    const Eigen::Vector3d com = moment / mass;
+    Eigen::Vector3d com;
+    if (!LoadCom(structure, sets[static_cast<size_t>(c.upper)], com)) continue;
     // Down the vertical onto the plane n·x = n·centroid.
     const Eigen::Vector3d on_plane =
         com - Eigen::Vector3d::UnitZ() * (c.normal.dot(com - c.centroid) / c.normal.z());
@@ -887,6 +913,10 @@ EquilibriumResult AnalyzeEquilibrium(const BlockStructure& structure,
           (std::isnan(entry.min_com_margin) || c.com_margin < entry.min_com_margin)) {
         entry.min_com_margin = c.com_margin;
       }
+    }
+    if (entry.supports.size() >= 2) {
+      const double combined = CombinedComMargin(structure, set, interfaces, entry.supports);
+      if (!std::isnan(combined)) entry.min_com_margin = combined;
     }
     result.blocks.push_back(entry);
   }

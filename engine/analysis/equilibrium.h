@@ -117,7 +117,9 @@ struct BlockEquilibrium {
   int block = 0;
   /// Interfaces through which the block rests on what is below it (indices
   /// into EquilibriumResult::interfaces), and the smallest com_margin of
-  /// them (NaN when there are none with a margin).
+  /// them (NaN when there are none with a margin). On two or more (a stone
+  /// bridging a joint), the margin inside the horizontal hull of all of
+  /// them instead: each alone need not hold the stone.
   std::vector<int> supports;
   double min_com_margin = 0.0;
   /// The block and everything resting on it are in equilibrium with every

@@ -111,6 +111,25 @@ TEST(Equilibrium, NarrowPillarIsGovernedByTheGroundInterface) {
   EXPECT_GT(result.blocks[1].level_load_factor, 0.5);  // the cap alone: sliding
 }
 
+// A 16 cm lintel across the joint of two 12 cm blocks 2 mm apart (a wall's
+// upper stone): neither interface alone holds its centre of mass (each
+// margin about -1 mm), both together do; the block's margin is the one
+// inside their common hull: 4 cm to its long edges.
+TEST(Equilibrium, ALintelOnTwoBlocksHasTheMarginOfBothInterfaces) {
+  BlockStructure structure;
+  structure.blocks.push_back(Box("left", {0.12, 0.08, 0.05}, {-0.061, 0, 0.025}));
+  structure.blocks.push_back(Box("right", {0.12, 0.08, 0.05}, {0.061, 0, 0.025}));
+  structure.blocks.push_back(Box("lintel", {0.16, 0.08, 0.04}, {0, 0, 0.07}));
+  const EquilibriumResult result = AnalyzeEquilibrium(structure);
+  ASSERT_TRUE(result.feasible);
+  ASSERT_NE(Between(result, 0, 2), nullptr);
+  ASSERT_NE(Between(result, 1, 2), nullptr);
+  EXPECT_NEAR(Between(result, 0, 2)->com_margin, -0.001, 1e-4);
+  EXPECT_NEAR(Between(result, 1, 2)->com_margin, -0.001, 1e-4);
+  ASSERT_EQ(result.blocks[2].supports.size(), 2u);
+  EXPECT_NEAR(result.blocks[2].min_com_margin, 0.04, 1e-4);
+}
+
 // The top block's centre of mass 1 cm past the base's edge: not in
 // equilibrium, and the report names the top block and its interface.
 TEST(Equilibrium, ComPastTheEdgeIsInfeasibleAndNamesTheBlock) {
