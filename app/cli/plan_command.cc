@@ -1,6 +1,8 @@
-// `cairn plan`: build a vertical tower from a stone library with the pose
-// search of Furrer et al. 2017 and write the plan (docs/plan-format.md).
+// `cairn plan`: build a vertical tower (or a wall, --structure) from a stone
+// library with the pose search of Furrer et al. 2017 and write the plan
+// (docs/plan-format.md).
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -14,6 +16,7 @@
 #include "engine/core/error.h"
 #include "engine/core/text.h"
 #include "engine/planning/plan.h"
+#include "engine/planning/structure_planner.h"
 #include "engine/planning/tower_planner.h"
 #include "engine/planning/variants.h"
 #include "engine/robot/cell.h"
@@ -42,6 +45,11 @@ struct PlanArgs {
   int variants = 0;  // --variants K: K different standing towers, ranked
   double variant_distance = 1.0;
   int variant_attempts = 0;
+  std::string structure = "tower";  // --structure tower|wall|cairn
+  double length = 0.6;              // wall: m
+  double thickness = 0.16;          // wall: m
+  int courses = 2;                  // wall
+  int base = 3;                     // cairn: stones on the ground (--count: in all)
 };
 
 std::string Pad(const std::string& text, size_t width) {
@@ -59,7 +67,16 @@ void PrintStep(const planning::StepEvent& event, double top) {
   const std::string tried =
       std::to_string(search.summary.valid) + "/" + std::to_string(search.summary.tried);
   if (event.kind == planning::StepEvent::Kind::kNoPose) {
-    std::cout << Pad(std::to_string(event.step), 5) << "no feasible pose (" << tried << " valid)\n";
+    // What rejected the candidates, most first: why this step found nothing.
+    std::vector<std::pair<int, std::string>> reasons;
+    for (const auto& [reason, count] : search.summary.rejections)
+      reasons.push_back({-count, reason});
+    std::sort(reasons.begin(), reasons.end());
+    std::string why;
+    for (size_t k = 0; k < reasons.size() && k < 3; ++k)
+      why += "; " + reasons[k].second + " " + std::to_string(-reasons[k].first);
+    std::cout << Pad(std::to_string(event.step), 5) << "no feasible pose (" << tried << " valid"
+              << why << ")\n";
     return;
   }
   const planning::Placement& p = *event.placement;
@@ -87,6 +104,16 @@ planning::PlannerParameters BuildParameters(const PlanArgs& args) {
   return parameters;
 }
 
+// What every structure's request takes from the command line.
+void FillSearch(const PlanArgs& args, const planning::PlannerParameters& parameters,
+                planning::SearchRequest& request) {
+  request.library = args.library;
+  request.seed = args.seed;
+  request.threads = args.threads;
+  request.parameters = parameters;
+  request.record_timing = !args.no_timing;
+}
+
 planning::TowerRequest BuildRequest(const PlanArgs& args,
                                     const planning::PlannerParameters& parameters,
                                     const LoadedPool& loaded) {
@@ -95,12 +122,8 @@ planning::TowerRequest BuildRequest(const PlanArgs& args,
                      std::to_string(loaded.pool.size()) + " stones");
   }
   planning::TowerRequest request;
-  request.library = args.library;
+  FillSearch(args, parameters, request);
   request.count = args.count;
-  request.seed = args.seed;
-  request.threads = args.threads;
-  request.parameters = parameters;
-  request.record_timing = !args.no_timing;
   if (!args.cell.empty()) {
     const robot::Cell cell = robot::ReadCell(args.cell);
     if (!(request.parameters.max_tray_tilt > 0.0)) {
@@ -148,7 +171,8 @@ void PrintVerdicts(const planning::Plan& plan, double top) {
       std::cout << "Equilibrium: load factor " << Fixed(e.load_factor, 3) << " (tilt "
                 << Fixed(e.tilt_angle * 180.0 / M_PI, 1) << " deg; the planner asked at least "
                 << Fixed(plan.parameters.min_load_factor, 3) << ")";
-      if (e.weakest_level >= 0) {
+      // A level's margin follows one chain of supports: a tower's measure.
+      if (e.weakest_level >= 0 && plan.structure.kind == "tower") {
         const planning::LevelMargin& w = e.levels[static_cast<size_t>(e.weakest_level)];
         std::cout << "; weakest level " << e.weakest_level << " (" << w.stone_id
                   << "), centre of mass " << Fixed(w.min_com_margin * 1e3, 1)
@@ -158,6 +182,19 @@ void PrintVerdicts(const planning::Plan& plan, double top) {
     } else {
       std::cout << "Equilibrium: NOT in equilibrium: " << e.failure << "\n";
     }
+  }
+}
+
+// Writes the plan, prints the judges' verdicts, and exits 2 with the outcome
+// when the plan is incomplete (it is written all the same).
+void WriteAndReport(const PlanArgs& args, const planning::Plan& plan, double top) {
+  planning::WritePlan(plan, args.output);
+  if (!args.quiet) {
+    PrintVerdicts(plan, top);
+    std::cout << "Plan written to " << args.output << "\n";
+  }
+  if (plan.outcome != "complete") {
+    throw CommandExit{2, plan.outcome + " (the plan so far is in " + args.output + ")"};
   }
 }
 
@@ -193,16 +230,7 @@ void RunOnePlan(const PlanArgs& args, const LoadedPool& loaded,
         attempt = event.search.tower_attempt;
         if (!args.quiet) PrintStep(event, tops.empty() ? 0.0 : tops.back());
       });
-  const double top = plan.placements.empty() ? 0.0 : tops[plan.placements.size() - 1];
-  planning::WritePlan(plan, args.output);
-
-  if (!args.quiet) {
-    PrintVerdicts(plan, top);
-    std::cout << "Plan written to " << args.output << "\n";
-  }
-  if (plan.outcome != "complete") {
-    throw CommandExit{2, plan.outcome + " (the plan so far is in " + args.output + ")"};
-  }
+  WriteAndReport(args, plan, plan.placements.empty() ? 0.0 : tops[plan.placements.size() - 1]);
 }
 
 // Variant k's file: -o itself for the best, then STEM-k.EXT beside it.
@@ -319,9 +347,64 @@ void RunVariants(const PlanArgs& args, const LoadedPool& loaded,
   }
 }
 
+// --structure wall|cairn: course by course, each upper stone over a joint.
+void RunStructure(const PlanArgs& args, const planning::PlannerParameters& parameters,
+                  const LoadedPool& loaded) {
+  if (args.variants > 0) throw InputError("--variants: only towers have variants so far");
+  if (!args.cell.empty()) throw InputError("--cell: only towers are checked against a cell so far");
+  planning::WallRequest wall;
+  planning::CairnRequest cairn;
+  const bool is_wall = args.structure == "wall";
+  std::string what;
+  if (is_wall) {
+    FillSearch(args, parameters, wall);
+    wall.length = args.length;
+    wall.thickness = args.thickness;
+    wall.courses = args.courses;
+    planning::CheckWallRequest(wall);
+    what = "a wall " + Fixed(args.length * 100, 0) + " cm long, " + Fixed(args.thickness * 100, 0) +
+           " cm thick, " + std::to_string(args.courses) + " courses";
+  } else {
+    FillSearch(args, parameters, cairn);
+    cairn.base = args.base;
+    cairn.count = args.count;
+    planning::CheckCairnRequest(cairn);
+    what =
+        "a cairn of " + std::to_string(args.count) + " on a base of " + std::to_string(args.base);
+  }
+  if (!args.quiet) {
+    std::cout << "Planning " << what << ", from " << loaded.pool.size() << " stones in "
+              << args.library << " (preset " << parameters.preset << ", seed " << args.seed
+              << ")\n";
+    PrintHeader();
+  }
+  double top = 0.0;
+  int attempt = 0;
+  const planning::StepObserver observer = [&](const planning::StepEvent& event) {
+    if (event.search.tower_attempt != attempt) {
+      attempt = event.search.tower_attempt;
+      top = 0.0;
+      if (!args.quiet) std::cout << "     incomplete: the whole search again with a fresh seed\n";
+    }
+    if (event.kind == planning::StepEvent::Kind::kPlaced)
+      top = std::max(top, TopOfStone(loaded, *event.placement));
+    if (args.quiet) return;
+    PrintStep(event, top);
+    if (event.kind == planning::StepEvent::Kind::kPlaced) {
+      std::cout << "     course " << event.placement->course << ", on "
+                << event.placement->supported_by << "\n";
+    }
+  };
+  const planning::Plan plan = is_wall ? planning::PlanWall(loaded.pool, wall, observer)
+                                      : planning::PlanCairn(loaded.pool, cairn, observer);
+  WriteAndReport(args, plan, top);
+}
+
 void RunPlan(const PlanArgs& args) {
+  planning::CheckStructureKind(args.structure, "--structure");
   const planning::PlannerParameters parameters = BuildParameters(args);
   const LoadedPool loaded = LoadPool(args.library, args.pool, args.unit);
+  if (args.structure != "tower") return RunStructure(args, parameters, loaded);
   const planning::TowerRequest request = BuildRequest(args, parameters, loaded);
   if (args.variants > 0) {
     RunVariants(args, loaded, request);
@@ -333,11 +416,14 @@ void RunPlan(const PlanArgs& args) {
 const CommandRegistration kPlanCommand(30, [](CLI::App& root) {
   auto args = std::make_shared<PlanArgs>();
   CLI::App* plan = root.add_subcommand(
-      "plan", "Plan a dry-stacked tower: next best stone and pose, step by step (Furrer 2017)");
+      "plan",
+      "Plan a dry-stacked tower, wall or cairn: next best stone and pose, step by step (Furrer "
+      "2017)");
   plan->add_option("--library", args->library,
                    "Stone library folder (manifest.json), or a folder of meshes to import")
       ->required();
-  plan->add_option("--count", args->count, "Stones to stack")->check(CLI::PositiveNumber);
+  plan->add_option("--count", args->count, "Stones to stack (a cairn: stones in all)")
+      ->check(CLI::PositiveNumber);
   plan->add_option("--pool", args->pool, "Comma-separated stone ids to choose from (default: all)");
   plan->add_option("--seed", args->seed, "Seed of every random choice");
   plan->add_option("--preset", args->preset, "Parameter preset: default or paper");
@@ -362,6 +448,17 @@ const CommandRegistration kPlanCommand(30, [](CLI::App& root) {
   plan->add_option("--variant-attempts", args->variant_attempts,
                    "Towers planned at most for --variants (0: 4 per variant)")
       ->check(CLI::NonNegativeNumber);
+  plan->add_option("--structure", args->structure,
+                   "What to build: tower (single file, --count stones), wall (--length, "
+                   "--thickness, --courses) or cairn (--base stones in a ring, --count in all); "
+                   "a wall's or cairn's upper stones each bridge a joint below")
+      ->capture_default_str();
+  plan->add_option("--length", args->length, "Wall: length along +x, m")->capture_default_str();
+  plan->add_option("--thickness", args->thickness, "Wall: depth of its envelope, m")
+      ->capture_default_str();
+  plan->add_option("--courses", args->courses, "Wall: courses of stones")->capture_default_str();
+  plan->add_option("--base", args->base, "Cairn: stones in its ring on the ground")
+      ->capture_default_str();
   plan->add_flag("--no-timing", args->no_timing,
                  "Leave wall times out of the plan (byte-identical for a seed)");
   plan->add_flag("-q,--quiet", args->quiet, "Print nothing but errors");

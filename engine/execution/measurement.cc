@@ -54,8 +54,8 @@ planning::StackState BeliefStack(const std::vector<BelievedStackStone>& stack) {
   planning::StackState state;
   for (const BelievedStackStone& s : stack) {
     const Eigen::Isometry3d motion = s.measured_mesh_pose * s.planned_mesh_pose.inverse();
-    state.stones.push_back(
-        planning::StackStone{s.pool_index, s.measured_mesh_pose, s.planned_support.Moved(motion)});
+    state.stones.push_back(planning::StackStone{
+        s.pool_index, s.measured_mesh_pose, s.planned_support.Moved(motion), {}});
   }
   return state;
 }

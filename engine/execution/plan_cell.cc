@@ -39,6 +39,11 @@ std::vector<const stones::Stone*> CellStonesForPlan(const planning::Plan& plan,
                                                     const std::string& plan_file,
                                                     const std::string& library_dir,
                                                     int table_slots) {
+  if (plan.structure.kind != "tower") {
+    throw InputError(plan_file + ": a " + plan.structure.kind +
+                     " plan; the executor builds towers only so far (walls and cairns are "
+                     "planned and judged, not yet executed)");
+  }
   std::vector<const planning::PlanStone*> order;
   for (const planning::Placement& p : plan.placements) {
     const planning::PlanStone* found = nullptr;

@@ -31,7 +31,8 @@ inline constexpr int kCellSpareStones = 2;
 ///   names a stone outside the plan's pool or the library lacks a stone;
 ///   "<plan_source>: made for another library: stone 'id' weighs …" when a
 ///   stone's mass differs by more than 1 %; when the placements do not fit
-///   on the table, or a stone was refused.
+///   on the table, or a stone was refused; "<plan_source>: a wall plan; the
+///   executor builds towers only so far …" for a wall's or cairn's plan.
 std::vector<const stones::Stone*> CellStonesForPlan(const planning::Plan& plan,
                                                     const stones::StoneLibrary& library,
                                                     const std::string& plan_source,

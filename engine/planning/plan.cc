@@ -370,6 +370,8 @@ json PlanToJson(const Plan& plan) {
                    {"robustness", {{"trials", p.robust_trials}, {"survived", p.robust_passed}}},
                    {"candidates", candidates},
                    {"simulation_steps", p.simulation_steps}};
+    if (!p.rests_on.empty()) placement["rests_on"] = p.rests_on;
+    if (p.course >= 0) placement["course"] = p.course;
     if (p.last_fit_trials > 0) {
       placement["last_stone_fit"] = {{"trials", p.last_fit_trials}, {"fitted", p.last_fit_passed}};
     }
@@ -379,18 +381,34 @@ json PlanToJson(const Plan& plan) {
   json stability = VerdictToJson(plan.stability);
   if (plan.mujoco_stability.evaluated) stability["mujoco"] = VerdictToJson(plan.mujoco_stability);
   if (plan.equilibrium.evaluated) stability["equilibrium"] = EquilibriumToJson(plan.equilibrium);
-  return json{{"schema", kPlanSchema},
-              {"library", plan.library},
-              {"seed", plan.seed},
-              {"requested_count", plan.requested_count},
-              {"backtracks", plan.backtracks},
-              {"tower_restarts", plan.tower_restarts},
-              {"rollouts", {{"runs", plan.rollouts}, {"survived", plan.rollouts_survived}}},
-              {"outcome", plan.outcome},
-              {"parameters", ParametersToJson(plan.parameters)},
-              {"stones", stones},
-              {"placements", placements},
-              {"stability", stability}};
+  json document{{"schema", kPlanSchema},
+                {"library", plan.library},
+                {"seed", plan.seed},
+                {"requested_count", plan.requested_count},
+                {"backtracks", plan.backtracks},
+                {"tower_restarts", plan.tower_restarts},
+                {"rollouts", {{"runs", plan.rollouts}, {"survived", plan.rollouts_survived}}},
+                {"outcome", plan.outcome},
+                {"parameters", ParametersToJson(plan.parameters)},
+                {"stones", stones},
+                {"placements", placements},
+                {"stability", stability}};
+  if (plan.structure.kind == "wall") {
+    document["structure"] = {{"kind", plan.structure.kind},
+                             {"length_m", plan.structure.length},
+                             {"thickness_m", plan.structure.thickness},
+                             {"courses", plan.structure.courses}};
+  } else if (plan.structure.kind == "cairn") {
+    document["structure"] = {{"kind", plan.structure.kind},
+                             {"base", plan.structure.base},
+                             {"courses", plan.structure.courses}};
+  }
+  return document;
+}
+
+void CheckStructureKind(const std::string& kind, const std::string& where) {
+  if (kind != "tower" && kind != "wall" && kind != "cairn")
+    throw InputError(where + ": structure '" + kind + "' is not one of tower, wall, cairn");
 }
 
 Plan PlanFromJson(const json& j, const std::string& source) {
@@ -418,6 +436,20 @@ Plan PlanFromJson(const json& j, const std::string& source) {
   }
   if (j.contains("tower_restarts")) {
     plan.tower_restarts = static_cast<int>(Integer(j, "tower_restarts", source));
+  }
+  if (j.contains("structure")) {  // optional: towers before it have none
+    const json& st = Member(j, "structure", source);
+    const std::string where = source + ": structure";
+    if (!st.is_object()) throw InputError(where + " must be an object");
+    plan.structure.kind = Text(st, "kind", where);
+    CheckStructureKind(plan.structure.kind, where);
+    if (plan.structure.kind == "wall") {
+      plan.structure.length = Number(st, "length_m", where);
+      plan.structure.thickness = Number(st, "thickness_m", where);
+    } else if (plan.structure.kind == "cairn") {
+      plan.structure.base = static_cast<int>(Integer(st, "base", where));
+    }
+    plan.structure.courses = static_cast<int>(Integer(st, "courses", where));
   }
   plan.parameters = ParametersFromJson(Member(j, "parameters", source),
                                        PlannerParameters::Default(), source + ": parameters");
@@ -449,6 +481,15 @@ Plan PlanFromJson(const json& j, const std::string& source) {
     p.settled_pose = PoseFromJson(Member(pj, "settled_pose", where), where + ".settled_pose");
     p.supported_by = Text(pj, "supported_by", where);
     p.restart = static_cast<int>(Integer(pj, "restart", where));
+    if (pj.contains("rests_on")) {
+      const json& rj = ArrayMember(pj, "rests_on", where);
+      for (const json& id : rj) {
+        if (!id.is_string() || id.get<std::string>().empty())
+          throw InputError(where + ": 'rests_on' must list stone ids and \"ground\"");
+        p.rests_on.push_back(id.get<std::string>());
+      }
+    }
+    if (pj.contains("course")) p.course = static_cast<int>(Integer(pj, "course", where));
     p.cost = CostFromJson(Member(pj, "cost", where), where + ".cost");
     p.support = SupportFromJson(Member(pj, "support_polygon", where), where + ".support_polygon");
     p.center_of_mass = VecFrom(Member(pj, "center_of_mass", where), where + ".center_of_mass");

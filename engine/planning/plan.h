@@ -46,11 +46,14 @@ struct CostBreakdown {
   double top_term = 0.0;        ///< flatness of the stone's top (Cairn's addition; 0 when unused)
   double support_area = 0.0;    ///< A, m²
   double kinetic_energy = 0.0;  ///< J, whole stack after the cost steps
-  double com_distance = 0.0;    ///< m, between this stone's CoM and the CoM below
-  double normal_tilt = 0.0;     ///< rad, between the support normal and the thrust line
-  double top_area = 0.0;        ///< A_top, m², the placed stone's top plateau
-  double top_tilt = 0.0;        ///< rad, the top plateau's normal from the vertical
-  double top_offset = 0.0;  ///< m, horizontal distance of the top plateau's centroid from the CoM
+  /// m, between this stone's CoM and the CoM below; a structure's stone:
+  /// from where its target wants it, its top's distance from the course's
+  /// line included (StepTarget::top).
+  double com_distance = 0.0;
+  double normal_tilt = 0.0;  ///< rad, between the support normal and the thrust line
+  double top_area = 0.0;     ///< A_top, m², the placed stone's top plateau
+  double top_tilt = 0.0;     ///< rad, the top plateau's normal from the vertical
+  double top_offset = 0.0;   ///< m, horizontal distance of the top plateau's centroid from the CoM
 };
 
 /// One term of the cost as it counts in the total: its name ("area",
@@ -91,8 +94,14 @@ struct Placement {
   /// the next step was planned on and the tower's final state).
   Eigen::Isometry3d settled_pose = Eigen::Isometry3d::Identity();
   PlacementStatus status = PlacementStatus::kProposed;
-  std::string supported_by;  ///< stone id below, or "ground"
-  int restart = 0;           ///< which random restart won
+  std::string supported_by;  ///< stone id below, or "ground"; a structure's: rests_on joined by "+"
+  /// A structure's stone (Plan::structure not a tower): every stone id it
+  /// bears on, and "ground", in stack order. Empty: a tower's stone, on the
+  /// one below it.
+  std::vector<std::string> rests_on;
+  /// A structure's course (0: on the ground); -1 for a tower's stone.
+  int course = -1;
+  int restart = 0;  ///< which random restart won
   CostBreakdown cost;
   geometry::SupportPolygon support;
   Eigen::Vector3d center_of_mass = Eigen::Vector3d::Zero();  ///< world, m
@@ -174,6 +183,17 @@ struct EquilibriumVerdict {
   int weakest_level = -1;
 };
 
+/// What the plan builds (cairn plan --structure; planning/structure_planner.h).
+struct StructureSpec {
+  std::string kind = "tower";  ///< "tower", "wall" or "cairn"
+  double length = 0.0;         ///< wall: m, along +x from the origin
+  double thickness = 0.0;      ///< wall: m, centred on y = 0
+  int courses = 0;             ///< wall: courses of stones; cairn: courses laid
+  int base = 0;                ///< cairn: stones in its ring on the ground
+};
+/// "tower", "wall" or "cairn", else InputError naming `where`.
+void CheckStructureKind(const std::string& kind, const std::string& where);
+
 /// A plan document (schema "cairn.plan/1"; docs/plan-format.md).
 struct Plan {
   std::string library;  ///< library folder the stones came from, as given
@@ -206,6 +226,8 @@ struct Plan {
   int rollouts_survived = 0;
   /// Write time_s fields. Off, the document depends only on inputs and seed.
   bool record_timing = true;
+  /// Written only when not a tower (plans before it are towers).
+  StructureSpec structure;
 };
 
 /// Every judge that evaluated the plan says it stands: Bullet's verdict,

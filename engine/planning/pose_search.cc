@@ -100,8 +100,29 @@ const char* ToString(Rejection rejection) {
       return "touches_other";
     case Rejection::kFallsOff:
       return "falls_off";
+    case Rejection::kTooFewSupports:
+      return "too_few_supports";
+    case Rejection::kOutsideStructure:
+      return "outside_structure";
+    case Rejection::kNotInEquilibrium:
+      return "not_in_equilibrium";
   }
   return "none";
+}
+
+std::vector<int> SupportsOf(const StackState& stack, size_t index) {
+  const StackStone& stone = stack.stones.at(index);
+  if (!stone.rests_on.empty()) return stone.rests_on;
+  return {index == 0 ? physics::kGround : static_cast<int>(index) - 1};
+}
+
+bool IsSingleFile(const StackState& stack) {
+  for (size_t i = 0; i < stack.stones.size(); ++i) {
+    const std::vector<int> supports = SupportsOf(stack, i);
+    if (supports.size() != 1 || supports.front() != (i == 0 ? physics::kGround : int(i) - 1))
+      return false;
+  }
+  return true;
 }
 
 // -------------------------------------------------------------- context ----
@@ -206,9 +227,13 @@ struct PoseEvaluator::Impl {
   const PlannerParameters& p;
   const StackState& stack;
   int stone_index;
+  const StepTarget* target;  // null or inactive: a tower's step
   World world;
   BodyId candidate = 0;
   BodyId below = physics::kGround;
+  // A structure's step: every stack stone may carry the candidate, and the
+  // ground when the target allows it (a first course). A tower's: `below`.
+  std::set<BodyId> supports;
   physics::WorldState base;  // stack immobile, candidate mobile (pose overwritten per search)
   geometry::SupportPolygon support_below;  // S_j (area 0 for the ground: no check)
   bool check_support_below = false;
@@ -223,8 +248,13 @@ struct PoseEvaluator::Impl {
   double radius = 0.0;                   // largest distance of a collision point from the CoM
   int evaluations = 0;
 
-  Impl(const PlanningContext& c, const StackState& s, int index)
-      : context(c), p(c.parameters()), stack(s), stone_index(index), world(c.world_options()) {
+  Impl(const PlanningContext& c, const StackState& s, int index, const StepTarget* t)
+      : context(c),
+        p(c.parameters()),
+        stack(s),
+        stone_index(index),
+        target(t != nullptr && t->active ? t : nullptr),
+        world(c.world_options()) {
     if (index < 0 || index >= c.pool_size()) {
       throw std::out_of_range("PoseEvaluator: stone index " + std::to_string(index));
     }
@@ -236,7 +266,9 @@ struct PoseEvaluator::Impl {
     for (const auto& point : context.model(index)->body_points()) {
       radius = std::max(radius, point.norm());
     }
-    if (!stack.stones.empty()) {
+    if (target != nullptr) {
+      AimAtTarget();
+    } else if (!stack.stones.empty()) {
       const StackStone& top = stack.stones.back();
       below = static_cast<BodyId>(stack.stones.size() - 1);
       support_below = top.support;
@@ -256,12 +288,72 @@ struct PoseEvaluator::Impl {
         has_plateau_axis = true;
       }
     }
+    if (target == nullptr) supports.insert(below);
+    // A structure's stone drops from above what is under it, not from above
+    // the structure's highest point elsewhere.
+    const double reach = target == nullptr ? std::numeric_limits<double>::infinity()
+                                           : radius + 2.0 * p.placement_spread + 0.02;
     stack_top = 0.0;
     for (BodyId id = 0; id < candidate; ++id) {
       for (const auto& q : world.WorldPoints(id)) {
+        if (Horizontal(q - drop_point).norm() > reach) continue;
         stack_top = std::max(stack_top, (q - base_point).dot(base_normal));
       }
     }
+  }
+
+  // A structure's step: dropped over the target, its long axis along the
+  // structure's, onto whatever is below there (flat ground's normal: the
+  // structure's stones are not tipped to a top that is not there).
+  void AimAtTarget() {
+    for (BodyId id = 0; id < static_cast<BodyId>(stack.stones.size()); ++id) supports.insert(id);
+    if (target->on_ground) supports.insert(physics::kGround);
+    const Eigen::Vector3d along(std::cos(target->axis), std::sin(target->axis), 0.0);
+    Eigen::Vector3d centre(target->point.x(), target->point.y(), 0.0);
+    if (target->anchor == StepTarget::Anchor::kTrailingEnd) {
+      // Lying along the axis in its first rest, the stone's CoM is this far
+      // ahead of its trailing end.
+      std::vector<Eigen::Vector3d> points;
+      const Eigen::Matrix3d& rest = context.resting_rotation(stone_index);
+      for (const auto& b : context.model(stone_index)->body_points()) points.push_back(rest * b);
+      const double turn = target->axis - MajorHorizontalAxis(points);
+      double trailing = 0.0;
+      for (const auto& q : points) {
+        trailing = std::min(trailing, (Eigen::AngleAxisd(turn, kUp) * q).dot(along));
+      }
+      centre -= trailing * along;
+    }
+    base_point = centre;
+    drop_point = centre;
+    below_com = centre;  // the distance term: how far from where the structure wants it
+    has_plateau_axis = true;
+    plateau_axis = target->axis;
+  }
+
+  // What the candidate may touch: its supports (counted), nothing else. A
+  // structure's stone that touches the ground where it may not has fallen
+  // off it.
+  Rejection CountContacts(std::set<BodyId>& touched) const {
+    for (const physics::Contact& c : world.ContactsOf(candidate)) {
+      const BodyId other = c.body_a == candidate ? c.body_b : c.body_a;
+      if (supports.count(other) != 0) {
+        touched.insert(other);
+      } else {
+        return other < 0 ? Rejection::kFallsOff : Rejection::kTouchesOther;
+      }
+    }
+    return Rejection::kNone;
+  }
+
+  // The candidate's collision hull, at its current pose, inside the
+  // target's envelope (none: anywhere).
+  bool InsideEnvelope() const {
+    if (target == nullptr || target->envelope.isEmpty()) return true;
+    const Eigen::Isometry3d to_local = target->frame.inverse();
+    for (const auto& q : world.WorldPoints(candidate)) {
+      if (!target->envelope.contains(to_local * q)) return false;
+    }
+    return true;
   }
 
   geometry::SupportPolygon TopPlateau(const std::vector<Eigen::Vector3d>& points) const {
@@ -284,6 +376,30 @@ struct PoseEvaluator::Impl {
       if (support.area > 0.0 && !support.ContainsProjection(moment / mass, kThrust)) return false;
     }
     return true;
+  }
+
+  // At rest on the immobile stack: would the stack hold it? A tower checks
+  // the chain of supports (Alg. 1); a structure's stone must stay inside
+  // the envelope and bear on enough of it — whether the structure carries
+  // it is the equilibrium's question once it is verified (no chain to
+  // follow when stones bear on several).
+  Rejection AtRestCheck() const {
+    if (target == nullptr)
+      return LoadsStayOnSupports() ? Rejection::kNone : Rejection::kComOutsideSupportBelow;
+    if (!InsideEnvelope()) return Rejection::kOutsideStructure;
+    std::set<BodyId> touched;
+    const Rejection touches = CountContacts(touched);
+    if (touches != Rejection::kNone) return touches;
+    return CountedSupports(touched) < target->min_supports ? Rejection::kTooFewSupports
+                                                           : Rejection::kNone;
+  }
+
+  // How many of `touched` count towards the target's min_supports.
+  int CountedSupports(const std::set<BodyId>& touched) const {
+    if (target->counted_supports.empty()) return static_cast<int>(touched.size());
+    int counted = 0;
+    for (const int body : target->counted_supports) counted += touched.count(body) != 0;
+    return counted;
   }
 
   // The CoM position that puts the candidate, in orientation `rotation`,
@@ -323,7 +439,7 @@ struct PoseEvaluator::Impl {
       Rejection touches = Rejection::kNone;
       for (const physics::Contact& c : world.ContactsOf(candidate)) {
         const BodyId other = c.body_a == candidate ? c.body_b : c.body_a;
-        if (other == below) {
+        if (supports.count(other) != 0) {
           ++contacts_below;
         } else if (touches == Rejection::kNone) {
           touches = other < 0 ? Rejection::kFallsOff : Rejection::kTouchesOther;
@@ -341,9 +457,7 @@ struct PoseEvaluator::Impl {
       if (contacts_below >= p.min_contacts) {
         if (world.KineticEnergy(candidate) < p.stable_kinetic_energy) {
           if (++calm_steps >= p.stable_steps) {
-            // At rest on the immobile stack: would the stack hold it?
-            rejection =
-                LoadsStayOnSupports() ? Rejection::kNone : Rejection::kComOutsideSupportBelow;
+            rejection = AtRestCheck();
             break;
           }
         } else {
@@ -356,6 +470,12 @@ struct PoseEvaluator::Impl {
     }
     out.mesh_pose = world.MeshPose(candidate);
     out.center_of_mass = world.CenterOfMass(candidate);
+    double top_error = 0.0;  // a structure's course: the stone's top from its line
+    if (target != nullptr && std::isfinite(target->top)) {
+      double highest = -std::numeric_limits<double>::infinity();
+      for (const auto& q : world.WorldPoints(candidate)) highest = std::max(highest, q.z());
+      top_error = highest - target->top;
+    }
     out.contact_count = contacts_below;
     if (rejection != Rejection::kNone) {
       out.rejection = rejection;
@@ -370,18 +490,17 @@ struct PoseEvaluator::Impl {
     world.SetDamping(candidate, 0.0, 0.0);
     std::vector<Eigen::Vector3d> points;
     Rejection touches = Rejection::kNone;
+    std::set<BodyId> bearing;  // what it bore on over the cost steps
     for (int step = 0; step < p.cost_steps; ++step) {
       world.Step(1);
-      for (const physics::Contact& c : world.ContactsOf(candidate)) {
-        const BodyId other = c.body_a == candidate ? c.body_b : c.body_a;
-        if (other != below && touches == Rejection::kNone) {
-          touches = other < 0 ? Rejection::kFallsOff : Rejection::kTouchesOther;
-        }
+      if (touches == Rejection::kNone) touches = CountContacts(bearing);
+      for (BodyId support : supports) {
+        const std::vector<Eigen::Vector3d> region =
+            world.ContactRegion(candidate, support, p.contact_band);
+        points.insert(points.end(), region.begin(), region.end());
       }
-      const std::vector<Eigen::Vector3d> region =
-          world.ContactRegion(candidate, below, p.contact_band);
-      points.insert(points.end(), region.begin(), region.end());
     }
+    if (target != nullptr) out.rests_on.assign(bearing.begin(), bearing.end());
     const double energy = world.KineticEnergy();
     const Eigen::Vector3d com_after = world.CenterOfMass(candidate);
     world.RestoreState(valid);  // every pose back, caches cleared
@@ -391,7 +510,7 @@ struct PoseEvaluator::Impl {
     CostBreakdown& cost = out.cost;
     cost.support_area = out.support.area;
     cost.kinetic_energy = energy;
-    cost.com_distance = Horizontal(out.center_of_mass - below_com).norm();
+    cost.com_distance = std::hypot(Horizontal(out.center_of_mass - below_com).norm(), top_error);
     cost.normal_tilt = Tilt(out.support.normal);
     if (touches != Rejection::kNone) {
       out.rejection = touches;
@@ -404,6 +523,10 @@ struct PoseEvaluator::Impl {
     if (!out.support.ContainsProjection(out.center_of_mass, kThrust) ||
         !out.support.ContainsProjection(com_after, kThrust)) {
       out.rejection = Rejection::kComOutsideOwnSupport;
+      return out;
+    }
+    if (target != nullptr && CountedSupports(bearing) < target->min_supports) {
+      out.rejection = Rejection::kTooFewSupports;
       return out;
     }
     cost.area_term = p.area_scale / cost.support_area;
@@ -481,8 +604,8 @@ struct PoseEvaluator::Impl {
 };
 
 PoseEvaluator::PoseEvaluator(const PlanningContext& context, const StackState& stack,
-                             int stone_index)
-    : impl_(std::make_unique<Impl>(context, stack, stone_index)) {}
+                             int stone_index, const StepTarget* target)
+    : impl_(std::make_unique<Impl>(context, stack, stone_index, target)) {}
 PoseEvaluator::~PoseEvaluator() = default;
 
 Eigen::Isometry3d PoseEvaluator::InitialMeshPose(unsigned long long random_seed,
@@ -591,7 +714,9 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
   // Cairn's seats (planning/seating.h): the first seat_restarts restarts of
   // each stone start where its underside fits the top, drawn from the best
   // seats with weights falling with rank, so a fresh seed draws others.
-  const int seat_restarts = stack.stones.empty() ? 0 : std::min(p.seat_restarts, restarts);
+  // A structure's step has no top stone to seat on.
+  const int seat_restarts =
+      stack.stones.empty() || options.target.active ? 0 : std::min(p.seat_restarts, restarts);
   std::vector<std::vector<Eigen::Isometry3d>> seat_poses(available.size());
   if (seat_restarts > 0) {
     const StackStone& top = stack.stones.back();
@@ -623,7 +748,7 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
     const int k = i / restarts;
     const int stone_index = available[static_cast<size_t>(k)];
     const int restart = i % restarts;
-    PoseEvaluator evaluator(context, stack, stone_index);  // one Bullet world per task
+    PoseEvaluator evaluator(context, stack, stone_index, &options.target);  // one world per task
     const auto& seats = seat_poses[static_cast<size_t>(k)];
     if (restart < static_cast<int>(seats.size())) {
       result.candidates[static_cast<size_t>(i)] =
@@ -729,9 +854,19 @@ PlacementSearchResult SearchNextPlacement(const PlanningContext& context, const 
       continue;
     }
     result.simulation_steps += steps;
-    if (p.min_load_factor > 0.0 && LateralLoadFactor(context, settled) < p.min_load_factor) {
-      ++result.summary.rejections["low_load_factor"];
-      continue;
+    // A structure's stone may bear on several: whether the structure
+    // carries it is the rigid-block equilibrium's question (its stand-in
+    // for the tower's chain of supports, Alg. 1).
+    if (options.target.active || p.min_load_factor > 0.0) {
+      const double load_factor = LateralLoadFactor(context, settled);
+      if (options.target.active && !(load_factor > 0.0)) {
+        ++result.summary.rejections[ToString(Rejection::kNotInEquilibrium)];
+        continue;
+      }
+      if (load_factor < p.min_load_factor) {
+        ++result.summary.rejections["low_load_factor"];
+        continue;
+      }
     }
     ++result.summary.valid;
     if (trials > 0) {
@@ -778,14 +913,16 @@ bool StaysPut(World& world, const std::vector<Eigen::Isometry3d>& start, int ste
   return true;
 }
 
-// Each stack stone's contact points on the one below (the ground for the
-// first), gathered over steps.
+// Each stack stone's contact points on what it bears on (SupportsOf: the
+// one below, the ground for the first), gathered over steps.
 using SupportRegions = std::vector<std::vector<Eigen::Vector3d>>;
-void GatherSupportRegions(const World& world, double band, SupportRegions& regions) {
+void GatherSupportRegions(const World& world, const StackState& stack, double band,
+                          SupportRegions& regions) {
   for (size_t i = 0; i < regions.size(); ++i) {
-    const BodyId below = i == 0 ? physics::kGround : static_cast<BodyId>(i - 1);
-    const auto region = world.ContactRegion(static_cast<BodyId>(i), below, band);
-    regions[i].insert(regions[i].end(), region.begin(), region.end());
+    for (const BodyId below : SupportsOf(stack, i)) {
+      const auto region = world.ContactRegion(static_cast<BodyId>(i), below, band);
+      regions[i].insert(regions[i].end(), region.begin(), region.end());
+    }
   }
 }
 // A stone keeps its support polygon where it touches nothing below.
@@ -807,8 +944,8 @@ bool VerifyPlacement(const PlanningContext& context, const StackState& stack,
                      const CandidateOutcome& candidate, StackState* settled, long long* steps) {
   const PlannerParameters& p = context.parameters();
   StackState placed = stack;
-  placed.stones.push_back(
-      StackStone{candidate.stone_index, candidate.mesh_pose, candidate.support});
+  placed.stones.push_back(StackStone{candidate.stone_index, candidate.mesh_pose, candidate.support,
+                                     candidate.rests_on});
   // 1. Settle from the planned pose: the stone may still seat itself, but
   //    within a few times the verdict's limits (a stone that slides off or
   //    tips over does not).
@@ -833,7 +970,7 @@ bool VerifyPlacement(const PlanningContext& context, const StackState& stack,
     SupportRegions regions(result.stones.size());
     for (int s = 0; s < p.cost_steps && stands; ++s) {
       stands = StaysPut(still, start, 1, p.verdict_max_displacement, p.verdict_max_rotation);
-      GatherSupportRegions(still, p.contact_band, regions);
+      GatherSupportRegions(still, result, p.contact_band, regions);
     }
     ApplySupportRegions(regions, p.contact_merge_distance, result);
     const int remaining =
@@ -857,7 +994,7 @@ StackState RemeasureSupports(const PlanningContext& context, const StackState& s
   SupportRegions regions(stack.stones.size());
   for (int s = 0; s < p.cost_steps; ++s) {
     world.Step(1);
-    GatherSupportRegions(world, p.contact_band, regions);
+    GatherSupportRegions(world, stack, p.contact_band, regions);
   }
   ApplySupportRegions(regions, p.contact_merge_distance, result);
   return result;
@@ -917,7 +1054,7 @@ PlacementTrial PlaceWithError(const PlanningContext& context, const StackState& 
   world.Step(p.settle_steps);
   PlacementTrial trial;
   trial.after = stack;
-  trial.after.stones.push_back(StackStone{stone_index, target_mesh_pose, support});
+  trial.after.stones.push_back(StackStone{stone_index, target_mesh_pose, support, {}});
   for (size_t k = 0; k < trial.after.stones.size(); ++k) {
     const Eigen::Isometry3d now = world.MeshPose(static_cast<BodyId>(k));
     StackStone& moved = trial.after.stones[k];
@@ -959,7 +1096,7 @@ StackState SettleStack(const PlanningContext& context, const StackState& stack, 
                        const Eigen::Isometry3d& next_mesh_pose,
                        const geometry::SupportPolygon& next_support) {
   StackState settled = stack;
-  if (next >= 0) settled.stones.push_back(StackStone{next, next_mesh_pose, next_support});
+  if (next >= 0) settled.stones.push_back(StackStone{next, next_mesh_pose, next_support, {}});
   World world(context.world_options());
   AddStack(world, context, settled);
   world.Step(context.parameters().settle_steps);

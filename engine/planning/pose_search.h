@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <atomic>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -74,8 +75,12 @@ class PlanningContext {
 struct StackStone {
   int pool_index = 0;
   Eigen::Isometry3d mesh_pose = Eigen::Isometry3d::Identity();
-  /// Its support polygon on the stone below (or the ground).
+  /// Its support polygon on the stone below (or the ground); for a stone
+  /// of a structure, on everything in `rests_on`.
   geometry::SupportPolygon support;
+  /// What it bears on (stack indices, physics::kGround), ascending. Empty:
+  /// a tower's stone, on the one below it (the ground for the first).
+  std::vector<int> rests_on;
 };
 
 /// The stack a placement is planned on, bottom first. Empty: the next stone
@@ -83,6 +88,13 @@ struct StackStone {
 struct StackState {
   std::vector<StackStone> stones;
 };
+
+/// What stack stone `index` bears on: its rests_on, or (a tower's stone)
+/// the one below it, the ground for the first.
+std::vector<int> SupportsOf(const StackState& stack, size_t index);
+/// Every stone rests on the one below it alone: the paper's tower, whose
+/// chain of supports LoadsStayOnSupports (Alg. 1, made exact) checks.
+bool IsSingleFile(const StackState& stack);
 
 /// Why a candidate pose is not feasible.
 enum class Rejection {
@@ -94,6 +106,9 @@ enum class Rejection {
   kSmallSupport,            ///< support area below min_support_area
   kTouchesOther,            ///< touched a stack stone other than the one below
   kFallsOff,                ///< touched the ground (on a stack: it fell off)
+  kTooFewSupports,          ///< a structure's stone bore on fewer than StepTarget::min_supports
+  kOutsideStructure,        ///< a structure's stone left StepTarget::envelope
+  kNotInEquilibrium,        ///< a structure with it cannot stand by compression and friction
 };
 /// "com_outside_support_below", … (the keys of Plan rejections).
 const char* ToString(Rejection rejection);
@@ -109,6 +124,9 @@ struct CandidateOutcome {
   geometry::SupportPolygon support;
   Eigen::Vector3d center_of_mass = Eigen::Vector3d::Zero();
   int contact_count = 0;
+  /// What it bore on during the cost steps (stack indices, physics::kGround),
+  /// ascending: the one below for a tower's stone.
+  std::vector<int> rests_on;
   int descent_iterations = 0;
   int evaluations = 0;  ///< valid-pose searches run (initial, gradients, steps)
   /// Placement robustness (PlannerParameters::robust_trials): of
@@ -118,14 +136,49 @@ struct CandidateOutcome {
   long long simulation_steps = 0;
 };
 
+/// Where a structure wants its next stone (planning/structure_planner.h),
+/// instead of on the top stone of a tower: dropped over `point`, its long
+/// axis along `axis`, it may bear on any stones of the structure (and the
+/// ground when `on_ground`), on at least `min_supports` of them, inside
+/// `envelope`. Its distance term measures how far its centre of mass came
+/// to rest from where the target wants it (and its top from the course's
+/// `top`): how it fills the structure.
+struct StepTarget {
+  bool active = false;  ///< false: a tower's step, on the top stone
+  /// Horizontal, m. kCentre: where the stone's centre of mass should be;
+  /// kTrailingEnd: where its end against `axis` should be (a course laid
+  /// stone against stone), the centre half its length further along.
+  Eigen::Vector2d point = Eigen::Vector2d::Zero();
+  enum class Anchor { kCentre, kTrailingEnd };
+  Anchor anchor = Anchor::kCentre;
+  double axis = 0.0;  ///< rad from +x: the structure's length, along which the stone lies
+  bool on_ground = false;
+  int min_supports = 1;  ///< bodies borne on (the ground counts as one) …
+  /// … of these (stack indices; empty: of all it may touch): a stone that
+  /// bridges a joint bears on two stones of the course below, not on one
+  /// below and its neighbour in its own course.
+  std::vector<int> counted_supports;
+  /// m, when finite: the course's top line. The distance term then also
+  /// counts how far the stone's highest point is from it, so that a course's
+  /// stones are chosen of one height (a level bed for the next course).
+  double top = std::numeric_limits<double>::quiet_NaN();
+  /// The region the stone must stay in (its collision hull at the valid
+  /// pose), in world coordinates; empty (the default): anywhere.
+  Eigen::AlignedBox3d envelope;
+  /// The envelope is in the structure's frame: world = frame * local.
+  Eigen::Isometry3d frame = Eigen::Isometry3d::Identity();
+};
+
 /// The physics of one search task: the stack (immobile) and one candidate
 /// stone in a single Bullet world built once and reused by save/restore, so
 /// every evaluation starts from the same state and leaves no trace.
 /// Not thread safe; one per task.
 class PoseEvaluator {
  public:
+  /// `target` (optional, must outlive the evaluator): a structure's step.
   /// @throws std::out_of_range for a bad stone index.
-  PoseEvaluator(const PlanningContext& context, const StackState& stack, int stone_index);
+  PoseEvaluator(const PlanningContext& context, const StackState& stack, int stone_index,
+                const StepTarget* target = nullptr);
   ~PoseEvaluator();
 
   /// The initial pose of Section IV for `restart`: above the centroid of the
@@ -184,6 +237,9 @@ struct StepSearchOptions {
   /// Optional, read from other threads: once true, no further candidate
   /// starts and the result has `cancelled` set and nothing found.
   const std::atomic<bool>* cancel = nullptr;
+  /// A structure's step (StepTarget::active): where the stone goes and what
+  /// it may bear on. Off: on the top stone, as the paper's tower.
+  StepTarget target;
 };
 
 /// Searches every stone in `available` (pool indices) × restarts in parallel

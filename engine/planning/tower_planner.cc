@@ -16,6 +16,12 @@ unsigned long long RoundSeed(unsigned long long seed, int round) {
                     : CandidateRandom::FromKeys({seed, static_cast<uint64_t>(round)}).NextBits();
 }
 
+unsigned long long AttemptSeed(unsigned long long seed, int attempt) {
+  return attempt == 0 ? seed
+                      : CandidateRandom::FromKeys({seed, 0x70E4ULL, static_cast<uint64_t>(attempt)})
+                            .NextBits();
+}
+
 CandidateOutcome Reanchored(const CandidateOutcome& planned, const Eigen::Isometry3d& planned_below,
                             const Eigen::Isometry3d& actual_below) {
   const Eigen::Isometry3d motion = actual_below * planned_below.inverse();
@@ -235,11 +241,7 @@ class TowerSearch {
   // One depth-first search from the base; true when it ends with the tower.
   bool RunAttempt(int attempt) {
     attempt_ = attempt;
-    attempt_seed_ =
-        attempt == 0
-            ? request_.seed
-            : CandidateRandom::FromKeys({request_.seed, 0x70E4ULL, static_cast<uint64_t>(attempt)})
-                  .NextBits();
+    attempt_seed_ = AttemptSeed(request_.seed, attempt);
     levels_.assign(1, Level{});
     levels_.back().before = base_;
     searches_ = 0;
@@ -502,6 +504,7 @@ StackState StackOfPlacements(const std::vector<Placement>& placements,
   std::map<std::string, int> index_of;
   for (size_t i = 0; i < pool.size(); ++i) index_of.emplace(pool[i]->id, static_cast<int>(i));
   StackState stack;
+  std::map<std::string, int> level_of;  // stone id -> its index in `stack`
   for (const Placement& p : placements) {
     const auto it = index_of.find(p.stone_id);
     if (it == index_of.end()) {
@@ -510,7 +513,22 @@ StackState StackOfPlacements(const std::vector<Placement>& placements,
       missing->push_back(p.stone_id);
       continue;
     }
-    stack.stones.push_back(StackStone{it->second, p.settled_pose, p.support});
+    // A structure's stone bears on what its rests_on names; one whose
+    // support is not in the stack (left out above) bears on what remains.
+    std::vector<int> rests_on;
+    for (const std::string& id : p.rests_on) {
+      if (id == "ground") {
+        rests_on.push_back(physics::kGround);
+      } else if (const auto below = level_of.find(id); below != level_of.end()) {
+        rests_on.push_back(below->second);
+      } else if (missing == nullptr) {
+        throw InputError("plan: stone '" + p.stone_id + "' rests on '" + id +
+                         "', which is not placed before it");
+      }
+    }
+    std::sort(rests_on.begin(), rests_on.end());
+    level_of[p.stone_id] = static_cast<int>(stack.stones.size());
+    stack.stones.push_back(StackStone{it->second, p.settled_pose, p.support, rests_on});
   }
   return stack;
 }

@@ -15,22 +15,28 @@ struct Stone;
 
 namespace cairn::planning {
 
-/// What PlanTower needs besides the stones.
-struct TowerRequest {
+/// What every planner (a tower, a wall) needs besides the stones and the
+/// structure's own shape.
+struct SearchRequest {
   std::string library;  ///< recorded in the plan as given
-  int count = 4;        ///< stones to stack
   unsigned long long seed = 1;
   int threads = 0;  ///< 0: all cores
   PlannerParameters parameters;
   bool record_timing = true;
-  /// Judge the finished tower: Bullet's verdict in a fresh world, MuJoCo's
-  /// and the rigid-block equilibrium with its margins (analysis::JudgeTower;
-  /// the plan's stability block).
+  /// Judge the finished structure: Bullet's verdict in a fresh world,
+  /// MuJoCo's and the rigid-block equilibrium with its margins
+  /// (analysis::JudgeTower; the plan's stability block).
   bool evaluate_stability = true;
   /// When set and it turns true (from another thread), the search stops
-  /// within one candidate evaluation per thread and returns the deepest
-  /// tower found so far with outcome "cancelled". Must outlive the call.
+  /// within one candidate evaluation per thread and returns what it has
+  /// (a tower: the deepest found so far) with outcome "cancelled". Must
+  /// outlive the call.
   const std::atomic<bool>* cancel = nullptr;
+};
+
+/// What PlanTower needs besides the stones.
+struct TowerRequest : SearchRequest {
+  int count = 4;  ///< stones to stack
   /// When set, every placement is one the robot can place
   /// (PlanningContext::set_placeable; cairn plan --cell).
   PlaceableQuery placeable;
@@ -99,6 +105,11 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
 /// retry on the same stack from `seed` mixed with its round number (new
 /// initial poses). One formula for the tower search and the executor.
 unsigned long long RoundSeed(unsigned long long seed, int round);
+
+/// The seed of a fresh start of a whole search (tower_restarts): attempt 0
+/// is `seed` itself, later ones a stream unrelated to RoundSeed's. One
+/// formula for the tower search and the structures'.
+unsigned long long AttemptSeed(unsigned long long seed, int attempt);
 
 /// `planned` carried rigidly with the stone below it, from where the plan
 /// put that stone (`planned_below`) to where it really is (`actual_below`,

@@ -325,6 +325,16 @@ TEST_F(ExecuteCli, BadInputIsOneLineAndNothingMoves) {
       << another;
   EXPECT_FALSE(fs::exists(dir_ / "another.jsonl"));
 
+  // A wall's plan: the executor builds towers only, and says so.
+  json wall = plan;
+  wall["structure"] = {{"kind", "wall"}, {"length_m", 0.6}, {"thickness_m", 0.16}, {"courses", 2}};
+  write("wall.json", wall);
+  EXPECT_EQ(refused(Execute("wall", false, "wall.json"), "wall"),
+            "cairn: " + (dir_ / "wall.json").string() +
+                ": a wall plan; the executor builds towers only so far (walls and cairns are "
+                "planned and judged, not yet executed)");
+  EXPECT_FALSE(fs::exists(dir_ / "wall.jsonl"));
+
   // An unknown stone.
   json unknown = plan;
   unknown.at("placements").at(0)["stone_id"] = "ghost_999";

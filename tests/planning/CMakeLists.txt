@@ -7,3 +7,4 @@ cairn_add_test(planning_seating_test SOURCES seating_test.cc LIBS cairn_engine L
 cairn_add_test(planning_robustness_test SOURCES robustness_test.cc LIBS cairn_engine LABELS planning)
 cairn_add_test(planning_margin_test SOURCES margin_test.cc LIBS cairn_engine LABELS planning)
 cairn_add_test(planning_variants_test SOURCES variants_test.cc LIBS cairn_engine LABELS planning)
+cairn_add_test(planning_structure_test SOURCES structure_test.cc LIBS cairn_engine LABELS planning)

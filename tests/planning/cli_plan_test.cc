@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include "tests/cli_run.h"
@@ -18,6 +19,10 @@ using cairn::testing::Cairn;
 using cairn::testing::CliRun;
 
 const std::string kClean = std::string(CAIRN_SHARED_DIR) + "/stones/scanned/clean";
+// Ten scanned stones a 40 cm wall of two courses is planned from.
+const std::string kWallPool =
+    "stone_001,stone_008,stone_014,stone_017,stone_020,stone_032,stone_051,stone_059,stone_003,"
+    "stone_040";
 
 fs::path Temp(const std::string& name) {
   const fs::path dir = fs::path(CAIRN_BINARY_DIR) / "tests" / "planning" / "tmp";
@@ -113,6 +118,57 @@ TEST(CairnPlan, TooFewVariantsWithinTheAttemptsIsExitTwoWithTheCounts) {
             "cairn: found 1 of 3 variants in 1 tower (0 incomplete, 0 falling, 0 too close to "
             "another)\n");
   EXPECT_TRUE(fs::exists(out));
+}
+
+TEST(CairnPlan, AWallIsPlannedCourseByCourse) {
+  const fs::path out = Temp("wall.json");
+  fs::remove(out);
+  const CliRun run =
+      Cairn("plan --library " + kClean + " --pool " + kWallPool +
+            " --structure wall --length 0.4 --courses 2 -o " + out.string() + " --no-timing");
+  EXPECT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("Planning a wall 40 cm long, 16 cm thick, 2 courses"),
+            std::string::npos)
+      << run.output;
+  EXPECT_NE(run.output.find("course 0, on ground"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("course 1, on stone_"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("Verdict: stands"), std::string::npos) << run.output;
+  std::ifstream in(out);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("\"kind\": \"wall\""), std::string::npos);
+  EXPECT_NE(text.find("\"rests_on\""), std::string::npos);
+}
+
+TEST(CairnPlan, ACairnIsARingThenOneFewerACourse) {
+  const fs::path out = Temp("cairn.json");
+  fs::remove(out);
+  const CliRun run = Cairn("plan --library " + kClean + " --pool " + kWallPool +
+                           " --structure cairn --base 3 --count 6 -o " + out.string() +
+                           " --no-timing");
+  EXPECT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("Planning a cairn of 6 on a base of 3"), std::string::npos)
+      << run.output;
+  EXPECT_NE(run.output.find("course 2, on stone_"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("Verdict: stands (6 stones"), std::string::npos) << run.output;
+  const CliRun bad = Cairn("plan --library " + kClean + " --pool " + kWallPool +
+                           " --structure cairn --base 3 --count 7 -o " + out.string());
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_EQ(bad.output, "cairn: cairn: a base of 3 carries 3 to 6 stones in all, not 7\n");
+}
+
+TEST(CairnPlan, AnUnknownStructureOrAWallWithVariantsIsOneLineAndExitOne) {
+  const std::string out = Temp("never.json").string();
+  CliRun run = Cairn("plan --library " + kClean + " --structure dome -o " + out);
+  EXPECT_EQ(run.code, 1);
+  EXPECT_EQ(run.output, "cairn: --structure: structure 'dome' is not one of tower, wall, cairn\n");
+  run = Cairn("plan --library " + kClean + " --pool " + kWallPool +
+              " --structure wall --variants 2 -o " + out);
+  EXPECT_EQ(run.code, 1);
+  EXPECT_EQ(run.output, "cairn: --variants: only towers have variants so far\n");
+  run = Cairn("plan --library " + kClean + " --pool " + kWallPool +
+              " --structure wall --length -1 -o " + out);
+  EXPECT_EQ(run.code, 1);
+  EXPECT_EQ(run.output, "cairn: wall: length must be a positive number of metres\n");
 }
 
 }  // namespace

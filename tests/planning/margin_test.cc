@@ -26,7 +26,7 @@ TEST(LateralLoadFactor, ATallBoxTipsAtItsWidthOverHeight) {
   const stones::Stone tall = testing::MakeBoxStone("tall", {0.10, 0.10, 0.20});
   const PlanningContext context({&tall}, PlannerParameters::Default());
   StackState stack;
-  stack.stones.push_back({0, At(0, 0, 0.10 + context.parameters().collision_margin), {}});
+  stack.stones.push_back({0, At(0, 0, 0.10 + context.parameters().collision_margin), {}, {}});
   EXPECT_NEAR(LateralLoadFactor(context, stack), 0.5, 0.01);
 }
 
@@ -37,7 +37,7 @@ TEST(LateralLoadFactor, ABoxNearTheEdgeHasLessMarginThanACentredOne) {
   const double margin = context.parameters().collision_margin;
   auto stack_with_top_at = [&](double x) {
     StackState stack = testing::GroundBoxStack(margin);
-    stack.stones.push_back({1, At(x, 0, 0.05 + 0.02 + 3 * margin), {}});
+    stack.stones.push_back({1, At(x, 0, 0.05 + 0.02 + 3 * margin), {}, {}});
     return stack;
   };
   const double centred = LateralLoadFactor(context, stack_with_top_at(0.0));
@@ -131,7 +131,7 @@ TEST(PlanStability, SunkStonesAreJudgedNotInEquilibriumWithTheReason) {
   const stones::Stone top = testing::MakeBoxStone("top", {0.08, 0.08, 0.04});
   const PlanningContext context({&base, &top}, PlannerParameters::Default());
   StackState stack = testing::GroundBoxStack(context.parameters().collision_margin);
-  stack.stones.push_back({1, At(0, 0, 0.05 + 0.02 - 0.01), {}});  // 1 cm into the base
+  stack.stones.push_back({1, At(0, 0, 0.05 + 0.02 - 0.01), {}, {}});  // 1 cm into the base
   const analysis::JudgeSelection equilibrium_only{false, false, true};
   const planning::EquilibriumVerdict verdict =
       analysis::JudgeTower(context, stack, equilibrium_only).equilibrium;

@@ -78,10 +78,12 @@ TEST(PoseSearch, PoseWithCentreOfMassOutsideTheSupportBelowIsRefused) {
   const stones::Stone cube = testing::MakeBoxStone("cube", {0.1, 0.1, 0.1});
   const PlanningContext context({&slab, &cube}, PlannerParameters::Default());
   StackState stack;
-  stack.stones.push_back(StackStone{
-      0, At(0, 0, 0.0105),
-      geometry::ComputeSupportPolygon(
-          {{-0.06, -0.06, 0}, {0.0, -0.06, 0}, {0.0, 0.06, 0}, {-0.06, 0.06, 0}}, 0.002)});
+  stack.stones.push_back(
+      StackStone{0,
+                 At(0, 0, 0.0105),
+                 geometry::ComputeSupportPolygon(
+                     {{-0.06, -0.06, 0}, {0.0, -0.06, 0}, {0.0, 0.06, 0}, {-0.06, 0.06, 0}}, 0.002),
+                 {}});
   PoseEvaluator evaluator(context, stack, 1);
   // The cube comes to rest on the slab with its CoM at x = 3 cm; slab and
   // cube together: (0.75 kg · 0 + 2.6 kg · 0.03) / 3.35 kg = 2.3 cm > 0.

@@ -156,7 +156,7 @@ TEST(RemeasureSupports, APolygonCarriedAwayFromWhereTheStoneBearsIsMeasuredAgain
   const geometry::SupportPolygon centred = geometry::ComputeSupportPolygon(
       {{-0.04, -0.04, 0.05}, {0.04, -0.04, 0.05}, {0.04, 0.04, 0.05}, {-0.04, 0.04, 0.05}}, 0.002);
   stack.stones.push_back(
-      StackStone{1, f.TopAt(0.0), centred.Moved(Eigen::Isometry3d(At(0.03, 0, 0)))});
+      StackStone{1, f.TopAt(0.0), centred.Moved(Eigen::Isometry3d(At(0.03, 0, 0))), {}});
   const StackState measured = RemeasureSupports(f.context, stack);
   ASSERT_EQ(measured.stones.size(), 2u);
   EXPECT_NEAR(measured.stones[1].support.centroid.x(), 0.0, 0.003);

@@ -54,9 +54,11 @@ inline stones::Stone MakeBoxStone(const std::string& id, const Eigen::Vector3d& 
 inline planning::StackState GroundBoxStack(double collision_margin) {
   planning::StackState stack;
   stack.stones.push_back(planning::StackStone{
-      0, At(0, 0, 0.025 + collision_margin),
+      0,
+      At(0, 0, 0.025 + collision_margin),
       geometry::ComputeSupportPolygon(
-          {{-0.06, -0.06, 0}, {0.06, -0.06, 0}, {0.06, 0.06, 0}, {-0.06, 0.06, 0}}, 0.002)});
+          {{-0.06, -0.06, 0}, {0.06, -0.06, 0}, {0.06, 0.06, 0}, {-0.06, 0.06, 0}}, 0.002),
+      {}});
   return stack;
 }
 
