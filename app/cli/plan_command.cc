@@ -384,7 +384,9 @@ void RunStructure(const PlanArgs& args, const planning::PlannerParameters& param
     if (event.search.tower_attempt != attempt) {
       attempt = event.search.tower_attempt;
       top = 0.0;
-      if (!args.quiet) std::cout << "     incomplete: the whole search again with a fresh seed\n";
+      if (!args.quiet)
+        std::cout << "     incomplete or a judge says it falls: the whole search again with a "
+                     "fresh seed\n";
     }
     if (event.kind == planning::StepEvent::Kind::kPlaced)
       top = std::max(top, TopOfStone(loaded, *event.placement));

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "engine/analysis/verdict.h"
 #include "engine/core/error.h"
@@ -23,7 +24,8 @@ void CheckWallRequest(const WallRequest& request) {
 }
 
 void CheckCairnRequest(const CairnRequest& request) {
-  if (request.base < 2) throw InputError("cairn: the base needs at least 2 stones");
+  if (request.base < 2 || request.base > 64)
+    throw InputError("cairn: the base needs 2 to 64 stones, not " + std::to_string(request.base));
   const int most = request.base * (request.base + 1) / 2;
   if (request.count < request.base || request.count > most) {
     throw InputError("cairn: a base of " + std::to_string(request.base) + " carries " +
@@ -379,9 +381,31 @@ class CourseSearch {
 
 namespace {
 
+// An attempt's plan, finished: each stone's settled pose as the last
+// placement left it (earlier stones shift while later ones settle, as in a
+// tower), and the judges' verdicts when asked for.
+void FinishAttempt(const PlanningContext& context, const SearchRequest& request,
+                   const StackState& stack, Plan& plan) {
+  for (size_t i = 0; i < plan.placements.size(); ++i) {
+    plan.placements[i].settled_pose = stack.stones[i].mesh_pose;
+  }
+  if (request.evaluate_stability && !plan.placements.empty()) {
+    analysis::RecordVerdicts(analysis::JudgeTower(context, stack), plan);
+  }
+}
+
+// How good an attempt's plan is: complete and standing by every judge, then
+// complete, then the most stones.
+std::pair<int, size_t> Merit(const Plan& plan) {
+  const bool complete = plan.outcome == "complete";
+  return {complete ? (StandsByEveryJudge(plan) ? 2 : 1) : 0, plan.placements.size()};
+}
+
 // The structure's search, started over from the ground with a fresh seed
-// (AttemptSeed) up to tower_restarts times when it ends incomplete, as the
-// tower search does; the most stones placed wins (the first on a tie).
+// (AttemptSeed) up to tower_restarts times while it ends incomplete or,
+// judged, a judge says it falls (the planner searched in Bullet alone, and
+// MuJoCo disagrees on a third of the cairns); the best by Merit wins, the
+// first on a tie.
 Plan PlanStructure(const std::vector<const stones::Stone*>& pool, const SearchRequest& request,
                    const Shape& shape, const StepObserver& observer) {
   PlanningContext context(pool, request.parameters);
@@ -396,30 +420,21 @@ Plan PlanStructure(const std::vector<const stones::Stone*>& pool, const SearchRe
                                      stone->mass.mass, context.parameters().friction});
   }
   Plan plan;
-  StackState stack;
   const int attempts = 1 + context.parameters().tower_restarts;
   for (int attempt = 0; attempt < attempts; ++attempt) {
     Plan tried = blank;
     CourseSearch search(context, pool, request, shape, observer, attempt, tried);
     search.Run();
     if (shape.spec.kind == "cairn") tried.structure.courses = search.laid_courses();
-    if (attempt == 0 || tried.placements.size() > plan.placements.size()) {
-      plan = tried;
-      stack = search.stack();
-    }
+    FinishAttempt(context, request, search.stack(), tried);
+    if (attempt == 0 || Merit(tried) > Merit(plan)) plan = tried;
     plan.tower_restarts = attempt;
-    if (plan.outcome == "complete" || search.cancelled()) break;
+    if (search.cancelled()) break;
+    if (plan.outcome == "complete" && (!request.evaluate_stability || StandsByEveryJudge(plan)))
+      break;
   }
   plan.requested_count =
       shape.spec.kind == "cairn" ? shape.count : static_cast<int>(plan.placements.size());
-  // Earlier stones may have shifted while later ones settled: keep their
-  // records current, as the tower's are.
-  for (size_t i = 0; i < plan.placements.size(); ++i) {
-    plan.placements[i].settled_pose = stack.stones[i].mesh_pose;
-  }
-  if (request.evaluate_stability && !plan.placements.empty()) {
-    analysis::RecordVerdicts(analysis::JudgeTower(context, stack), plan);
-  }
   return plan;
 }
 

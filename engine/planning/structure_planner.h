@@ -46,7 +46,7 @@ struct CairnRequest : SearchRequest {
   double envelope_tolerance = 0.01;
 };
 
-/// @throws InputError for base < 2, count < base, a count the base cannot
+/// @throws InputError for a base outside 2..64, count < base, a count the base cannot
 ///   reach (base + (base − 1) + … + 1), or a tolerance that is not positive.
 void CheckCairnRequest(const CairnRequest& request);
 
@@ -58,7 +58,10 @@ void CheckCairnRequest(const CairnRequest& request);
 /// two stones (min_supports 2): a stone bridging a joint ties the course
 /// together. A step with no feasible pose is searched again with fresh draws
 /// (retry_rounds); a first course that cannot be filled, or a joint with no
-/// bridging stone, ends the search there (the outcome says which).
+/// bridging stone, ends the search there (the outcome says which). A search
+/// that ends incomplete, or judged (evaluate_stability) falling by a judge,
+/// starts over from the ground with a fresh seed up to tower_restarts times;
+/// complete and standing by every judge beats complete beats more stones.
 /// Every placement records its course and what it rests on. Deterministic
 /// in (pool, request) for any thread count.
 /// @throws InputError for a bad request (CheckWallRequest), or unusable

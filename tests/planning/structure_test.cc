@@ -259,7 +259,7 @@ TEST(PlanCairn, ABadRequestSaysWhatTheBaseCarries) {
   CairnRequest request = SmallCairn();
   EXPECT_EQ(CairnError(request), "");
   request.base = 1;
-  EXPECT_EQ(CairnError(request), "cairn: the base needs at least 2 stones");
+  EXPECT_EQ(CairnError(request), "cairn: the base needs 2 to 64 stones, not 1");
   request = SmallCairn();
   request.count = 7;
   EXPECT_EQ(CairnError(request), "cairn: a base of 3 carries 3 to 6 stones in all, not 7");
