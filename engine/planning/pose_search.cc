@@ -349,9 +349,8 @@ struct PoseEvaluator::Impl {
   // target's envelope (none: anywhere).
   bool InsideEnvelope() const {
     if (target == nullptr || target->envelope.isEmpty()) return true;
-    const Eigen::Isometry3d to_local = target->frame.inverse();
     for (const auto& q : world.WorldPoints(candidate)) {
-      if (!target->envelope.contains(to_local * q)) return false;
+      if (!target->envelope.contains(q)) return false;
     }
     return true;
   }

@@ -165,8 +165,6 @@ struct StepTarget {
   /// The region the stone must stay in (its collision hull at the valid
   /// pose), in world coordinates; empty (the default): anywhere.
   Eigen::AlignedBox3d envelope;
-  /// The envelope is in the structure's frame: world = frame * local.
-  Eigen::Isometry3d frame = Eigen::Isometry3d::Identity();
 };
 
 /// The physics of one search task: the stack (immobile) and one candidate

@@ -409,16 +409,8 @@ std::pair<int, size_t> Merit(const Plan& plan) {
 Plan PlanStructure(const std::vector<const stones::Stone*>& pool, const SearchRequest& request,
                    const Shape& shape, const StepObserver& observer) {
   PlanningContext context(pool, request.parameters);
-  Plan blank;
-  blank.library = request.library;
-  blank.seed = request.seed;
-  blank.parameters = context.parameters();
-  blank.record_timing = request.record_timing;
+  Plan blank = StartPlan(context, pool, request);
   blank.structure = shape.spec;
-  for (const stones::Stone* stone : pool) {
-    blank.stones.push_back(PlanStone{stone->id, stone->mesh_file, stone->unit_scale,
-                                     stone->mass.mass, context.parameters().friction});
-  }
   Plan plan;
   const int attempts = 1 + context.parameters().tower_restarts;
   for (int attempt = 0; attempt < attempts; ++attempt) {

@@ -16,6 +16,20 @@ unsigned long long RoundSeed(unsigned long long seed, int round) {
                     : CandidateRandom::FromKeys({seed, static_cast<uint64_t>(round)}).NextBits();
 }
 
+Plan StartPlan(const PlanningContext& context, const std::vector<const stones::Stone*>& pool,
+               const SearchRequest& request) {
+  Plan plan;
+  plan.library = request.library;
+  plan.seed = request.seed;
+  plan.parameters = context.parameters();
+  plan.record_timing = request.record_timing;
+  for (const stones::Stone* stone : pool) {
+    plan.stones.push_back(PlanStone{stone->id, stone->mesh_file, stone->unit_scale,
+                                    stone->mass.mass, context.parameters().friction});
+  }
+  return plan;
+}
+
 unsigned long long AttemptSeed(unsigned long long seed, int attempt) {
   return attempt == 0 ? seed
                       : CandidateRandom::FromKeys({seed, 0x70E4ULL, static_cast<uint64_t>(attempt)})
@@ -469,16 +483,8 @@ Plan PlanTowerOn(const PlanningContext& context, const std::vector<const stones:
                  const TowerRequest& request, const StackState& base,
                  const std::vector<int>& available_stones, const StepObserver& observer,
                  PlacementSearchResult* first_search) {
-  Plan plan;
-  plan.library = request.library;
-  plan.seed = request.seed;
-  plan.parameters = context.parameters();
+  Plan plan = StartPlan(context, pool, request);
   plan.requested_count = request.count;
-  plan.record_timing = request.record_timing;
-  for (const stones::Stone* stone : pool) {
-    plan.stones.push_back(PlanStone{stone->id, stone->mesh_file, stone->unit_scale,
-                                    stone->mass.mass, context.parameters().friction});
-  }
   TowerSearch search(context, pool, request, base, available_stones, observer, plan);
   search.Run();
 

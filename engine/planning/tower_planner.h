@@ -34,6 +34,13 @@ struct SearchRequest {
   const std::atomic<bool>* cancel = nullptr;
 };
 
+/// A plan with no placements yet: what every planner records first — the
+/// request's library, seed and timing, the context's parameters, and the
+/// pool (`pool`, the one `context` was built on) with each stone's mass and
+/// friction.
+Plan StartPlan(const PlanningContext& context, const std::vector<const stones::Stone*>& pool,
+               const SearchRequest& request);
+
 /// What PlanTower needs besides the stones.
 struct TowerRequest : SearchRequest {
   int count = 4;  ///< stones to stack

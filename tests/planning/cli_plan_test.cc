@@ -142,9 +142,9 @@ TEST(CairnPlan, AWallIsPlannedCourseByCourse) {
 TEST(CairnPlan, ACairnIsARingThenOneFewerACourse) {
   const fs::path out = Temp("cairn.json");
   fs::remove(out);
-  const CliRun run = Cairn("plan --library " + kClean + " --pool " + kWallPool +
-                           " --structure cairn --base 3 --count 6 -o " + out.string() +
-                           " --no-timing");
+  const CliRun run =
+      Cairn("plan --library " + kClean + " --pool " + kWallPool +
+            " --structure cairn --base 3 --count 6 -o " + out.string() + " --no-timing");
   EXPECT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("Planning a cairn of 6 on a base of 3"), std::string::npos)
       << run.output;

@@ -27,11 +27,7 @@ struct TwoBoxes {
       MakeBoxStone("lintel", {0.16, 0.08, 0.04}),
       MakeBoxStone("short", {0.08, 0.06, 0.04}),
   };
-  std::vector<const stones::Stone*> pool() const {
-    std::vector<const stones::Stone*> out;
-    for (const auto& s : stones) out.push_back(&s);
-    return out;
-  }
+  std::vector<const stones::Stone*> pool() const { return testing::PoolOf(stones); }
   StackState Stack(double margin) const {
     StackState stack;
     for (int i = 0; i < 2; ++i) {
@@ -124,11 +120,7 @@ struct Slabs {
                                     {0.12 + 0.004 * (i % 3), 0.08, 0.045 + 0.002 * (i % 2)}));
     }
   }
-  std::vector<const stones::Stone*> pool() const {
-    std::vector<const stones::Stone*> out;
-    for (const auto& s : stones) out.push_back(&s);
-    return out;
-  }
+  std::vector<const stones::Stone*> pool() const { return testing::PoolOf(stones); }
 };
 
 WallRequest SmallWall(int threads) {

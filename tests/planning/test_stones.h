@@ -90,6 +90,13 @@ inline stones::Stone MakeEllipsoidStone(const std::string& id, const Eigen::Vect
   return MakeAnalyticStone(id, geometry::MakeEllipsoid(radii, 12, 16));
 }
 
+/// Pointers to `stones`, in order: the pool a planner takes.
+inline std::vector<const stones::Stone*> PoolOf(const std::vector<stones::Stone>& stones) {
+  std::vector<const stones::Stone*> out;
+  for (const auto& s : stones) out.push_back(&s);
+  return out;
+}
+
 /// Five analytic stones (four boxes and a pebble) the tower tests plan from.
 struct BoxPool {
   std::vector<stones::Stone> stones{
@@ -99,11 +106,7 @@ struct BoxPool {
       MakeEllipsoidStone("pebble_d", {0.05, 0.04, 0.03}),
       MakeBoxStone("slab_e", {0.12, 0.1, 0.04}),
   };
-  std::vector<const stones::Stone*> pool() const {
-    std::vector<const stones::Stone*> out;
-    for (const auto& s : stones) out.push_back(&s);
-    return out;
-  }
+  std::vector<const stones::Stone*> pool() const { return PoolOf(stones); }
 };
 
 }  // namespace cairn::testing
